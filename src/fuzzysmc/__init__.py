@@ -1,0 +1,28 @@
+"""fuzzysmc: fuzzy gain-scheduled integral sliding mode control (AFGS-ISMC) of quadrotors.
+
+The public API is re-exported here; see the README and docs/ for a tour.
+"""
+
+from __future__ import annotations
+
+from .control.base import Controller
+from .control.openloop import OpenLoop
+from .errors import ConfigError, FileFormatError, FuzzysmcError
+from .params import QuadrotorParams
+
+__version__ = "0.1.0"
+
+# --- foundation: simulator (issue 2) ---
+# --- fuzzy engine (issue 3) ---
+# --- controllers (issue 4) ---
+# --- reproduction (issue 5) ---
+
+__all__ = [
+    "ConfigError",
+    "Controller",
+    "FileFormatError",
+    "FuzzysmcError",
+    "OpenLoop",
+    "QuadrotorParams",
+    "__version__",
+]

@@ -1,0 +1,129 @@
+"""The controller protocol shared by every controller: a description the kernels can run, and a
+standalone ``reset()`` / ``update()`` API that runs the very same compiled kernel."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from .laws import CHANNELS, N_SIGNALS, SIGNAL_NAMES, controller_update
+
+_EMPTY_I = np.zeros(0, dtype=np.int64)
+_EMPTY_F = np.zeros(0, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class KernelController:
+    """What the compiled loop needs to run a controller (see :mod:`fuzzysmc.control.laws`)."""
+
+    kind: int
+    cfg: np.ndarray
+    fis1_i: np.ndarray
+    fis1_f: np.ndarray
+    fis2_i: np.ndarray
+    fis2_f: np.ndarray
+    state_size: int
+
+
+def as_reference(ref: Any) -> np.ndarray:
+    """Accept ``(phi_d, theta_d, psi_d, z_d)`` or a (3, 4) array with the first and second
+    derivatives in rows 1 and 2; return the (3, 4) ``float64`` array the kernels take."""
+    r = np.asarray(ref, dtype=np.float64)
+    if r.shape == (4,):
+        out = np.zeros((3, 4))
+        out[0] = r
+        return out
+    if r.shape == (3, 4):
+        return np.ascontiguousarray(r)
+    raise ConfigError(f"ref has shape {r.shape}: expected (4,) = (phi_d, theta_d, psi_d, z_d) "
+                      "or (3, 4) with rows value, first and second derivative")
+
+
+class Controller:
+    """Base class of all controllers.
+
+    Subclasses set :attr:`name` and implement :meth:`kernel` and :meth:`to_dict`. The standalone
+    API below is the same for all of them.
+
+    Examples
+    --------
+    >>> import numpy as np, fuzzysmc as fs
+    >>> ctrl = fs.OpenLoop.hover(fs.QuadrotorParams())
+    >>> ctrl.reset()
+    >>> u = ctrl.update(0.0, np.zeros(12), (0.0, 0.0, 0.0, 1.0))
+    >>> round(float(u[0]), 3)   # hover thrust m g, N
+    10.791
+    """
+
+    name: str = "controller"
+
+    def __init__(self) -> None:
+        self._state: np.ndarray | None = None
+        self._signals = np.full((4, N_SIGNALS), np.nan)
+        self._kernel: KernelController | None = None
+
+    # --- to be provided by subclasses -------------------------------------------------------
+    def kernel(self) -> KernelController:
+        """The flat arrays and integer kind the compiled loop runs."""
+        raise NotImplementedError
+
+    def to_dict(self) -> dict[str, Any]:
+        """The full configuration as plain values (written to the JSON sidecar of a run)."""
+        raise NotImplementedError
+
+    # --- standalone API ---------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget all memory (integrals, previous samples); call before a new flight."""
+        self._kernel = self.kernel()
+        self._state = np.zeros(self._kernel.state_size)
+        self._signals[:] = np.nan
+
+    def update(self, t: float, x: Any, ref: Any) -> np.ndarray:
+        """Compute the control inputs for one sample.
+
+        Parameters
+        ----------
+        t : float
+            Time, s. Samples must come in increasing time.
+        x : array_like, shape (12,)
+            State in the paper's order (phi, dphi, theta, dtheta, psi, dpsi, x, dx, y, dy, z,
+            dz), rad, rad/s, m, m/s.
+        ref : array_like, shape (4,) or (3, 4)
+            ``(phi_d, theta_d, psi_d, z_d)`` in rad and m, optionally with their first and second
+            derivatives as rows 1 and 2 (zeros when omitted).
+
+        Returns
+        -------
+        numpy.ndarray, shape (4,)
+            Commanded inputs: u1 total thrust in N, u2, u3, u4 roll, pitch and yaw torques in N m.
+        """
+        if self._state is None or self._kernel is None:
+            self.reset()
+        assert self._kernel is not None and self._state is not None
+        xs = np.asarray(x, dtype=np.float64)
+        if xs.shape != (12,):
+            raise ConfigError(f"x has shape {xs.shape}: expected the 12-state in paper order")
+        k = self._kernel
+        u = np.zeros(4)
+        controller_update(k.kind, k.cfg, k.fis1_i, k.fis1_f, k.fis2_i, k.fis2_f, self._state,
+                          float(t), np.ascontiguousarray(xs), as_reference(ref), u,
+                          self._signals)
+        return u
+
+    @property
+    def signals(self) -> dict[str, dict[str, float]]:
+        """Last sample's internal signals per channel: ``{"z": {"s": ..., "ds": ..., "lambda":
+        ..., "beta": ..., "K": ...}, "phi": ..., ...}`` (NaN where not defined)."""
+        return {c: {n: float(self._signals[i, j]) for j, n in enumerate(SIGNAL_NAMES)}
+                for i, c in enumerate(CHANNELS)}
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.to_dict()!r})"
+
+
+def empty_fis() -> tuple[np.ndarray, np.ndarray]:
+    """The (int, float) pair that stands for "no fuzzy supervisor" in the kernel arguments."""
+    return _EMPTY_I, _EMPTY_F

@@ -1,0 +1,70 @@
+"""Open-loop (feed-forward) inputs: a constant plus a sinusoid per input channel.
+
+Used to exercise the plant, the mixer and the integrator without feedback (tests, benchmarks).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..params import QuadrotorParams
+from .base import Controller, KernelController, empty_fis
+from .laws import KIND_OPEN_LOOP, OL_AMPLITUDE, OL_FREQUENCY, OL_PHASE, OL_SIZE, OL_U0
+
+
+def _four(name: str, value: Sequence[float]) -> tuple[float, float, float, float]:
+    v = tuple(float(a) for a in value)
+    if len(v) != 4 or not all(math.isfinite(a) for a in v):
+        raise ConfigError(f"OpenLoop.{name} = {value!r}: expected four finite numbers "
+                          "(u1 in N, u2..u4 in N m)")
+    return v  # type: ignore[return-value]
+
+
+class OpenLoop(Controller):
+    """Inputs ``u_i(t) = u0_i + amplitude_i sin(2 pi frequency_i t + phase_i)``, no feedback.
+
+    Parameters
+    ----------
+    u0 : sequence of 4 floats
+        Constant part: u1 thrust in N, u2..u4 torques in N m.
+    amplitude : sequence of 4 floats
+        Sinusoid amplitudes, same units as ``u0``.
+    frequency : sequence of 4 floats
+        Sinusoid frequencies, Hz.
+    phase : sequence of 4 floats
+        Sinusoid phases, rad.
+    """
+
+    name = "open-loop"
+
+    def __init__(self, u0: Sequence[float], amplitude: Sequence[float] = (0, 0, 0, 0),
+                 frequency: Sequence[float] = (0, 0, 0, 0),
+                 phase: Sequence[float] = (0, 0, 0, 0)) -> None:
+        super().__init__()
+        self.u0 = _four("u0", u0)
+        self.amplitude = _four("amplitude", amplitude)
+        self.frequency = _four("frequency", frequency)
+        self.phase = _four("phase", phase)
+
+    @classmethod
+    def hover(cls, params: QuadrotorParams) -> OpenLoop:
+        """Constant hover thrust ``m g`` and zero torques."""
+        return cls((params.m * params.g, 0.0, 0.0, 0.0))
+
+    def kernel(self) -> KernelController:
+        cfg = np.zeros(OL_SIZE)
+        cfg[OL_U0:OL_U0 + 4] = self.u0
+        cfg[OL_AMPLITUDE:OL_AMPLITUDE + 4] = self.amplitude
+        cfg[OL_FREQUENCY:OL_FREQUENCY + 4] = self.frequency
+        cfg[OL_PHASE:OL_PHASE + 4] = self.phase
+        fi, ff = empty_fis()
+        return KernelController(KIND_OPEN_LOOP, cfg, fi, ff, fi, ff, state_size=1)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"type": "OpenLoop", "u0": list(self.u0), "amplitude": list(self.amplitude),
+                "frequency": list(self.frequency), "phase": list(self.phase)}

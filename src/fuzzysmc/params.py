@@ -1,0 +1,200 @@
+"""Physical parameters of the quadrotor: the paper's Table IV plus what the paper leaves out.
+
+The compiled kernels take the parameters as one flat ``float64`` array; the ``P_*`` constants
+below are the indices into it, so the layout is defined in exactly one place.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError, require
+
+# Indices into the flat parameter array handed to the kernels (QuadrotorParams.to_array()).
+P_B, P_D, P_M, P_L, P_JR, P_IX, P_IY, P_IZ, P_G = range(9)
+P_KAPPA1, P_KAPPA2, P_KAPPA3, P_KAPPA4, P_KAPPA5, P_KAPPA6 = range(9, 15)
+P_W_MIN, P_W_MAX = 15, 16
+P_ROTOR_LIMITS = 17  # 1.0: clip rotor speeds to [w_min, w_max]; 0.0: ideal, unlimited actuator
+P_GYRO_PITCH_SIGN = 18  # +1.0 physical (+Jr/Iy), -1.0 as printed in the paper (a6 = -Jr/Iy)
+P_FRICTION_ABS = 19  # 0.0: kappa * rate**2 as printed; 1.0: kappa * rate * |rate| (physical)
+P_GROUND = 20  # 1.0: ground contact at z = 0 is modelled
+N_PARAMS = 21
+
+GYRO_PITCH_CHOICES = ("physical", "paper")
+FRICTION_CHOICES = ("paper", "physical")
+
+
+def hover_rotor_speed_for(m: float, g: float, b: float) -> float:
+    """Rotor speed (rad/s) at which four rotors carry the weight: ``4 b w**2 = m g``."""
+    return math.sqrt(m * g / (4.0 * b))
+
+
+@dataclass(frozen=True)
+class QuadrotorParams:
+    """Physical parameters of the quadrotor, SI units (Table IV of the paper and additions).
+
+    Parameters
+    ----------
+    b : float
+        Thrust (lift) coefficient, N s^2/rad^2. A rotor at speed ``w`` gives thrust ``b w^2``.
+    d : float
+        Drag (reaction torque) coefficient, N m s^2/rad^2.
+    m : float
+        Total mass, kg.
+    l : float
+        Arm length, rotor centre to centre of gravity, m.
+    Jr : float
+        Rotor inertia about its spin axis, kg m^2 (Table IV prints the unit as N m s^-2/rad).
+    Ix, Iy, Iz : float
+        Body principal inertias, kg m^2.
+    g : float
+        Gravitational acceleration, m/s^2.
+    kappa1, kappa2, kappa3 : float
+        Translational drag coefficients along x, y, z, N s/m. The paper uses them but does not
+        list values; the defaults are those of the quadrotor model this research line builds on.
+    kappa4, kappa5, kappa6 : float
+        Aerodynamic friction coefficients of roll, pitch and yaw, N m s^2/rad^2 (same source).
+    w_min, w_max : float
+        Rotor speed limits, rad/s. The default ``w_max`` gives a thrust-to-weight ratio of 4.
+    rotor_limits : bool
+        ``True`` (default): rotor speeds are clipped to ``[w_min, w_max]`` and the plant receives
+        the inputs the clipped rotors really produce. ``False``: an ideal, unlimited actuator that
+        applies the commanded inputs exactly (negative squared speeds allowed); see
+        :meth:`unlimited`.
+    gyro_pitch : {"physical", "paper"}
+        Sign of the rotor gyroscopic term in pitch. ``"physical"``: ``+Jr/Iy * Omega_r * dphi``
+        (rigid-body mechanics); ``"paper"``: ``a6 = -Jr/Iy`` as printed in eq. (6).
+    friction : {"paper", "physical"}
+        Aerodynamic friction torque. ``"paper"``: ``-kappa * rate**2`` as printed in eq. (4);
+        ``"physical"``: ``-kappa * rate * |rate|``, which always opposes the motion.
+    ground : bool
+        Model the ground at ``z = 0``: the vehicle rests on it and cannot sink below it.
+
+    Examples
+    --------
+    >>> import fuzzysmc as fs
+    >>> p = fs.QuadrotorParams()
+    >>> round(p.hover_rotor_speed, 2)
+    300.68
+    >>> heavy = p.replace(m=1.3)
+    """
+
+    b: float = 2.984e-5
+    d: float = 3.30e-7
+    m: float = 1.1
+    l: float = 0.50
+    Jr: float = 2.8385e-5
+    Ix: float = 0.005
+    Iy: float = 0.005
+    Iz: float = 0.010
+    g: float = 9.81
+    kappa1: float = 5.567e-4
+    kappa2: float = 5.567e-4
+    kappa3: float = 6.354e-4
+    kappa4: float = 5.567e-4
+    kappa5: float = 5.567e-4
+    kappa6: float = 6.354e-4
+    w_min: float = 0.0
+    # Thrust-to-weight ratio 4: 4 b w_max^2 = 4 m g.
+    w_max: float = math.sqrt(1.1 * 9.81 / 2.984e-5)
+    rotor_limits: bool = True
+    gyro_pitch: str = "physical"
+    friction: str = "paper"
+    ground: bool = True
+
+    def __post_init__(self) -> None:
+        owner = "QuadrotorParams"
+        positive = ("b", "d", "m", "l", "Ix", "Iy", "Iz", "g")
+        non_negative = ("Jr", "kappa1", "kappa2", "kappa3", "kappa4", "kappa5", "kappa6", "w_min")
+        for name in positive + non_negative + ("w_max",):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise ConfigError(f"{owner}.{name} = {value!r}: must be a real number")
+            require(not math.isnan(value), owner, name, value, "must not be NaN")
+        for name in positive:
+            value = getattr(self, name)
+            require(math.isfinite(value) and value > 0, owner, name, value, "must be finite and > 0")
+        for name in non_negative:
+            value = getattr(self, name)
+            require(math.isfinite(value) and value >= 0, owner, name, value,
+                    "must be finite and >= 0")
+        require(self.w_max > 0, owner, "w_max", self.w_max, "must be > 0 (math.inf for no limit)")
+        require(self.w_min <= self.w_max, owner, "w_min", self.w_min,
+                f"must be <= w_max = {self.w_max!r}")
+        for name in ("rotor_limits", "ground"):
+            value = getattr(self, name)
+            require(isinstance(value, bool), owner, name, value, "must be true or false")
+        require(self.gyro_pitch in GYRO_PITCH_CHOICES, owner, "gyro_pitch", self.gyro_pitch,
+                f"must be one of {GYRO_PITCH_CHOICES}")
+        require(self.friction in FRICTION_CHOICES, owner, "friction", self.friction,
+                f"must be one of {FRICTION_CHOICES}")
+        if self.rotor_limits:
+            max_thrust = 4.0 * self.b * self.w_max**2
+            require(max_thrust > self.m * self.g, owner, "w_max", self.w_max,
+                    f"the four rotors at w_max give {max_thrust:.4g} N, which cannot carry the "
+                    f"weight m g = {self.m * self.g:.4g} N")
+
+    # ------------------------------------------------------------------ derived quantities
+    @property
+    def hover_rotor_speed(self) -> float:
+        """Rotor speed at which the vehicle hovers, rad/s."""
+        return hover_rotor_speed_for(self.m, self.g, self.b)
+
+    @property
+    def thrust_to_weight(self) -> float:
+        """Maximum total thrust over weight, ``4 b w_max^2 / (m g)`` (inf when unlimited)."""
+        if not self.rotor_limits:
+            return math.inf
+        return 4.0 * self.b * self.w_max**2 / (self.m * self.g)
+
+    # ------------------------------------------------------------------ construction helpers
+    def replace(self, **changes: Any) -> QuadrotorParams:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def unlimited(self) -> QuadrotorParams:
+        """A copy with an ideal actuator: no rotor speed limits at all."""
+        return dataclasses.replace(self, rotor_limits=False, w_min=0.0, w_max=math.inf)
+
+    def scaled(self, mass: float = 1.0, inertia: float = 1.0) -> QuadrotorParams:
+        """A copy with the mass and the three body inertias multiplied by the given factors
+        (for robustness studies: controller nominal, plant perturbed)."""
+        return dataclasses.replace(self, m=self.m * mass, Ix=self.Ix * inertia,
+                                   Iy=self.Iy * inertia, Iz=self.Iz * inertia)
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields as plain Python values (JSON and TOML friendly; inf as the string "inf")."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            out[f.name] = "inf" if isinstance(value, float) and math.isinf(value) else value
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> QuadrotorParams:
+        """Build from a mapping such as a TOML table; unknown keys are rejected by name."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        for key in data:
+            if key not in known:
+                raise ConfigError(f"QuadrotorParams.{key}: unknown field (known: {sorted(known)})")
+        values = {k: (math.inf if v == "inf" else v) for k, v in data.items()}
+        return cls(**values)
+
+    def to_array(self) -> np.ndarray:
+        """The flat ``float64`` array the compiled kernels take (layout: the ``P_*`` indices)."""
+        a = np.zeros(N_PARAMS)
+        a[P_B], a[P_D], a[P_M], a[P_L], a[P_JR] = self.b, self.d, self.m, self.l, self.Jr
+        a[P_IX], a[P_IY], a[P_IZ], a[P_G] = self.Ix, self.Iy, self.Iz, self.g
+        a[P_KAPPA1:P_KAPPA6 + 1] = (self.kappa1, self.kappa2, self.kappa3,
+                                    self.kappa4, self.kappa5, self.kappa6)
+        a[P_W_MIN], a[P_W_MAX] = self.w_min, self.w_max
+        a[P_ROTOR_LIMITS] = 1.0 if self.rotor_limits else 0.0
+        a[P_GYRO_PITCH_SIGN] = 1.0 if self.gyro_pitch == "physical" else -1.0
+        a[P_FRICTION_ABS] = 1.0 if self.friction == "physical" else 0.0
+        a[P_GROUND] = 1.0 if self.ground else 0.0
+        return a

@@ -1,0 +1,484 @@
+"""Time-domain performance and chattering metrics of a flight, per controller and channel.
+
+Every metric is defined precisely (formula, window, units) in docs/metrics.md; the functions here
+are the only implementation. They take plain arrays, so they work on any signal (tests use
+analytic responses with known answers), and :func:`result_metrics` applies them to a
+:class:`fuzzysmc.Result` with the disturbance start time read from the scenario.
+
+Conventions
+-----------
+* Tracking error ``e = r - y`` (reference minus output, the paper's eq. (7) convention); all error
+  metrics use ``|e|`` or ``e**2`` so the sign convention does not matter.
+* Integrals use the trapezoidal rule on the recorded samples.
+* The *step* is the initial step response: from the output's first sample ``y0`` to the reference
+  ``r_final`` held just before the disturbance; step size ``delta = r_final - y0``. The 2 % band
+  is ``0.02 |delta|`` around the reference, used for settling and recovery alike.
+* A metric that cannot be computed (window not reached by a diverged run, a response that never
+  rises, a band never re-entered) is NaN.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+from scipy.signal import periodogram
+
+from ..errors import ConfigError
+
+__all__ = [
+    "CHANNEL_INPUT",
+    "CHANNEL_UNITS",
+    "ChannelMetrics",
+    "METRICS",
+    "MetricSpec",
+    "MetricsSettings",
+    "channel_metrics",
+    "disturbance_start",
+    "high_frequency_share",
+    "iae",
+    "ise",
+    "itae",
+    "overshoot",
+    "peak_deviation",
+    "recovery_time",
+    "result_metrics",
+    "rise_time",
+    "settling_time",
+    "steady_state_error",
+    "total_variation_rate",
+    "control_effort",
+]
+
+CHANNELS = ("z", "phi", "theta", "psi")
+# Output unit and driving input (index into u, unit) of each channel.
+CHANNEL_UNITS = {"z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}
+CHANNEL_INPUT = {"z": (0, "u1", "N"), "phi": (1, "u2", "N m"), "theta": (2, "u3", "N m"),
+                 "psi": (3, "u4", "N m")}
+
+
+# --- elementary metrics on arrays ----------------------------------------------------------
+
+def _as_1d(name: str, a: Any) -> np.ndarray:
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.ndim != 1:
+        raise ConfigError(f"{name} has shape {arr.shape}: expected a 1-D array")
+    return arr
+
+
+def _check_same(t: np.ndarray, y: np.ndarray, name: str) -> None:
+    if t.shape != y.shape:
+        raise ConfigError(f"{name} has {y.size} samples but t has {t.size}")
+
+
+def _first_crossing(t: np.ndarray, v: np.ndarray, level: float) -> float:
+    """First time ``v`` reaches ``level`` from below, linearly interpolated; NaN if never."""
+    idx = np.flatnonzero(v >= level)
+    if idx.size == 0:
+        return math.nan
+    k = int(idx[0])
+    if k == 0:
+        return float(t[0])
+    v0, v1 = v[k - 1], v[k]
+    return float(t[k - 1] + (t[k] - t[k - 1]) * (level - v0) / (v1 - v0))
+
+
+def rise_time(t: Any, y: Any, y0: float, y_final: float, low: float = 0.1,
+              high: float = 0.9) -> float:
+    """Rise time ``t_high - t_low`` of a step response, s.
+
+    ``t_low`` and ``t_high`` are the first instants the normalised response
+    ``(y - y0) / (y_final - y0)`` reaches ``low`` and ``high`` (linear interpolation between
+    samples). NaN if the step is zero or the response never reaches ``high``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 10.0, 100001)
+    >>> round(rise_time(t, 1 - np.exp(-t), 0.0, 1.0), 4)   # tau ln 9
+    2.1972
+    """
+    t = _as_1d("t", t)
+    y = _as_1d("y", y)
+    _check_same(t, y, "y")
+    delta = float(y_final) - float(y0)
+    if t.size < 2 or not abs(delta) > 0.0:
+        return math.nan
+    v = (y - y0) / delta
+    return _first_crossing(t, v, high) - _first_crossing(t, v, low)
+
+
+def settling_time(t: Any, y: Any, y_final: float, band: float, t0: float | None = None) -> float:
+    """Time from ``t0`` until ``|y - y_final|`` enters the band ``band`` and stays in it, s.
+
+    The instant is the last exit from the band, linearly interpolated between the last sample
+    outside and the first sample inside. 0 if the response is always inside; NaN if its last
+    sample is outside (it has not settled within the window).
+    """
+    t = _as_1d("t", t)
+    y = _as_1d("y", y)
+    _check_same(t, y, "y")
+    if t.size == 0 or not band > 0.0:
+        return math.nan
+    start = float(t[0]) if t0 is None else float(t0)
+    dev = np.abs(y - y_final)
+    outside = np.flatnonzero(dev > band)
+    if outside.size == 0:
+        return max(float(t[0]) - start, 0.0)
+    k = int(outside[-1])
+    if k == t.size - 1:
+        return math.nan
+    d0, d1 = dev[k], dev[k + 1]
+    t_in = t[k] + (t[k + 1] - t[k]) * (d0 - band) / (d0 - d1)
+    return float(t_in) - start
+
+
+def overshoot(y: Any, y0: float, y_final: float) -> float:
+    """Percent overshoot ``100 max(0, max(sign(delta) (y - y_final))) / |delta|``, %.
+
+    ``delta = y_final - y0`` is the step; NaN for a zero step.
+    """
+    y = _as_1d("y", y)
+    delta = float(y_final) - float(y0)
+    if y.size == 0 or not abs(delta) > 0.0:
+        return math.nan
+    excess = float(np.max(np.sign(delta) * (y - y_final)))
+    return 100.0 * max(excess, 0.0) / abs(delta)
+
+
+def _trapz(t: np.ndarray, f: np.ndarray) -> float:
+    if t.size < 2:
+        return math.nan
+    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t)))
+
+
+def iae(t: Any, e: Any) -> float:
+    """Integral of the absolute error ``int |e| dt`` (output unit times s)."""
+    t, e = _as_1d("t", t), _as_1d("e", e)
+    _check_same(t, e, "e")
+    return _trapz(t, np.abs(e))
+
+
+def ise(t: Any, e: Any) -> float:
+    """Integral of the squared error ``int e^2 dt`` (output unit squared times s)."""
+    t, e = _as_1d("t", t), _as_1d("e", e)
+    _check_same(t, e, "e")
+    return _trapz(t, e * e)
+
+
+def itae(t: Any, e: Any, t0: float = 0.0) -> float:
+    """Integral of the time-weighted absolute error ``int (t - t0) |e| dt`` (unit times s^2)."""
+    t, e = _as_1d("t", t), _as_1d("e", e)
+    _check_same(t, e, "e")
+    return _trapz(t, (t - t0) * np.abs(e))
+
+
+def control_effort(t: Any, u: Any) -> float:
+    """Control effort ``int u^2 dt`` (input unit squared times s)."""
+    t, u = _as_1d("t", t), _as_1d("u", u)
+    _check_same(t, u, "u")
+    return _trapz(t, u * u)
+
+
+def _window(t: np.ndarray, start: float, stop: float, closed: bool = False) -> np.ndarray:
+    """Boolean mask of ``start <= t < stop`` (``<= stop`` when ``closed``)."""
+    # Half a microsecond of slack so that sample times like 9.000000000000002 count as 9 s.
+    eps = 5e-7
+    hi = t <= stop + eps if closed else t < stop - eps
+    return (t >= start - eps) & hi
+
+
+def steady_state_error(t: Any, e: Any, start: float, stop: float) -> float:
+    """Mean ``|e|`` over the samples with ``start <= t < stop`` (output unit); NaN if the run does
+    not cover the whole window."""
+    t, e = _as_1d("t", t), _as_1d("e", e)
+    _check_same(t, e, "e")
+    if t.size == 0 or t[0] > start + 5e-7 or t[-1] < stop - _sample_period(t) - 5e-7:
+        return math.nan
+    mask = _window(t, start, stop)
+    return float(np.mean(np.abs(e[mask]))) if mask.any() else math.nan
+
+
+def _sample_period(t: np.ndarray) -> float:
+    """The sample period of a uniform time grid (0 for fewer than two samples)."""
+    return float(t[1] - t[0]) if t.size > 1 else 0.0
+
+
+def peak_deviation(t: Any, e: Any, start: float) -> float:
+    """``max |e|`` over ``t >= start`` (output unit); NaN if the run ends before ``start``."""
+    t, e = _as_1d("t", t), _as_1d("e", e)
+    _check_same(t, e, "e")
+    mask = t >= start - 5e-7
+    return float(np.max(np.abs(e[mask]))) if mask.any() else math.nan
+
+
+def recovery_time(t: Any, e: Any, start: float, band: float) -> float:
+    """Time after ``start`` until ``|e|`` re-enters the band ``band`` and stays in it to the end
+    of the run, s (the settling time of the error from ``start``). 0 if ``|e|`` never leaves the
+    band; NaN ("never") if the last sample is outside it."""
+    t, e = _as_1d("t", t), _as_1d("e", e)
+    _check_same(t, e, "e")
+    mask = t >= start - 5e-7
+    if not mask.any():
+        return math.nan
+    return settling_time(t[mask], e[mask], 0.0, band, t0=start)
+
+
+def total_variation_rate(t: Any, u: Any) -> float:
+    """Total variation per second ``sum_k |u_{k+1} - u_k| / (t_end - t_0)`` (input unit per s).
+
+    A sinusoid of amplitude ``A`` and frequency ``f`` gives ``4 A f`` over whole periods.
+    """
+    t, u = _as_1d("t", t), _as_1d("u", u)
+    _check_same(t, u, "u")
+    if t.size < 2 or not t[-1] > t[0]:
+        return math.nan
+    return float(np.sum(np.abs(np.diff(u))) / (t[-1] - t[0]))
+
+
+def high_frequency_share(u: Any, Ts: float, cutoff: float = 50.0) -> float:
+    """Share of the signal's power above ``cutoff`` Hz, in % (0-100).
+
+    Estimator: the periodogram (Hann window, linear trend removed) of the uniformly sampled
+    ``u`` at ``fs = 1 / Ts``; share = sum of the bins with ``f > cutoff`` over the sum of all
+    bins. 0 when the detrended power is below 1e-20 of the signal's mean square (a constant or a
+    ramp, up to rounding); NaN
+    for fewer than 8 samples.
+    """
+    u = _as_1d("u", u)
+    if not (Ts > 0.0 and math.isfinite(Ts)):
+        raise ConfigError(f"Ts = {Ts!r}: expected a positive sample period in s")
+    if u.size < 8 or not np.all(np.isfinite(u)):
+        return math.nan
+    f, p = periodogram(u, fs=1.0 / Ts, window="hann", detrend="linear", scaling="spectrum")
+    total = float(np.sum(p))
+    # Below this the detrended signal is rounding noise (relative power 1e-20, ~1e-10 in
+    # amplitude): a constant or ramp input does not chatter.
+    if not total > 1e-20 * float(np.mean(u * u)):
+        return 0.0
+    return 100.0 * float(np.sum(p[f > cutoff])) / total
+
+
+# --- metric table --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class MetricSpec:
+    """One column of the metric table: field name, short title and unit template.
+
+    In ``unit``, ``{y}`` stands for the channel's output unit (m or rad) and ``{u}`` for its
+    input unit (N or N m).
+    """
+
+    name: str
+    title: str
+    unit: str
+
+    def unit_for(self, channel: str) -> str:
+        return self.unit.format(y=CHANNEL_UNITS[channel], u=CHANNEL_INPUT[channel][2])
+
+
+METRICS: tuple[MetricSpec, ...] = (
+    MetricSpec("rise_time", "rise time 10-90 %", "s"),
+    MetricSpec("settling_time", "settling time 2 %", "s"),
+    MetricSpec("overshoot", "overshoot", "%"),
+    MetricSpec("sse_hold", "steady-state error before disturbance", "{y}"),
+    MetricSpec("sse_final", "steady-state error at end", "{y}"),
+    MetricSpec("iae", "IAE", "{y} s"),
+    MetricSpec("ise", "ISE", "{y}^2 s"),
+    MetricSpec("itae", "ITAE", "{y} s^2"),
+    MetricSpec("peak_deviation", "peak deviation after disturbance", "{y}"),
+    MetricSpec("recovery_time", "recovery time 2 %", "s"),
+    MetricSpec("effort", "control effort int u^2 dt", "({u})^2 s"),
+    MetricSpec("tv_rate", "total variation of u per second", "{u}/s"),
+    MetricSpec("hf_share", "power share above cutoff", "%"),
+)
+
+
+@dataclass(frozen=True)
+class ChannelMetrics:
+    """All metrics of one controller on one channel (units in :data:`METRICS`)."""
+
+    controller: str
+    channel: str
+    rise_time: float
+    settling_time: float
+    overshoot: float
+    sse_hold: float
+    sse_final: float
+    iae: float
+    ise: float
+    itae: float
+    peak_deviation: float
+    recovery_time: float
+    effort: float
+    tv_rate: float
+    hf_share: float
+
+    def values(self) -> dict[str, float]:
+        """The metric values by name (without controller and channel)."""
+        d = asdict(self)
+        return {m.name: float(d[m.name]) for m in METRICS}
+
+
+assert [f.name for f in fields(ChannelMetrics)][2:] == [m.name for m in METRICS]
+
+
+@dataclass(frozen=True)
+class MetricsSettings:
+    """Windows and thresholds of the metrics (docs/metrics.md).
+
+    Attributes
+    ----------
+    band : float
+        Settling / recovery band as a fraction of the step size (0.02 = 2 %).
+    steady_window : float
+        Length of the windows of the steady-state errors, s.
+    hf_cutoff : float
+        Frequency above which power counts as chattering, Hz.
+    """
+
+    band: float = 0.02
+    steady_window: float = 1.0
+    hf_cutoff: float = 50.0
+
+    def __post_init__(self) -> None:
+        for name in ("band", "steady_window", "hf_cutoff"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                    and v > 0):
+                raise ConfigError(f"MetricsSettings.{name} = {v!r}: expected a positive number")
+
+
+def channel_metrics(t: Any, y: Any, r: Any, u: Any, t_dist: float | None, *,
+                    controller: str = "", channel: str = "z", t_end: float | None = None,
+                    settings: MetricsSettings | None = None) -> ChannelMetrics:
+    """All metrics of one channel.
+
+    Parameters
+    ----------
+    t : array_like (N,)
+        Sample times of a uniform grid, s (starting at the step, normally 0).
+    y, r : array_like (N,)
+        Output and reference (m or rad).
+    u : array_like (N,)
+        The input driving this channel, as applied (N or N m).
+    t_dist : float or None
+        Start of the disturbance, s; ``None`` when the flight has none (the hold then lasts to
+        the end and the post-disturbance metrics are NaN).
+    controller, channel : str
+        Labels copied into the result.
+    t_end : float, optional
+        Planned end of the flight, s (default: the last sample). A run that stopped early
+        (diverged) gets NaN for the windows it did not reach.
+    settings : MetricsSettings, optional
+        Band, windows and cutoff.
+    """
+    cfg = settings or MetricsSettings()
+    t, y, r, u = (_as_1d(n, a) for n, a in (("t", t), ("y", y), ("r", r), ("u", u)))
+    for name, a in (("y", y), ("r", r), ("u", u)):
+        _check_same(t, a, name)
+    if channel not in CHANNEL_UNITS:
+        raise ConfigError(f"channel = {channel!r}: expected one of {', '.join(CHANNELS)}")
+    if t.size < 2:
+        nan = math.nan
+        return ChannelMetrics(controller, channel, *([nan] * len(METRICS)))
+    Ts = _sample_period(t)
+    end = float(t[-1]) if t_end is None else float(t_end)
+    complete = t[-1] >= end - 0.5 * Ts
+    hold_end = end + Ts if t_dist is None else float(t_dist)
+    e = r - y
+
+    # Initial step response: from t[0] to the disturbance.
+    pre = t < hold_end - 5e-7
+    tp, yp = t[pre], y[pre]
+    y0 = float(y[0])
+    reached_hold = t[-1] >= hold_end - 1.5 * Ts
+    y_final = float(r[pre][-1])
+    delta = y_final - y0
+    band = cfg.band * abs(delta)
+    rt = rise_time(tp, yp, y0, y_final)
+    st = settling_time(tp, yp, y_final, band) if reached_hold else math.nan
+    os_ = overshoot(yp, y0, y_final) if reached_hold else math.nan
+    sse_hold = steady_state_error(t, e, hold_end - cfg.steady_window, hold_end)
+    sse_final = (steady_state_error(t, e, end - cfg.steady_window, end + Ts)
+                 if complete else math.nan)
+
+    # Whole-flight integrals: NaN for a run that did not complete (they would look small).
+    if complete:
+        iae_, ise_, itae_ = iae(t, e), ise(t, e), itae(t, e, float(t[0]))
+        effort, tv = control_effort(t, u), total_variation_rate(t, u)
+    else:
+        iae_ = ise_ = itae_ = effort = tv = math.nan
+
+    if t_dist is None or not complete:
+        peak = rec = math.nan
+    else:
+        peak = peak_deviation(t, e, t_dist)
+        rec = recovery_time(t, e, t_dist, band) if band > 0 else math.nan
+
+    # Chattering spectrum on the steady hold: second half of the pre-disturbance segment.
+    steady = _window(t, 0.5 * (float(t[0]) + hold_end), hold_end)
+    hf = (high_frequency_share(u[steady], Ts, cfg.hf_cutoff) if reached_hold and steady.any()
+          else math.nan)
+    return ChannelMetrics(controller, channel, rt, st, os_, sse_hold, sse_final, iae_, ise_,
+                          itae_, peak, rec, effort, tv, hf)
+
+
+# --- Result and Scenario glue --------------------------------------------------------------
+
+def _start_of(d: Any) -> float | None:
+    for attr in ("start", "t_start", "time", "t0", "onset"):
+        v = getattr(d, attr, None)
+        if v is None and isinstance(d, Mapping):
+            v = d.get(attr)
+        if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v):
+            return float(v)
+    return None
+
+
+def disturbance_start(scenario: Any) -> float | None:
+    """The earliest start time of the scenario's disturbances, s (None without disturbances).
+
+    Uses ``scenario.disturbance_start()`` / ``scenario.disturbance_start`` when the scenario
+    provides it, else the ``start`` field of each entry of ``scenario.disturbances`` (a sequence
+    of disturbances, or a mapping channel -> disturbance or sequence of them).
+    """
+    acc = getattr(scenario, "disturbance_start", None)
+    if acc is not None:
+        v = acc() if callable(acc) else acc
+        return None if v is None else float(v)
+    dist = getattr(scenario, "disturbances", None)
+    if dist is None:
+        return None
+    items: Iterable[Any] = dist.values() if isinstance(dist, Mapping) else dist
+    starts: list[float] = []
+    for it in items:
+        group = it if isinstance(it, list | tuple) else [it]
+        for d in group:
+            s = _start_of(d)
+            if s is None:
+                raise ConfigError(f"disturbance {d!r} has no start time field")
+            starts.append(s)
+    return min(starts) if starts else None
+
+
+def result_metrics(result: Any, scenario: Any, *, settings: MetricsSettings | None = None
+                   ) -> list[ChannelMetrics]:
+    """Metrics of one :class:`fuzzysmc.Result` on the four channels (z, phi, theta, psi).
+
+    The disturbance start is read from ``scenario`` (:func:`disturbance_start`) and the planned
+    end of the flight is ``scenario.duration``.
+    """
+    t_dist = disturbance_start(scenario)
+    t = np.asarray(result.t, dtype=np.float64)
+    t_end = float(t[0]) + float(scenario.duration)
+    out = []
+    for ch in CHANNELS:
+        k = CHANNEL_INPUT[ch][0]
+        out.append(channel_metrics(t, result.output(ch), result.reference(ch), result.u[:, k],
+                                   t_dist, controller=result.label, channel=ch, t_end=t_end,
+                                   settings=settings))
+    return out

@@ -1,0 +1,179 @@
+"""The paper's reduced quadrotor model, eq. (3)-(6), as one compiled kernel.
+
+State, paper order: ``x = (phi, dphi, theta, dtheta, psi, dpsi, x, dx, y, dy, z, dz)`` in rad,
+rad/s, m, m/s. Inputs: ``u1`` total thrust in N, ``u2, u3, u4`` roll, pitch and yaw torques in
+N m (SI torques: eq. (5) already contains the arm length ``l``, so the input gains are
+``b1 = 1/Ix``, ``b2 = 1/Iy``, ``b3 = 1/Iz``). Each correction of the printed equations is listed
+in docs/paper-notes.md ("Model and parameters").
+
+With ``p[P_GROUND] == 0`` the kernel is exactly ``f(x) + g(x) u`` (drift plus input gain times
+input); the controllers evaluate it with ``u = 0`` and zero disturbance to obtain the drift terms
+of their equivalent control.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .params import (
+    P_FRICTION_ABS,
+    P_G,
+    P_GROUND,
+    P_GYRO_PITCH_SIGN,
+    P_IX,
+    P_IY,
+    P_IZ,
+    P_JR,
+    P_KAPPA1,
+    P_KAPPA2,
+    P_KAPPA3,
+    P_KAPPA4,
+    P_KAPPA5,
+    P_KAPPA6,
+    P_M,
+)
+
+# Indices of the state vector (paper order).
+X_PHI, X_DPHI, X_THETA, X_DTHETA, X_PSI, X_DPSI = range(6)
+X_X, X_DX, X_Y, X_DY, X_Z, X_DZ = range(6, 12)
+N_STATES = 12
+STATE_NAMES = ("phi", "dphi", "theta", "dtheta", "psi", "dpsi", "x", "dx", "y", "dy", "z", "dz")
+
+
+@njit(cache=True, inline="always")
+def _friction(rate, physical):
+    # Eq. (4) prints kappa * rate**2; the physical variant always opposes the motion.
+    if physical:
+        return rate * abs(rate)
+    return rate * rate
+
+
+@njit(cache=True, nogil=True)
+def derivatives(p, x, u, omega_r, dist, dx):
+    """Time derivative of the 12-state, eq. (6) with the corrections of docs/paper-notes.md.
+
+    Parameters
+    ----------
+    p : float64[N_PARAMS]
+        ``QuadrotorParams.to_array()``.
+    x : float64[12]
+        State, paper order (rad, rad/s, m, m/s).
+    u : float64[4]
+        Inputs APPLIED to the plant: u1 thrust in N, u2..u4 body torques in N m.
+    omega_r : float
+        Residual rotor speed ``w1 - w2 + w3 - w4``, rad/s (gyroscopic terms).
+    dist : float64[4]
+        External disturbance in channel order (z, phi, theta, psi): an earth-frame vertical force
+        in N (adds ``dist[0]/m`` to ``zdd``) and body torques in N m (add ``dist[i]/I_i``).
+    dx : float64[12]
+        Output: the derivative of ``x``.
+
+    Notes
+    -----
+    Ground contact (``p[P_GROUND] == 1``): while ``z <= 0`` and ``dz <= 0`` a downward net
+    vertical acceleration is cancelled by the normal force, so a vehicle at rest stays at rest
+    until the upward force exceeds its weight. The simulator also projects the state after each
+    integration step (``z < 0 -> z = 0``, ``dz -> max(dz, 0)``). There is no ground friction on
+    x and y and no ground reaction torque.
+    """
+    m = p[P_M]
+    ix = p[P_IX]
+    iy = p[P_IY]
+    iz = p[P_IZ]
+    jr = p[P_JR]
+    physical_friction = p[P_FRICTION_ABS] == 1.0
+
+    phi = x[X_PHI]
+    dphi = x[X_DPHI]
+    theta = x[X_THETA]
+    dtheta = x[X_DTHETA]
+    psi = x[X_PSI]
+    dpsi = x[X_DPSI]
+
+    # Trigonometry once per call (the translational rows share it).
+    cphi = math.cos(phi)
+    sphi = math.sin(phi)
+    cth = math.cos(theta)
+    sth = math.sin(theta)
+    cpsi = math.cos(psi)
+    spsi = math.sin(psi)
+
+    # Rotational dynamics, eq. (6) rows 2, 4, 6 (eq. (4) prints dphi*dpsi in roll; the
+    # rigid-body term, and eq. (6), is dtheta*dpsi). b1 = 1/Ix, b2 = 1/Iy, b3 = 1/Iz.
+    dx[X_PHI] = dphi
+    dx[X_DPHI] = ((iy - iz) / ix * dtheta * dpsi              # a1 x4 x6
+                  - jr / ix * omega_r * dtheta                # a3 Omega_r x4
+                  - p[P_KAPPA4] / ix * _friction(dphi, physical_friction)   # a2 x2^2
+                  + (u[1] + dist[1]) / ix)                    # b1 u2
+    dx[X_THETA] = dtheta
+    dx[X_DTHETA] = ((iz - ix) / iy * dphi * dpsi              # a4 x2 x6
+                    + p[P_GYRO_PITCH_SIGN] * jr / iy * omega_r * dphi   # a6 Omega_r x2
+                    - p[P_KAPPA5] / iy * _friction(dtheta, physical_friction)  # a5 x4^2
+                    + (u[2] + dist[2]) / iy)                  # b2 u3
+    dx[X_PSI] = dpsi
+    dx[X_DPSI] = ((ix - iy) / iz * dphi * dtheta              # a7 x2 x4
+                  - p[P_KAPPA6] / iz * _friction(dpsi, physical_friction)   # a8 x6^2
+                  + (u[3] + dist[3]) / iz)                    # b3 u4
+
+    # Translational dynamics, eq. (3) / eq. (6) rows 8, 10, 12.
+    u1 = u[0]
+    dx[X_X] = x[X_DX]
+    dx[X_DX] = -p[P_KAPPA1] / m * x[X_DX] + (cphi * cpsi * sth + sphi * spsi) * u1 / m
+    dx[X_Y] = x[X_DY]
+    dx[X_DY] = -p[P_KAPPA2] / m * x[X_DY] + (cphi * spsi * sth - sphi * cpsi) * u1 / m
+    dz = x[X_DZ]
+    zdd = -p[P_KAPPA3] / m * dz + cphi * cth * u1 / m - p[P_G] + dist[0] / m
+    if p[P_GROUND] == 1.0 and x[X_Z] <= 0.0 and dz <= 0.0 and zdd < 0.0:
+        # Normal force of the ground: it pushes, never pulls.
+        zdd = 0.0
+    dx[X_Z] = dz
+    dx[X_DZ] = zdd
+
+
+@njit(cache=True, nogil=True)
+def ground_projection(p, x):
+    """Keep the vehicle on or above the ground after an integration step (``p[P_GROUND] == 1``):
+    ``z < 0 -> z = 0`` and ``dz -> max(dz, 0)`` (a fully inelastic touch-down)."""
+    if p[P_GROUND] == 1.0 and x[X_Z] < 0.0:
+        x[X_Z] = 0.0
+        if x[X_DZ] < 0.0:
+            x[X_DZ] = 0.0
+
+
+def state_derivative(params, x, u, omega_r: float = 0.0, dist=None) -> np.ndarray:
+    """Python convenience wrapper of :func:`derivatives` (one call, allocates its output).
+
+    Parameters
+    ----------
+    params : QuadrotorParams
+        The vehicle.
+    x : array_like, shape (12,)
+        State, paper order.
+    u : array_like, shape (4,)
+        Applied inputs (N, N m, N m, N m).
+    omega_r : float
+        Residual rotor speed, rad/s.
+    dist : array_like, shape (4,), optional
+        Disturbance in channel order (z force N, roll/pitch/yaw torques N m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (12,)
+    """
+    from .errors import ConfigError
+
+    xs = np.ascontiguousarray(x, dtype=np.float64)
+    us = np.ascontiguousarray(u, dtype=np.float64)
+    ds = np.zeros(4) if dist is None else np.ascontiguousarray(dist, dtype=np.float64)
+    if xs.shape != (N_STATES,):
+        raise ConfigError(f"x has shape {xs.shape}: expected (12,) in paper order")
+    if us.shape != (4,):
+        raise ConfigError(f"u has shape {us.shape}: expected (4,) = (u1, u2, u3, u4)")
+    if ds.shape != (4,):
+        raise ConfigError(f"dist has shape {ds.shape}: expected (4,) in channel order")
+    out = np.zeros(N_STATES)
+    derivatives(params.to_array(), xs, us, float(omega_r), ds, out)
+    return out

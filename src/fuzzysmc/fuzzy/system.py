@@ -1,0 +1,585 @@
+"""Linguistic variables, rules and the Mamdani :class:`FuzzySystem`, with its flat compiled form.
+
+A system is an immutable, validated description. :meth:`FuzzySystem.compile` turns it into the two
+flat arrays that the compiled :func:`fuzzysmc.fuzzy.inference.infer` evaluates; every evaluation,
+scalar or vectorised, goes through that kernel.
+
+Examples
+--------
+>>> from fuzzysmc.fuzzy import (FuzzySystem, InputVariable, OutputVariable, Rule,
+...                             uniform_triangles)
+>>> err = InputVariable("e", (-1.0, 1.0), uniform_triangles(("N", "Z", "P"), -1.0, 1.0))
+>>> gain = OutputVariable("k", (0.0, 1.0), uniform_triangles(("S", "M", "L"), 0.0, 1.0))
+>>> fis = FuzzySystem([err], [gain], [Rule.parse("if e is N or e is P then k is L"),
+...                                   Rule.parse("if e is Z then k is S")])
+>>> round(fis(e=0.0)["k"], 6)   # only "S" fires: centroid of its part inside [0, 1]
+0.166667
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from . import inference as _inf
+from .terms import Term, check_name
+
+
+def _range(owner: str, value: object) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise ConfigError(f"{owner}.range = {value!r}: must be a pair (lo, hi)") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ConfigError(f"{owner}.range = {value!r}: must be finite")
+    if not lo < hi:
+        raise ConfigError(f"{owner}.range = {value!r}: empty or inverted range (need lo < hi)")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A linguistic variable: a name, a range ``(lo, hi)`` in its units, and its terms."""
+
+    name: str
+    range: tuple[float, float]
+    terms: tuple[Term, ...]
+
+    def __post_init__(self) -> None:
+        owner = f"{type(self).__name__}({self.name!r})"
+        check_name(owner, self.name)
+        object.__setattr__(self, "range", _range(owner, self.range))
+        terms = tuple(self.terms)
+        if not terms:
+            raise ConfigError(f"{owner}.terms = (): needs at least one term")
+        seen: set[str] = set()
+        for t in terms:
+            if not isinstance(t, Term):
+                raise ConfigError(f"{owner}.terms: {t!r} is not a fuzzysmc term")
+            if t.name in seen:
+                raise ConfigError(f"{owner}.terms: duplicate term name {t.name!r}")
+            seen.add(t.name)
+        object.__setattr__(self, "terms", terms)
+
+    @property
+    def lo(self) -> float:
+        return self.range[0]
+
+    @property
+    def hi(self) -> float:
+        return self.range[1]
+
+    @property
+    def term_names(self) -> tuple[str, ...]:
+        return tuple(t.name for t in self.terms)
+
+    def term(self, name: str) -> Term:
+        """The term called ``name`` (:class:`ConfigError` naming the variable if unknown)."""
+        for t in self.terms:
+            if t.name == name:
+                return t
+        raise ConfigError(f"variable {self.name!r} has no term {name!r} "
+                          f"(terms: {', '.join(self.term_names)})")
+
+    def index(self, name: str) -> int:
+        return self.term_names.index(self.term(name).name)
+
+
+@dataclass(frozen=True)
+class InputVariable(Variable):
+    """An input variable; crisp inputs outside ``range`` are clamped to it before fuzzification."""
+
+
+@dataclass(frozen=True)
+class OutputVariable(Variable):
+    """An output variable; the centroid is integrated over ``range`` only (terms reaching past
+    the range ends are cut there). ``default`` is returned when no rule sets this output; it is
+    the middle of the range unless given."""
+
+    default: float | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        owner = f"OutputVariable({self.name!r})"
+        d = 0.5 * (self.lo + self.hi) if self.default is None else self.default
+        try:
+            d = float(d)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{owner}.default = {self.default!r}: must be a number") from None
+        if not (self.lo <= d <= self.hi):
+            raise ConfigError(f"{owner}.default = {d!r}: must lie in range {self.range}")
+        object.__setattr__(self, "default", d)
+
+
+_RULE_RE = re.compile(r"^\s*if\s+(?P<ante>.+?)\s+then\s+(?P<cons>.+?)"
+                      r"(?:\s+with\s+(?P<w>\S+))?\s*$", re.IGNORECASE)
+_CLAUSE_RE = re.compile(r"^\s*(?P<var>\w+)\s+is\s+(?P<neg>not\s+)?(?P<term>\w+)\s*$",
+                        re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class Rule:
+    """``if x1 is A [and|or] x2 is [not] B ... then y1 is C [and y2 is D] [with w]``.
+
+    Parameters
+    ----------
+    antecedent : mapping variable name -> term name
+        The premises; ``"not A"`` negates a premise (``1 - mu``).
+    consequent : mapping output name -> term name
+    connective : {"and", "or"}
+        How the premises combine (with the system's ``and_method`` / ``or_method``).
+    weight : float
+        In [0, 1]; multiplies the firing strength.
+    """
+
+    antecedent: Mapping[str, str]
+    consequent: Mapping[str, str]
+    connective: str = "and"
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        ante = tuple((str(k), str(v)) for k, v in dict(self.antecedent).items())
+        cons = tuple((str(k), str(v)) for k, v in dict(self.consequent).items())
+        object.__setattr__(self, "antecedent", ante)
+        object.__setattr__(self, "consequent", cons)
+        if not ante:
+            raise ConfigError(f"Rule {self}: has no premise (antecedent is empty)")
+        if not cons:
+            raise ConfigError(f"Rule {self}: has no conclusion (consequent is empty)")
+        if self.connective not in ("and", "or"):
+            raise ConfigError(f"Rule.connective = {self.connective!r}: must be 'and' or 'or'")
+        try:
+            w = float(self.weight)
+        except (TypeError, ValueError):
+            raise ConfigError(f"Rule.weight = {self.weight!r}: must be a number") from None
+        if not 0.0 <= w <= 1.0:
+            raise ConfigError(f"Rule {self}: weight = {w!r}: must be in [0, 1]")
+        object.__setattr__(self, "weight", w)
+        for _, t in cons:
+            if t.lower().startswith("not "):
+                raise ConfigError(f"Rule {self}: negated conclusions are not supported")
+
+    @classmethod
+    def parse(cls, text: str) -> Rule:
+        """Parse the fuzzylite-style text form, e.g. ``"if e is NB and de is Z then lambda is
+        PS with 0.5"``. Premises must all be joined by the same connective."""
+        m = _RULE_RE.match(text)
+        if not m:
+            raise ConfigError(f"rule {text!r}: expected 'if <premises> then <conclusions>'")
+        parts = re.split(r"\s+(and|or)\s+", m.group("ante"), flags=re.IGNORECASE)
+        clauses, connectives = parts[0::2], {c.lower() for c in parts[1::2]}
+        if len(connectives) > 1:
+            raise ConfigError(f"rule {text!r}: mixes 'and' and 'or' (use one connective)")
+        ante: dict[str, str] = {}
+        for c in clauses:
+            cm = _CLAUSE_RE.match(c)
+            if not cm:
+                raise ConfigError(f"rule {text!r}: cannot read premise {c.strip()!r}")
+            if cm.group("var") in ante:
+                raise ConfigError(f"rule {text!r}: variable {cm.group('var')!r} appears twice")
+            ante[cm.group("var")] = ("not " if cm.group("neg") else "") + cm.group("term")
+        cons: dict[str, str] = {}
+        for c in re.split(r"\s+and\s+", m.group("cons"), flags=re.IGNORECASE):
+            cm = _CLAUSE_RE.match(c)
+            if not cm or cm.group("neg"):
+                raise ConfigError(f"rule {text!r}: cannot read conclusion {c.strip()!r}")
+            cons[cm.group("var")] = cm.group("term")
+        weight = 1.0
+        if m.group("w") is not None:
+            try:
+                weight = float(m.group("w"))
+            except ValueError:
+                raise ConfigError(f"rule {text!r}: weight {m.group('w')!r} is not a number"
+                                  ) from None
+        return cls(ante, cons, connective=connectives.pop() if connectives else "and",
+                   weight=weight)
+
+    def __str__(self) -> str:
+        ante = f" {self.connective} ".join(f"{v} is {t}" for v, t in self.antecedent)
+        cons = " and ".join(f"{v} is {t}" for v, t in self.consequent)
+        w = "" if self.weight == 1.0 else f" with {self.weight!r}"
+        return f"if {ante} then {cons}{w}"
+
+
+def table_rules(row_variable: str, row_terms: Sequence[str], col_variable: str,
+                col_terms: Sequence[str], tables: Mapping[str, Sequence[Sequence[str]]]
+                ) -> tuple[Rule, ...]:
+    """Rules of a two-input grid: ``if row is R and col is C then out is tables[out][r][c]``.
+
+    Parameters
+    ----------
+    row_variable, row_terms : the input read along the rows and its terms, top to bottom.
+    col_variable, col_terms : the input read along the columns and its terms, left to right.
+    tables : output name -> table (``len(row_terms)`` rows of ``len(col_terms)`` term names);
+        one rule per cell concludes on every output at once. An empty string or ``None`` in a
+        cell leaves that output unset for the cell.
+    """
+    for out, table in tables.items():
+        if len(table) != len(row_terms) or any(len(row) != len(col_terms) for row in table):
+            raise ConfigError(f"table_rules.tables[{out!r}]: must be {len(row_terms)} rows of "
+                              f"{len(col_terms)} cells (rows = {row_variable}, "
+                              f"columns = {col_variable})")
+    rules = []
+    for i, rt in enumerate(row_terms):
+        for j, ct in enumerate(col_terms):
+            cons = {out: table[i][j] for out, table in tables.items() if table[i][j]}
+            if cons:
+                rules.append(Rule({row_variable: rt, col_variable: ct}, cons))
+    return tuple(rules)
+
+
+@dataclass(frozen=True)
+class CompiledFIS:
+    """The flat form of a :class:`FuzzySystem` that the compiled kernels evaluate.
+
+    Attributes
+    ----------
+    ints, floats : np.ndarray
+        ``int64`` and ``float64`` encoding (layout in :mod:`fuzzysmc.fuzzy.inference`).
+    work_size : int
+        Minimum length of the ``work`` scratch array passed to :func:`infer`.
+    input_names, output_names : tuple of str
+        Variable order of the ``inputs`` and ``outputs`` arrays.
+    input_ranges, output_ranges : tuple of (lo, hi)
+    """
+
+    ints: np.ndarray
+    floats: np.ndarray
+    work_size: int
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    input_ranges: tuple[tuple[float, float], ...] = ()
+    output_ranges: tuple[tuple[float, float], ...] = ()
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_names)
+
+    @property
+    def n_outputs(self) -> int:
+        return len(self.output_names)
+
+    def new_work(self) -> np.ndarray:
+        """A fresh scratch array of length :attr:`work_size`."""
+        return np.zeros(self.work_size)
+
+    def infer(self, inputs: Sequence[float], work: np.ndarray | None = None) -> np.ndarray:
+        """One evaluation through the compiled scalar kernel (convenience, allocates)."""
+        x = np.ascontiguousarray(inputs, dtype=np.float64)
+        if x.shape != (self.n_inputs,):
+            raise ConfigError(f"inputs has shape {x.shape}: expected ({self.n_inputs},) "
+                              f"= {self.input_names}")
+        out = np.empty(self.n_outputs)
+        _inf.infer(self.ints, self.floats, self.new_work() if work is None else work, x, out)
+        return out
+
+
+_METHODS = {
+    "and_method": _inf.AND_CODES,
+    "or_method": _inf.OR_CODES,
+    "implication": _inf.IMPLICATION_CODES,
+    "aggregation": _inf.AGGREGATION_CODES,
+    "defuzzification": _inf.DEFUZZ_CODES,
+}
+
+
+@dataclass(frozen=True)
+class FuzzySystem:
+    """A Mamdani fuzzy inference system.
+
+    Parameters
+    ----------
+    inputs, outputs : sequences of :class:`InputVariable` / :class:`OutputVariable`
+    rules : sequence of :class:`Rule` (or rule strings, parsed with :meth:`Rule.parse`)
+    and_method : {"min", "prod"}
+        t-norm combining "and" premises.
+    or_method : {"max", "probor"}
+        s-norm combining "or" premises.
+    implication : {"min", "prod"}
+        How a rule's firing strength shapes its conclusion (clip or scale).
+    aggregation : {"max"}
+    defuzzification : {"centroid", "bisector", "mom"}
+        Centre of gravity (default), bisector of area, mean of maxima; exact for piecewise-
+        linear outputs, on ``resolution`` points for outputs with a Gaussian term.
+    name : str
+    resolution : int
+        Grid points over the output range for outputs that have a non-linear (Gaussian) term.
+    """
+
+    inputs: tuple[InputVariable, ...]
+    outputs: tuple[OutputVariable, ...]
+    rules: tuple[Rule, ...]
+    and_method: str = "min"
+    or_method: str = "max"
+    implication: str = "min"
+    aggregation: str = "max"
+    defuzzification: str = "centroid"
+    name: str = "fis"
+    resolution: int = 1001
+    _encoded_rules: tuple = field(default=(), init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        owner = f"FuzzySystem({self.name!r})"
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ConfigError(f"FuzzySystem.name = {self.name!r}: must be a non-empty string")
+        inputs = tuple(self.inputs)
+        outputs = tuple(self.outputs)
+        rules = tuple(Rule.parse(r) if isinstance(r, str) else r for r in self.rules)
+        if not inputs:
+            raise ConfigError(f"{owner}.inputs: needs at least one input variable")
+        if not outputs:
+            raise ConfigError(f"{owner}.outputs: needs at least one output variable")
+        for v in inputs:
+            if not isinstance(v, InputVariable):
+                raise ConfigError(f"{owner}.inputs: {v!r} is not an InputVariable")
+        for v in outputs:
+            if not isinstance(v, OutputVariable):
+                raise ConfigError(f"{owner}.outputs: {v!r} is not an OutputVariable")
+        names = [v.name for v in inputs + outputs]
+        for n in names:
+            if names.count(n) > 1:
+                raise ConfigError(f"{owner}: duplicate variable name {n!r}")
+        if not rules:
+            raise ConfigError(f"{owner}.rules: needs at least one rule")
+        for key, codes in _METHODS.items():
+            val = getattr(self, key)
+            if val not in codes:
+                raise ConfigError(f"{owner}.{key} = {val!r}: must be one of "
+                                  f"{', '.join(map(repr, codes))}")
+        if isinstance(self.resolution, bool) or not isinstance(self.resolution, int | np.integer) \
+                or self.resolution < 3:
+            raise ConfigError(f"{owner}.resolution = {self.resolution!r}: must be an integer >= 3")
+        object.__setattr__(self, "inputs", inputs)
+        object.__setattr__(self, "outputs", outputs)
+        object.__setattr__(self, "rules", rules)
+        object.__setattr__(self, "resolution", int(self.resolution))
+        # Resolve every rule against the variables now, so that a bad rule fails at build time.
+        in_index = {v.name: i for i, v in enumerate(inputs)}
+        out_index = {v.name: i for i, v in enumerate(outputs)}
+        encoded = []
+        for r in rules:
+            if not isinstance(r, Rule):
+                raise ConfigError(f"{owner}.rules: {r!r} is not a Rule")
+            ante = [0] * len(inputs)
+            cons = [-1] * len(outputs)
+            for var, term in r.antecedent:
+                if var not in in_index:
+                    raise ConfigError(f"{owner}: rule '{r}' names unknown input variable "
+                                      f"{var!r} (inputs: {', '.join(in_index)})")
+                neg = term.lower().startswith("not ")
+                tname = term[4:].strip() if neg else term
+                vi = in_index[var]
+                try:
+                    k = inputs[vi].index(tname)
+                except ConfigError as exc:
+                    raise ConfigError(f"{owner}: rule '{r}': {exc}") from None
+                ante[vi] = -(k + 1) if neg else k + 1
+            for var, term in r.consequent:
+                if var not in out_index:
+                    raise ConfigError(f"{owner}: rule '{r}' names unknown output variable "
+                                      f"{var!r} (outputs: {', '.join(out_index)})")
+                oi = out_index[var]
+                try:
+                    cons[oi] = outputs[oi].index(term)
+                except ConfigError as exc:
+                    raise ConfigError(f"{owner}: rule '{r}': {exc}") from None
+            encoded.append((ante, cons, r.connective, r.weight))
+        object.__setattr__(self, "_encoded_rules", tuple(encoded))
+
+    # --- names ----------------------------------------------------------------------------
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.inputs)
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return tuple(v.name for v in self.outputs)
+
+    def input(self, name: str) -> InputVariable:
+        for v in self.inputs:
+            if v.name == name:
+                return v
+        raise ConfigError(f"FuzzySystem({self.name!r}) has no input {name!r} "
+                          f"(inputs: {', '.join(self.input_names)})")
+
+    def output(self, name: str) -> OutputVariable:
+        for v in self.outputs:
+            if v.name == name:
+                return v
+        raise ConfigError(f"FuzzySystem({self.name!r}) has no output {name!r} "
+                          f"(outputs: {', '.join(self.output_names)})")
+
+    # --- compiled form --------------------------------------------------------------------
+    def compile(self) -> CompiledFIS:
+        """The flat arrays for :func:`fuzzysmc.fuzzy.inference.infer` (computed once)."""
+        return self._compiled
+
+    @cached_property
+    def _compiled(self) -> CompiledFIS:
+        inf = _inf
+        n_in, n_out, n_rules = len(self.inputs), len(self.outputs), len(self.rules)
+        term_first = []
+        g = 0
+        for v in self.inputs + self.outputs:
+            term_first.append(g)
+            g += len(v.terms)
+        n_terms = g
+        off_in = inf.HEADER_SIZE
+        off_out = off_in + 2 * n_in
+        off_terms = off_out + 3 * n_out
+        off_rules = off_terms + n_terms
+        stride = 1 + n_in + n_out
+        ints = np.zeros(off_rules + stride * n_rules, dtype=np.int64)
+        f_off_out = 2 * n_in
+        f_off_terms = f_off_out + 3 * n_out
+        f_off_rules = f_off_terms + 4 * n_terms
+        floats = np.zeros(f_off_rules + n_rules, dtype=np.float64)
+
+        for i, v in enumerate(self.inputs):
+            ints[off_in + 2 * i: off_in + 2 * i + 2] = (len(v.terms), term_first[i])
+            floats[2 * i: 2 * i + 2] = v.range
+        max_terms = 1
+        needs_grid = False
+        for o, v in enumerate(self.outputs):
+            pl = all(t.piecewise_linear for t in v.terms)
+            needs_grid |= not pl
+            max_terms = max(max_terms, len(v.terms))
+            ints[off_out + 3 * o: off_out + 3 * o + 3] = (len(v.terms), term_first[n_in + o],
+                                                          int(pl))
+            floats[f_off_out + 3 * o: f_off_out + 3 * o + 3] = (v.lo, v.hi, v.default)
+        g = 0
+        for v in self.inputs + self.outputs:
+            for t in v.terms:
+                ints[off_terms + g] = t.code
+                floats[f_off_terms + 4 * g: f_off_terms + 4 * g + 4] = t.encoded()
+                g += 1
+        for r, (ante, cons, conn, weight) in enumerate(self._encoded_rules):
+            base = off_rules + r * stride
+            ints[base] = inf.CONN_AND if conn == "and" else inf.CONN_OR
+            for v, k in enumerate(ante):
+                # Local 1-based term index -> global 1-based index, sign kept for "not".
+                if k != 0:
+                    ints[base + 1 + v] = (1 if k > 0 else -1) * (term_first[v] + abs(k))
+            for o, k in enumerate(cons):
+                ints[base + 1 + n_in + o] = 0 if k < 0 else term_first[n_in + o] + k + 1
+            floats[f_off_rules + r] = weight
+
+        # Scratch layout: memberships/alphas, breakpoints, lines, pieces.
+        n_breaks = 2 + 6 * max_terms
+        w_breaks = n_terms
+        w_lines = w_breaks + n_breaks
+        w_pieces = w_lines + 2 * max_terms
+        n_pieces = (n_breaks - 1) * max_terms
+        if needs_grid:
+            n_pieces = max(n_pieces, self.resolution - 1)
+        work_size = w_pieces + 4 * n_pieces
+
+        header = {
+            inf.H_MAGIC: inf.MAGIC, inf.H_N_IN: n_in, inf.H_N_OUT: n_out,
+            inf.H_N_RULES: n_rules, inf.H_AND: inf.AND_CODES[self.and_method],
+            inf.H_OR: inf.OR_CODES[self.or_method],
+            inf.H_IMPLICATION: inf.IMPLICATION_CODES[self.implication],
+            inf.H_AGGREGATION: inf.AGGREGATION_CODES[self.aggregation],
+            inf.H_DEFUZZ: inf.DEFUZZ_CODES[self.defuzzification], inf.H_N_TERMS: n_terms,
+            inf.H_OFF_IN: off_in, inf.H_OFF_OUT: off_out, inf.H_OFF_TERMS: off_terms,
+            inf.H_OFF_RULES: off_rules, inf.H_WORK_SIZE: work_size,
+            inf.H_RESOLUTION: self.resolution, inf.H_W_BREAKS: w_breaks,
+            inf.H_W_LINES: w_lines, inf.H_W_PIECES: w_pieces, inf.H_F_OFF_OUT: f_off_out,
+            inf.H_F_OFF_TERMS: f_off_terms, inf.H_F_OFF_RULES: f_off_rules,
+        }
+        for k, val in header.items():
+            ints[k] = val
+        ints.setflags(write=False)
+        floats.setflags(write=False)
+        return CompiledFIS(ints=ints, floats=floats, work_size=int(work_size),
+                           input_names=self.input_names, output_names=self.output_names,
+                           input_ranges=tuple(v.range for v in self.inputs),
+                           output_ranges=tuple(v.range for v in self.outputs))
+
+    # --- evaluation -----------------------------------------------------------------------
+    def evaluate(self, inputs: Any) -> np.ndarray:
+        """Vectorised evaluation through the compiled kernel.
+
+        Parameters
+        ----------
+        inputs : array (n, n_in), array (n_in,), or mapping input name -> array
+            Crisp inputs in the variables' units (columns in :attr:`input_names` order);
+            values outside a variable's range are clamped to it.
+
+        Returns
+        -------
+        np.ndarray
+            (n, n_out) crisp outputs, columns in :attr:`output_names` order ((n_out,) for a
+            single input vector).
+        """
+        c = self.compile()
+        single = False
+        if isinstance(inputs, Mapping):
+            unknown = set(inputs) - set(self.input_names)
+            if unknown:
+                raise ConfigError(f"FuzzySystem({self.name!r}).evaluate: unknown input(s) "
+                                  f"{sorted(unknown)} (inputs: {', '.join(self.input_names)})")
+            missing = [n for n in self.input_names if n not in inputs]
+            if missing:
+                raise ConfigError(f"FuzzySystem({self.name!r}).evaluate: missing input(s) "
+                                  f"{missing}")
+            try:
+                cols = np.broadcast_arrays(*(np.asarray(inputs[n], dtype=np.float64)
+                                             for n in self.input_names))
+            except ValueError as exc:
+                raise ConfigError(f"FuzzySystem({self.name!r}).evaluate: inputs do not "
+                                  f"broadcast: {exc}") from None
+            shape = cols[0].shape
+            x = np.stack([col.ravel() for col in cols], axis=1)
+        else:
+            x = np.asarray(inputs, dtype=np.float64)
+            if x.ndim == 1:
+                single = True
+                x = x[None, :]
+            if x.ndim != 2 or x.shape[1] != c.n_inputs:
+                raise ConfigError(f"FuzzySystem({self.name!r}).evaluate: inputs has shape "
+                                  f"{np.shape(inputs)}: expected (n, {c.n_inputs}) with columns "
+                                  f"{self.input_names}")
+            shape = None
+        x = np.ascontiguousarray(x)
+        out = np.empty((x.shape[0], c.n_outputs))
+        _inf.infer_batch(c.ints, c.floats, x, out)
+        if single:
+            return out[0]
+        if shape is not None and len(shape) != 1:
+            return out.reshape(shape + (c.n_outputs,))
+        return out
+
+    def __call__(self, **crisp: float) -> dict[str, float]:
+        """Evaluate one point given by input name, e.g. ``fis(e=0.1, de=-0.3)``."""
+        missing = [n for n in self.input_names if n not in crisp]
+        unknown = [n for n in crisp if n not in self.input_names]
+        if missing or unknown:
+            raise ConfigError(f"FuzzySystem({self.name!r})(): expected inputs "
+                              f"{', '.join(self.input_names)}; missing {missing}, "
+                              f"unknown {unknown}")
+        out = self.compile().infer([float(crisp[n]) for n in self.input_names])
+        return {n: float(v) for n, v in zip(self.output_names, out, strict=True)}
+
+    # --- transformations --------------------------------------------------------------------
+    def with_options(self, **changes: Any) -> FuzzySystem:
+        """A copy with some constructor arguments changed (e.g. ``defuzzification="mom"``)."""
+        kw = {k: getattr(self, k) for k in ("inputs", "outputs", "rules", "and_method",
+                                            "or_method", "implication", "aggregation",
+                                            "defuzzification", "name", "resolution")}
+        kw.update(changes)
+        return FuzzySystem(**kw)
+
+
+def iter_rule_codes(system: FuzzySystem) -> Iterable[tuple[list[int], list[int], str, float]]:
+    """Each rule as (per-input 1-based term index, 0 = unused, negative = not; per-output
+    1-based term index, 0 = unset; connective; weight): the MATLAB ``.fis`` rule encoding."""
+    for ante, cons, conn, weight in system._encoded_rules:
+        yield list(ante), [k + 1 for k in cons], conn, weight

@@ -26,11 +26,11 @@ import math
 import numpy as np
 from numba import njit
 
+from .sliding import KIND_AFGS, KIND_ISMC, KIND_SMC, sliding_mode_update
+
 # Controller kinds understood by controller_update.
 KIND_OPEN_LOOP = 0
-KIND_SMC = 1
-KIND_ISMC = 2
-KIND_AFGS = 3
+__all__ = ["KIND_AFGS", "KIND_ISMC", "KIND_OPEN_LOOP", "KIND_SMC", "controller_update"]
 
 # Channels, in the order of the inputs u1..u4 they drive.
 CH_Z, CH_PHI, CH_THETA, CH_PSI = 0, 1, 2, 3
@@ -48,14 +48,14 @@ OL_U0, OL_AMPLITUDE, OL_FREQUENCY, OL_PHASE = 0, 4, 8, 12
 OL_SIZE = 16
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _open_loop(cfg, t, u_cmd):
     for i in range(4):
         u_cmd[i] = cfg[OL_U0 + i] + cfg[OL_AMPLITUDE + i] * math.sin(
             2.0 * math.pi * cfg[OL_FREQUENCY + i] * t + cfg[OL_PHASE + i])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def controller_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, ref, u_cmd,
                       signals):
     """One controller sample: read the state and references, write ``u_cmd`` and ``signals``.
@@ -87,4 +87,5 @@ def controller_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, re
             for j in range(N_SIGNALS):
                 signals[c, j] = np.nan
     else:
-        raise ValueError("unknown controller kind")
+        sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, ref, u_cmd,
+                            signals)

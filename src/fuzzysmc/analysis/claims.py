@@ -1,0 +1,268 @@
+"""The paper's claims (Section IV and V), each checked against the computed metrics.
+
+Every claim quotes the paper, states the test applied to the numbers (thresholds are named
+constants here and in docs/metrics.md), and returns a verdict "holds" or "does not hold" with the
+numbers that decide it and the figures that show it. The verdict is whatever the numbers say:
+nothing here or elsewhere is tuned to make a claim hold.
+
+Controllers are referred to by *role* (``"SMC"``, ``"ISMC-sgn"``, ``"ISMC-sat"``,
+``"AFGS-text"``, ``"AFGS-paper"``); the caller maps roles to run labels.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+from .metrics import CHANNEL_INPUT, CHANNELS, ChannelMetrics
+
+__all__ = [
+    "Claim",
+    "ClaimResult",
+    "CLAIMS",
+    "HOLDS",
+    "NOT_HOLDS",
+    "ISMC_RECOVERY_LIMIT",
+    "OUTPERFORM_METRICS",
+    "OVERSHOOT_MIN",
+    "OVERSHOOT_SLIGHT_MAX",
+    "evaluate_claims",
+]
+
+HOLDS = "holds"
+NOT_HOLDS = "does not hold"
+
+# "within about 3 s": 3 s plus half a second of tolerance for "about".
+ISMC_RECOVERY_LIMIT = 3.5
+# "a slight overshoot": more than 0.1 % somewhere (visible), at most 10 % everywhere (slight).
+OVERSHOOT_MIN = 0.1
+OVERSHOOT_SLIGHT_MAX = 10.0
+# "outperforms": lower is better on each of these, per channel; a strict majority of wins.
+OUTPERFORM_METRICS = ("iae", "settling_time", "recovery_time", "peak_deviation", "tv_rate")
+
+FIG_STEPS = ("fig11", "fig12", "fig13", "fig14")
+FIG_CONTROLS = ("fig15", "fig16", "fig17", "fig18")
+
+ROLE_NAMES = {"SMC": "SMC", "ISMC-sgn": "ISMC (sgn)", "ISMC-sat": "ISMC (sat)",
+              "AFGS-text": "AFGS-ISMC (text orientation)",
+              "AFGS-paper": "AFGS-ISMC (paper orientation)"}
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A claim of the paper: identifier, quotation, where it is printed, and the test."""
+
+    id: str
+    quote: str
+    where: str
+    test: str
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    """A checked claim: the claim, the controllers it was checked for, verdict and evidence."""
+
+    id: str
+    quote: str
+    where: str
+    subject: str
+    test: str
+    verdict: str
+    numbers: str
+    figures: tuple[str, ...]
+
+    @property
+    def holds(self) -> bool:
+        return self.verdict == HOLDS
+
+
+CLAIMS: dict[str, Claim] = {c.id: c for c in (
+    Claim("C1", "it is verified that both ISMC and AFGS-ISMC strategies are effective for the "
+          "attitude and altitude control", "Section IV, on Figs 11-14",
+          "every controller's run completes without divergence and, on every channel, enters "
+          "the 2 % band before the disturbance and is back in it before the end of the flight"),
+    Claim("C2", "The AFGS-based controllers provide better results in terms of disturbances "
+          "rejection", "Section IV, on Figs 11-14",
+          "on every channel the AFGS-ISMC recovery time (2 % band) is shorter than that of both "
+          "ISMC (sgn) and ISMC (sat); 'never' counts as infinite"),
+    Claim("C3", "A slight overshoot is observed in the AFGS-based controllers' responses",
+          "Section IV, on Figs 11-14",
+          f"the initial step overshoots by more than {OVERSHOOT_MIN:g} % on at least one channel "
+          f"and by at most {OVERSHOOT_SLIGHT_MAX:g} % on every channel"),
+    Claim("C4", "the dynamic response of the ISMC is delayed and the steady-state regime is "
+          "reached within 3 seconds when applying an external disturbances",
+          "Section IV, on Figs 11-14",
+          f"on every channel the recovery time after the disturbance is at most "
+          f"{ISMC_RECOVERY_LIMIT:g} s (3 s plus 0.5 s for 'about')"),
+    Claim("C5", "The chattering phenomena are further reduced and the control laws are smoother "
+          "due to the use of adaptive fuzzy gains-scheduling supervisors in the contrast to the "
+          "classical ISMC", "Section IV, on Figs 15-18",
+          "on every input u1..u4 both chattering indices of AFGS-ISMC (total variation per "
+          "second and power share above the cutoff) are lower than those of ISMC (sgn)"),
+    Claim("C6", "the proposed fuzzy gains-scheduling approach outperforms all other classical "
+          "ISMC techniques with sign and saturation-based sliding functions",
+          "Section V (conclusion)",
+          "AFGS-ISMC has the lower value in a strict majority of the per-channel comparisons of "
+          + ", ".join(OUTPERFORM_METRICS) + " against ISMC (sat)"),
+    Claim("C7", "the proposed fuzzy gains-scheduling approach outperforms all other classical "
+          "ISMC techniques with sign and saturation-based sliding functions",
+          "Section V (conclusion)",
+          "as C6, against ISMC (sgn)"),
+)}
+
+
+def fmt(v: float, unit: str = "") -> str:
+    """A metric value for the evidence text (4 significant digits; 'never' for NaN)."""
+    if not math.isfinite(v):
+        return "never" if unit == "s" else "n/a"
+    s = f"{v:.4g}"
+    return f"{s} {unit}" if unit else s
+
+
+def _lt(a: float, b: float) -> bool:
+    """``a < b`` with NaN ("never", "not reached") as +infinity."""
+    a = math.inf if math.isnan(a) else a
+    b = math.inf if math.isnan(b) else b
+    return a < b
+
+
+Table = Mapping[tuple[str, str], ChannelMetrics]
+
+
+def _result(cid: str, subject: str, ok: bool, numbers: str, figures: Sequence[str],
+            test: str | None = None) -> ClaimResult:
+    c = CLAIMS[cid]
+    return ClaimResult(c.id, c.quote, c.where, subject, test or c.test,
+                       HOLDS if ok else NOT_HOLDS, numbers, tuple(figures))
+
+
+def _c1(table: Table, labels: Mapping[str, str], status: Mapping[str, str]) -> ClaimResult:
+    bad: list[str] = []
+    worst_settle = (0.0, "", "")
+    worst_rec = (0.0, "", "")
+    for role, label in labels.items():
+        st = status.get(label, "ok")
+        if st != "ok":
+            bad.append(f"{ROLE_NAMES.get(role, role)}: {st}")
+        for ch in CHANNELS:
+            cm = table[(label, ch)]
+            for name, val, worst in (("settling", cm.settling_time, worst_settle),
+                                     ("recovery", cm.recovery_time, worst_rec)):
+                if not math.isfinite(val):
+                    bad.append(f"{ROLE_NAMES.get(role, role)} {ch}: {name} never")
+                elif val >= worst[0]:
+                    if name == "settling":
+                        worst_settle = (val, role, ch)
+                    else:
+                        worst_rec = (val, role, ch)
+    parts = []
+    if worst_settle[1]:
+        parts.append(f"longest settling time {fmt(worst_settle[0], 's')} "
+                     f"({ROLE_NAMES.get(worst_settle[1], worst_settle[1])}, {worst_settle[2]})")
+    if worst_rec[1]:
+        parts.append(f"longest recovery time {fmt(worst_rec[0], 's')} "
+                     f"({ROLE_NAMES.get(worst_rec[1], worst_rec[1])}, {worst_rec[2]})")
+    parts.extend(bad)
+    subject = "all controllers: " + ", ".join(ROLE_NAMES.get(r, r) for r in labels)
+    return _result("C1", subject, not bad, "; ".join(parts), FIG_STEPS)
+
+
+def _c2(table: Table, labels: Mapping[str, str], afgs: str) -> ClaimResult:
+    parts, ok = [], True
+    for ch in CHANNELS:
+        a = table[(labels[afgs], ch)].recovery_time
+        sg = table[(labels["ISMC-sgn"], ch)].recovery_time
+        sa = table[(labels["ISMC-sat"], ch)].recovery_time
+        win = _lt(a, sg) and _lt(a, sa)
+        ok &= win
+        parts.append(f"{ch}: {fmt(a, 's')} vs sgn {fmt(sg, 's')}, sat {fmt(sa, 's')}"
+                     + ("" if win else " (not faster)"))
+    return _result("C2", ROLE_NAMES[afgs], ok, "recovery time " + "; ".join(parts), FIG_STEPS)
+
+
+def _c3(table: Table, labels: Mapping[str, str], afgs: str) -> ClaimResult:
+    os_ = {ch: table[(labels[afgs], ch)].overshoot for ch in CHANNELS}
+    finite = [v for v in os_.values() if math.isfinite(v)]
+    ok = (len(finite) == len(os_) and max(finite) > OVERSHOOT_MIN
+          and max(finite) <= OVERSHOOT_SLIGHT_MAX)
+    numbers = "overshoot " + "; ".join(f"{ch}: {fmt(v, '%')}" for ch, v in os_.items())
+    return _result("C3", ROLE_NAMES[afgs], ok, numbers, FIG_STEPS)
+
+
+def _c4(table: Table, labels: Mapping[str, str], ismc: str) -> ClaimResult:
+    rec = {ch: table[(labels[ismc], ch)].recovery_time for ch in CHANNELS}
+    ok = all(math.isfinite(v) and v <= ISMC_RECOVERY_LIMIT for v in rec.values())
+    numbers = "recovery time " + "; ".join(f"{ch}: {fmt(v, 's')}" for ch, v in rec.items())
+    return _result("C4", ROLE_NAMES[ismc], ok, numbers, FIG_STEPS)
+
+
+def _c5(table: Table, labels: Mapping[str, str], afgs: str) -> ClaimResult:
+    parts, ok = [], True
+    for ch in CHANNELS:
+        a, s = table[(labels[afgs], ch)], table[(labels["ISMC-sgn"], ch)]
+        unit = CHANNEL_INPUT[ch][2] + "/s"
+        win = _lt(a.tv_rate, s.tv_rate) and _lt(a.hf_share, s.hf_share)
+        ok &= win
+        parts.append(f"{CHANNEL_INPUT[ch][1]}: TV {fmt(a.tv_rate, unit)} vs "
+                     f"{fmt(s.tv_rate, unit)}, HF {fmt(a.hf_share, '%')} vs "
+                     f"{fmt(s.hf_share, '%')}" + ("" if win else " (not lower)"))
+    return _result("C5", ROLE_NAMES[afgs] + " vs ISMC (sgn)", ok, "; ".join(parts),
+                   FIG_CONTROLS)
+
+
+def _outperform(cid: str, table: Table, labels: Mapping[str, str], afgs: str,
+                other: str) -> ClaimResult:
+    wins, total, lost = 0, 0, []
+    for ch in CHANNELS:
+        a, o = table[(labels[afgs], ch)], table[(labels[other], ch)]
+        for name in OUTPERFORM_METRICS:
+            total += 1
+            va, vo = getattr(a, name), getattr(o, name)
+            if _lt(va, vo):
+                wins += 1
+            else:
+                lost.append(f"{ch} {name} {fmt(va)} vs {fmt(vo)}")
+    ok = 2 * wins > total
+    numbers = f"AFGS-ISMC lower in {wins} of {total} comparisons"
+    if lost:
+        numbers += "; not lower: " + ", ".join(lost)
+    return _result(cid, f"{ROLE_NAMES[afgs]} vs {ROLE_NAMES[other]}", ok, numbers,
+                   FIG_STEPS + FIG_CONTROLS)
+
+
+def evaluate_claims(table: Table, labels: Mapping[str, str],
+                    status: Mapping[str, str] | None = None) -> list[ClaimResult]:
+    """Check every claim of :data:`CLAIMS` against a metric table.
+
+    Parameters
+    ----------
+    table : mapping (label, channel) -> ChannelMetrics
+        The metrics of every run on every channel.
+    labels : mapping role -> label
+        Run label of each role (``"SMC"``, ``"ISMC-sgn"``, ``"ISMC-sat"``, ``"AFGS-text"``,
+        ``"AFGS-paper"``); roles that are absent skip the claims that need them.
+    status : mapping label -> str, optional
+        Run status (``"ok"`` or the reason it stopped).
+
+    Returns
+    -------
+    list of ClaimResult
+        In the order C1, C2 (per AFGS orientation), C3 (per orientation), C4 (per ISMC variant),
+        C5, C6, C7 (per orientation).
+    """
+    status = status or {}
+    afgs_roles = [r for r in ("AFGS-text", "AFGS-paper") if r in labels]
+    ismc_ok = all(r in labels for r in ("ISMC-sgn", "ISMC-sat"))
+    out = [_c1(table, labels, status)]
+    if ismc_ok:
+        out += [_c2(table, labels, r) for r in afgs_roles]
+    out += [_c3(table, labels, r) for r in afgs_roles]
+    out += [_c4(table, labels, r) for r in ("ISMC-sgn", "ISMC-sat") if r in labels]
+    if "ISMC-sgn" in labels:
+        out += [_c5(table, labels, r) for r in afgs_roles]
+    if "ISMC-sat" in labels:
+        out += [_outperform("C6", table, labels, r, "ISMC-sat") for r in afgs_roles]
+    if "ISMC-sgn" in labels:
+        out += [_outperform("C7", table, labels, r, "ISMC-sgn") for r in afgs_roles]
+    return out

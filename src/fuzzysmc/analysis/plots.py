@@ -1,0 +1,250 @@
+"""The paper's figures (Figs 4-18) plus rotor speeds and the 3D flight path.
+
+Figures are built on :class:`matplotlib.figure.Figure` objects directly (no pyplot, no screen,
+no global backend switch): saving goes through the Agg renderer for PNG and the SVG backend for
+SVG. Every function returns the figure; :func:`save_figure` writes it as PNG and SVG.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .metrics import CHANNEL_INPUT, CHANNEL_UNITS
+
+__all__ = [
+    "CHANNEL_TITLES",
+    "control_law_figure",
+    "flight_path_figure",
+    "gains_figure",
+    "rotor_speeds_figure",
+    "save_figure",
+    "step_response_figure",
+    "surface_figure",
+    "surfaces_side_by_side",
+]
+
+CHANNEL_TITLES = {"z": "altitude z", "phi": "roll \u03c6", "theta": "pitch \u03b8",
+                  "psi": "yaw \u03c8"}
+_SYMBOL = {"z": "z", "phi": "\u03c6", "theta": "\u03b8", "psi": "\u03c8"}
+# A fixed, colour-blind-safe palette (Okabe-Ito) so a controller has the same colour everywhere.
+PALETTE = ("#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442",
+           "#000000")
+DPI = 110
+
+
+def _colour(i: int) -> str:
+    return PALETTE[i % len(PALETTE)]
+
+
+def save_figure(fig: Figure, base: str | Path) -> list[Path]:
+    """Write ``fig`` to ``base.png`` and ``base.svg``; return both paths."""
+    base = Path(base)
+    out = []
+    for ext in (".png", ".svg"):
+        p = base.with_suffix(ext)
+        fig.savefig(p, dpi=DPI, metadata={"Date": None} if ext == ".svg" else None)
+        out.append(p)
+    return out
+
+
+def _zoom_limits(series: Sequence[tuple[np.ndarray, np.ndarray]], t0: float, t1: float,
+                 pad: float = 0.1) -> tuple[float, float]:
+    """Axis limits that show every ``(t, y)`` series on ``[t0, t1]`` with ``pad`` margins."""
+    vals = [y[(t >= t0) & (t <= t1)] for t, y in series]
+    vals = [v[np.isfinite(v)] for v in vals]
+    vals = [v for v in vals if v.size]
+    if not vals:
+        return (-1.0, 1.0)
+    lo = min(float(v.min()) for v in vals)
+    hi = max(float(v.max()) for v in vals)
+    span = hi - lo if hi > lo else max(abs(hi), 1e-6)
+    return lo - pad * span, hi + pad * span
+
+
+def _mark_disturbance(ax: Any, t_dist: float | None) -> None:
+    if t_dist is not None:
+        ax.axvline(t_dist, color="0.5", lw=0.8, ls=":", zorder=0)
+
+
+def step_response_figure(results: Sequence[Any], channel: str, t_dist: float | None, *,
+                         title: str = "", zoom: tuple[float, float] = (-0.5, 4.0)) -> Figure:
+    """Figs 11-14: output of ``channel`` for every run on one axis, the reference dashed, and a
+    zoomed inset from ``t_dist + zoom[0]`` to ``t_dist + zoom[1]`` s around the disturbance.
+    """
+    fig = Figure(figsize=(8.0, 4.8), layout="constrained")
+    ax = fig.add_subplot()
+    unit = CHANNEL_UNITS[channel]
+    outputs = []
+    for i, r in enumerate(results):
+        y = np.asarray(r.output(channel))
+        outputs.append(y)
+        ax.plot(r.t, y, color=_colour(i), lw=1.1, label=r.label)
+    ref = results[0]
+    ax.plot(ref.t, ref.reference(channel), color="k", lw=1.0, ls="--", label="reference")
+    _mark_disturbance(ax, t_dist)
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel(f"{_SYMBOL[channel]} ({unit})")
+    ax.set_title(title or f"Closed-loop step response: {CHANNEL_TITLES[channel]}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    if t_dist is not None:
+        t0, t1 = t_dist + zoom[0], t_dist + zoom[1]
+        ins = ax.inset_axes((0.45, 0.30, 0.34, 0.36))
+        for i, r in enumerate(results):
+            m = (r.t >= t0) & (r.t <= t1)
+            ins.plot(r.t[m], outputs[i][m], color=_colour(i), lw=1.0)
+        m = (ref.t >= t0) & (ref.t <= t1)
+        ins.plot(ref.t[m], np.asarray(ref.reference(channel))[m], color="k", lw=0.9, ls="--")
+        ins.axvline(t_dist, color="0.5", lw=0.8, ls=":")
+        ins.set_xlim(t0, t1)
+        ins.set_ylim(*_zoom_limits([(r.t, y) for r, y in zip(results, outputs, strict=True)],
+                                    t0, t1))
+        ins.tick_params(labelsize=7)
+        ins.set_title(f"zoom around the disturbance (t = {t_dist:g} s)", fontsize=7)
+        ins.grid(True, alpha=0.3)
+        ax.indicate_inset_zoom(ins, edgecolor="0.4")
+    return fig
+
+
+def control_law_figure(results: Sequence[Any], channel: str, t_dist: float | None, *,
+                       title: str = "", zoom: tuple[float, float] = (-0.05, 0.15)) -> Figure:
+    """Figs 15-18: the applied input driving ``channel`` (u1 for z, u2 for phi, ...) for every
+    run, with an inset that magnifies ``t_dist + zoom`` so that switching is visible."""
+    k, uname, uunit = CHANNEL_INPUT[channel]
+    fig = Figure(figsize=(8.0, 4.8), layout="constrained")
+    ax = fig.add_subplot()
+    us = []
+    for i, r in enumerate(results):
+        u = np.asarray(r.u[:, k])
+        us.append(u)
+        ax.plot(r.t, u, color=_colour(i), lw=0.8, label=r.label)
+    _mark_disturbance(ax, t_dist)
+    ax.set_xlabel("time t (s)")
+    ax.set_ylabel(f"{uname} ({uunit})")
+    ax.set_title(title or f"Control law {uname} ({CHANNEL_TITLES[channel]})")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    # Control laws start with a large transient; clip the main axis to the bulk of the data so
+    # that the hold and the disturbance response stay readable (the full range is in the CSVs).
+    series = [(r.t, u) for r, u in zip(results, us, strict=True)]
+    t_end = max(float(r.t[-1]) for r in results)
+    lo, hi = _zoom_limits(series, 0.5, t_end, pad=0.15)
+    lo0, hi0 = _zoom_limits(series, 0.0, t_end, pad=0.05)
+    ax.set_ylim(max(lo, lo0), min(hi, hi0))
+    if t_dist is not None:
+        t0, t1 = t_dist + zoom[0], t_dist + zoom[1]
+        ins = ax.inset_axes((0.40, 0.06, 0.36, 0.34))
+        for i, r in enumerate(results):
+            m = (r.t >= t0) & (r.t <= t1)
+            ins.plot(r.t[m], us[i][m], color=_colour(i), lw=0.8)
+        ins.axvline(t_dist, color="0.5", lw=0.8, ls=":")
+        ins.set_xlim(t0, t1)
+        ins.set_ylim(*_zoom_limits(series, t0, t1))
+        ins.tick_params(labelsize=7)
+        ins.set_title(f"zoom: {1000 * (t1 - t0):.0f} ms around t = {t_dist:g} s", fontsize=7)
+        ins.grid(True, alpha=0.3)
+    return fig
+
+
+_GAIN_LABELS = (("lambda", "\u03bb"), ("beta", "\u03b2"), ("K", "K"))
+
+
+def gains_figure(results: Sequence[Any], channel: str, t_dist: float | None, *,
+                 title: str = "", units: dict[str, str] | None = None) -> Figure:
+    """Figs 7-10: the scheduled gains lambda, beta and K of ``channel`` over time, one panel
+    each, for every run given (the AFGS-ISMC runs). ``units`` maps gain name -> unit text."""
+    units = units or {}
+    fig = Figure(figsize=(8.0, 6.4), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for ax, (name, sym) in zip(axes, _GAIN_LABELS, strict=True):
+        for i, r in enumerate(results):
+            sig = r.signals.get(channel, {}).get(name)
+            if sig is not None:
+                ax.plot(r.t, sig, color=_colour(3 + i), lw=0.9, label=r.label)
+        _mark_disturbance(ax, t_dist)
+        u = units.get(name, "")
+        ax.set_ylabel(f"{sym}_{_SYMBOL[channel]}" + (f" ({u})" if u else ""))
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time t (s)")
+    fig.suptitle(title or f"Fuzzy-scheduled ISMC gains: {CHANNEL_TITLES[channel]} dynamics")
+    return fig
+
+
+def rotor_speeds_figure(results: Sequence[Any], limits: tuple[float, float] | None = None,
+                        ) -> Figure:
+    """Rotor speeds w1..w4 (rad/s) of every run, one panel per rotor, with the speed limits."""
+    fig = Figure(figsize=(9.0, 6.0), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True)
+    for j, ax in enumerate(axes.flat):
+        for i, r in enumerate(results):
+            ax.plot(r.t, r.rotor_speeds[:, j], color=_colour(i), lw=0.7, label=r.label)
+        if limits is not None:
+            for v in limits:
+                if np.isfinite(v):
+                    ax.axhline(v, color="k", lw=0.8, ls="--")
+        ax.set_ylabel(f"\u03c9{j + 1} (rad/s)")
+        ax.grid(True, alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel("time t (s)")
+    axes[0, 0].legend(fontsize=7, loc="lower right")
+    fig.suptitle("Rotor speeds" + (" (dashed: limits)" if limits is not None else ""))
+    return fig
+
+
+def flight_path_figure(results: Sequence[Any]) -> Figure:
+    """3D flight path (x, y, z) in m of every run, start and end marked."""
+    fig = Figure(figsize=(7.5, 6.5), layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    for i, r in enumerate(results):
+        x, y, z = r.x[:, 6], r.x[:, 8], r.x[:, 10]
+        ax.plot(x, y, z, color=_colour(i), lw=1.0, label=r.label)
+        ax.scatter([x[-1]], [y[-1]], [z[-1]], color=_colour(i), marker="o", s=14)
+    r0 = results[0]
+    ax.scatter([r0.x[0, 6]], [r0.x[0, 8]], [r0.x[0, 10]], color="k", marker="^", s=30,
+               label="start")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title("3D flight path (x, y uncontrolled in the paper's scenario)")
+    ax.legend(fontsize=7, loc="upper left")
+    return fig
+
+
+def surface_figure(X: np.ndarray, Y: np.ndarray, Z: np.ndarray, *, xlabel: str, ylabel: str,
+                   zlabel: str, title: str) -> Figure:
+    """A fuzzy control surface ``Z(X, Y)`` (Figs 4-6) as a shaded 3D surface."""
+    fig = Figure(figsize=(7.0, 5.6), layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    ax.plot_surface(X, Y, Z, cmap="viridis", linewidth=0, antialiased=True, rstride=1,
+                    cstride=1)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_zlabel(zlabel)
+    ax.set_title(title)
+    ax.view_init(elev=28, azim=-130)
+    return fig
+
+
+def surfaces_side_by_side(grids: Sequence[tuple[str, np.ndarray, np.ndarray, np.ndarray]], *,
+                          xlabel: str, ylabel: str, zlabel: str, title: str) -> Figure:
+    """Several fuzzy surfaces ``(name, X, Y, Z)`` side by side on a common z axis (Fig. 6 in
+    both orientations of Table III)."""
+    fig = Figure(figsize=(6.0 * len(grids), 5.4), layout="constrained")
+    for k, (name, X, Y, Z) in enumerate(grids):
+        ax = fig.add_subplot(1, len(grids), k + 1, projection="3d")
+        ax.plot_surface(X, Y, Z, cmap="viridis", linewidth=0, antialiased=True, rstride=1,
+                        cstride=1, vmin=0.0, vmax=1.0)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.set_zlabel(zlabel)
+        ax.set_zlim(0.0, 1.0)
+        ax.set_title(f"orientation: {name}")
+        ax.view_init(elev=28, azim=-130)
+    fig.suptitle(title)
+    return fig

@@ -1,0 +1,300 @@
+"""Tables and reports: metrics.csv / metrics.md, the claims table, report.md and a
+self-contained report.html (figures embedded as base64 PNG, no external resources).
+
+The Markdown report is the single source: the HTML page is rendered from the very same text by
+the small Markdown renderer :func:`markdown_to_html` (headings, paragraphs, lists, tables, code,
+block quotes, links, images), so the two can never disagree. Numbers are formatted once, by
+:func:`format_number`, for the CSV and the Markdown tables alike.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import math
+import re
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+
+from .claims import ClaimResult
+from .metrics import CHANNEL_INPUT, CHANNEL_UNITS, CHANNELS, METRICS, ChannelMetrics
+
+__all__ = [
+    "CLAIM_COLUMNS",
+    "METRIC_COLUMNS",
+    "claims_markdown",
+    "format_number",
+    "markdown_cell",
+    "markdown_to_html",
+    "metrics_markdown",
+    "shift_headings",
+    "write_claims_csv",
+    "write_metrics_csv",
+]
+
+METRIC_COLUMNS = ("controller", "channel", "output_unit", "input", "input_unit") + tuple(
+    m.name for m in METRICS)
+CLAIM_COLUMNS = ("id", "subject", "verdict", "quote", "where", "test", "numbers", "figures")
+
+
+def format_number(v: float) -> str:
+    """The text of a metric value in metrics.csv and in every Markdown table: 6 significant
+    digits, ``nan`` when undefined."""
+    v = float(v)
+    if math.isnan(v):
+        return "nan"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return f"{v:.6g}"
+
+
+def markdown_cell(name: str, v: float) -> str:
+    """A metric value as shown in Markdown: :func:`format_number`, except NaN, shown as
+    ``never`` for the times (settling, recovery: the band is not reached) and ``n/a`` else."""
+    s = format_number(v)
+    if s == "nan":
+        return "never" if name in ("settling_time", "recovery_time") else "n/a"
+    return s
+
+
+def _metric_row(cm: ChannelMetrics) -> list[str]:
+    idx, name, unit = CHANNEL_INPUT[cm.channel]
+    vals = cm.values()
+    return [cm.controller, cm.channel, CHANNEL_UNITS[cm.channel], name, unit] + [
+        format_number(vals[m.name]) for m in METRICS]
+
+
+def write_metrics_csv(path: str | Path, rows: Iterable[ChannelMetrics]) -> Path:
+    """Write the metric table, one row per (controller, channel); columns
+    :data:`METRIC_COLUMNS` (units of each column in docs/metrics.md)."""
+    p = Path(path)
+    with p.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(METRIC_COLUMNS)
+        for cm in rows:
+            w.writerow(_metric_row(cm))
+    return p
+
+
+def _escape_cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(_escape_cell(h) for h in header) + " |",
+             "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(_escape_cell(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def metrics_markdown(rows: Sequence[ChannelMetrics], heading_level: int = 3) -> str:
+    """The metric table in Markdown: one table per channel, one row per controller."""
+    out = []
+    hashes = "#" * heading_level
+    for ch in CHANNELS:
+        sub = [cm for cm in rows if cm.channel == ch]
+        if not sub:
+            continue
+        idx, uname, uunit = CHANNEL_INPUT[ch]
+        out.append(f"{hashes} Channel {ch} (output in {CHANNEL_UNITS[ch]}, input {uname} in "
+                   f"{uunit})\n")
+        header = ["controller"] + [f"{m.title} ({m.unit_for(ch)})" for m in METRICS]
+        body = [[cm.controller] + [markdown_cell(m.name, cm.values()[m.name]) for m in METRICS]
+                for cm in sub]
+        out.append(_table(header, body))
+    return "\n".join(out)
+
+
+def claims_markdown(claims: Sequence[ClaimResult], figure_links: dict[str, str] | None = None
+                    ) -> str:
+    """The claims table in Markdown: claim, controllers, verdict, evidence, figures.
+
+    ``figure_links`` maps a figure id (``fig11``) to a relative link target.
+    """
+    links = figure_links or {}
+    body = []
+    for c in claims:
+        verdict = f"**{c.verdict}**"
+        figs = ", ".join(f"[{f}]({links[f]})" if f in links else f for f in c.figures)
+        body.append([c.id, f"\u201c{c.quote}\u201d ({c.where})", c.subject, verdict,
+                     f"{c.test}. {c.numbers}", figs])
+    return _table(["id", "claim (paper)", "checked for", "verdict", "test and numbers",
+                   "figures"], body)
+
+
+def write_claims_csv(path: str | Path, claims: Iterable[ClaimResult]) -> Path:
+    """Write the claims table (columns :data:`CLAIM_COLUMNS`; figures separated by spaces)."""
+    p = Path(path)
+    with p.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(CLAIM_COLUMNS)
+        for c in claims:
+            w.writerow([c.id, c.subject, c.verdict, c.quote, c.where, c.test, c.numbers,
+                        " ".join(c.figures)])
+    return p
+
+
+def shift_headings(md: str, by: int) -> str:
+    """Demote every ATX heading of ``md`` by ``by`` levels (outside fenced code), capped at 6."""
+    out, fenced = [], False
+    for line in md.splitlines():
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+        m = re.match(r"^(#{1,6})(\s)", line)
+        if m and not fenced:
+            line = "#" * min(len(m.group(1)) + by, 6) + line[len(m.group(1)):]
+        out.append(line)
+    return "\n".join(out) + ("\n" if md.endswith("\n") else "")
+
+
+# --- Markdown -> HTML ----------------------------------------------------------------------
+
+_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1200px;
+margin:2em auto;padding:0 1em;line-height:1.45;color:#222}
+table{border-collapse:collapse;margin:1em 0;font-size:0.85em;display:block;overflow-x:auto}
+th,td{border:1px solid #bbb;padding:0.25em 0.5em;vertical-align:top}
+th{background:#eee}
+code{background:#f3f3f3;padding:0 0.2em}
+pre{background:#f6f6f6;padding:0.6em;overflow-x:auto}
+img{max-width:100%;height:auto}
+blockquote{border-left:4px solid #ccc;margin-left:0;padding-left:1em;color:#555}
+"""
+
+
+def data_uri_png(path: str | Path) -> str:
+    """The PNG file at ``path`` as a ``data:image/png;base64,...`` URI."""
+    return "data:image/png;base64," + base64.b64encode(Path(path).read_bytes()).decode("ascii")
+
+
+def _inline(text: str, image_src: Callable[[str], str] | None) -> str:
+    """Escape ``text`` and render inline Markdown: code, images, links, bold, italics."""
+    codes: list[str] = []
+
+    def keep_code(m: re.Match[str]) -> str:
+        codes.append(f"<code>{html.escape(m.group(1))}</code>")
+        return f"\x00{len(codes) - 1}\x00"
+
+    text = re.sub(r"`([^`]+)`", keep_code, text)
+    text = text.replace("\\|", "|")
+    text = html.escape(text, quote=False)
+
+    def image(m: re.Match[str]) -> str:
+        src = m.group(2)
+        src = image_src(src) if image_src else src
+        return f'<img alt="{html.escape(m.group(1))}" src="{html.escape(src)}">'
+
+    text = re.sub(r"!\[([^\]]*)\]\(([^)\s]+)\)", image, text)
+    text = re.sub(r"\[([^\]]+)\]\(([^)\s]+)\)",
+                  lambda m: f'<a href="{html.escape(m.group(2))}">{m.group(1)}</a>', text)
+    text = re.sub(r"\*\*(?=\S)(.+?)(?<=\S)\*\*", r"<strong>\1</strong>", text)
+    text = re.sub(r"(?<![\w*])\*(?=\S)(.+?)(?<=\S)\*(?![\w*])", r"<em>\1</em>", text)
+    return re.sub(r"\x00(\d+)\x00", lambda m: codes[int(m.group(1))], text)
+
+
+def _split_row(line: str) -> list[str]:
+    s = line.strip()
+    if s.startswith("|"):
+        s = s[1:]
+    if s.endswith("|") and not s.endswith("\\|"):
+        s = s[:-1]
+    return [c.strip() for c in re.split(r"(?<!\\)\|", s)]
+
+
+def markdown_to_html(md: str, *, title: str = "report",
+                     image_src: Callable[[str], str] | None = None) -> str:
+    """Render the Markdown subset used by the reports into a complete HTML page.
+
+    Parameters
+    ----------
+    md : str
+        Markdown text: ATX headings, paragraphs, ``-``/``*``/``1.`` lists (one level, with
+        indented continuation lines), pipe tables, fenced code, ``>`` quotes, inline code, links,
+        images, bold and italics.
+    title : str
+        The page title.
+    image_src : callable, optional
+        Maps an image link target to the ``src`` written (e.g. to a base64 data URI, which makes
+        the page self-contained).
+    """
+    lines = md.splitlines()
+    out: list[str] = []
+    i, n = 0, len(lines)
+
+    def inline(s: str) -> str:
+        return _inline(s, image_src)
+
+    while i < n:
+        line = lines[i]
+        stripped = line.strip()
+        if not stripped:
+            i += 1
+            continue
+        if stripped.startswith("```"):
+            i += 1
+            buf = []
+            while i < n and not lines[i].strip().startswith("```"):
+                buf.append(lines[i])
+                i += 1
+            i += 1
+            out.append("<pre><code>" + html.escape("\n".join(buf)) + "</code></pre>")
+            continue
+        m = re.match(r"^(#{1,6})\s+(.*?)\s*#*\s*$", stripped)
+        if m:
+            level = len(m.group(1))
+            text = m.group(2)
+            anchor = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+            out.append(f'<h{level} id="{anchor}">{inline(text)}</h{level}>')
+            i += 1
+            continue
+        if stripped.startswith("|") and i + 1 < n and re.match(r"^\|?\s*:?-{3,}",
+                                                                lines[i + 1].strip()):
+            header = _split_row(stripped)
+            i += 2
+            rows = []
+            while i < n and lines[i].strip().startswith("|"):
+                rows.append(_split_row(lines[i]))
+                i += 1
+            h = "".join(f"<th>{inline(c)}</th>" for c in header)
+            body = "".join("<tr>" + "".join(f"<td>{inline(c)}</td>" for c in r) + "</tr>"
+                           for r in rows)
+            out.append(f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>")
+            continue
+        if stripped.startswith(">"):
+            buf = []
+            while i < n and lines[i].strip().startswith(">"):
+                buf.append(lines[i].strip()[1:].strip())
+                i += 1
+            out.append("<blockquote><p>" + inline(" ".join(buf)) + "</p></blockquote>")
+            continue
+        lm = re.match(r"^(\s*)([-*]|\d+[.)])\s+", line)
+        if lm:
+            ordered = lm.group(2)[0].isdigit()
+            items: list[str] = []
+            while i < n:
+                cur = lines[i]
+                im = re.match(r"^(\s*)([-*]|\d+[.)])\s+(.*)$", cur)
+                if im and len(im.group(1)) <= len(lm.group(1)):
+                    items.append(im.group(3))
+                elif cur.strip() and (cur.startswith(" ") or cur.startswith("\t")) and items:
+                    items[-1] += " " + cur.strip()
+                else:
+                    break
+                i += 1
+            tag = "ol" if ordered else "ul"
+            out.append(f"<{tag}>" + "".join(f"<li>{inline(it)}</li>" for it in items)
+                       + f"</{tag}>")
+            continue
+        buf = []
+        while i < n and lines[i].strip() and not re.match(
+                r"^(#{1,6}\s|```|\||>|\s*([-*]|\d+[.)])\s+)", lines[i].strip()):
+            buf.append(lines[i].strip())
+            i += 1
+        if not buf:  # a line that looked like a block start but was not one
+            buf.append(stripped)
+            i += 1
+        out.append("<p>" + inline(" ".join(buf)) + "</p>")
+    return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+            f"<title>{html.escape(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
+            + "\n".join(out) + "\n</body>\n</html>\n")

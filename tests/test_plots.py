@@ -1,0 +1,91 @@
+"""Figures: the right curves on the right axes, and files that decode as PNG / SVG."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from types import SimpleNamespace
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from fuzzysmc.analysis import plots
+
+CH_INDEX = {"z": 10, "phi": 0, "theta": 2, "psi": 4}
+TARGET = {"z": 4.0, "phi": 0.9, "theta": 0.5, "psi": 0.5}
+
+
+def fake_run(label: str, rate: float, n: int = 2001, ts: float = 5e-3) -> SimpleNamespace:
+    """A duck-typed Result: first-order responses with a dip at 5 s, inputs with a 200 Hz tone."""
+    t = np.arange(n) * ts
+    x = np.zeros((n, 12))
+    for ch, i in CH_INDEX.items():
+        x[:, i] = TARGET[ch] * (1 - np.exp(-rate * t)) - 0.1 * np.where(
+            t >= 5.0, np.exp(-rate * (t - 5.0)), 0.0)
+    x[:, 6], x[:, 8] = 0.1 * t**2, 0.2 * t
+    u = np.tile([10.8, 0.0, 0.0, 0.0], (n, 1)) + 0.01 * rate * np.sin(2 * np.pi * 20 * t)[:, None]
+    sig = {c: {"s": np.zeros(n), "ds": np.zeros(n), "lambda": np.full(n, rate),
+               "beta": np.full(n, 2 * rate), "K": np.full(n, 3 * rate)} for c in CH_INDEX}
+    run = SimpleNamespace(t=t, x=x, u=u, rotor_speeds=np.full((n, 4), 300.0) + u[:, :1],
+                          label=label, signals=sig)
+    run.output = lambda c: x[:, CH_INDEX[c]]
+    run.reference = lambda c: np.full(n, TARGET[c])
+    return run
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return [fake_run("A", 1.0), fake_run("B", 3.0)]
+
+
+def test_step_response_curves_and_inset(runs):
+    fig = plots.step_response_figure(runs, "phi", 5.0)
+    ax = fig.axes[0]
+    labels = [ln.get_label() for ln in ax.get_lines()]
+    assert labels[:3] == ["A", "B", "reference"]
+    np.testing.assert_array_equal(ax.get_lines()[1].get_ydata(), runs[1].x[:, 0])
+    assert "rad" in ax.get_ylabel() and "s" in ax.get_xlabel()
+    inset = ax.child_axes[0]
+    assert inset.get_xlim() == pytest.approx((4.5, 9.0))
+    # The inset shows the whole dip: its lowest point 0.9 - 0.1 lies inside the y-limits.
+    lo, hi = inset.get_ylim()
+    assert lo < 0.8 < 0.9 < hi
+
+
+def test_control_law_axis_keeps_hold_readable(runs):
+    fig = plots.control_law_figure(runs, "z", 5.0)
+    ax = fig.axes[0]
+    assert "u1" in ax.get_ylabel() and "(N)" in ax.get_ylabel()
+    lo, hi = ax.get_ylim()
+    assert lo < 10.8 - 0.03 and hi > 10.8 + 0.03     # the tone of run B (+-0.03 N) is visible
+    assert hi - lo < 1.0                              # and not squashed by a huge range
+
+
+def test_gains_panels(runs):
+    fig = plots.gains_figure(runs, "theta", 5.0)
+    axes = fig.axes
+    assert len(axes) == 3
+    for ax, factor in zip(axes, (1, 2, 3), strict=True):
+        ys = [ln.get_ydata()[0] for ln in ax.get_lines() if not ln.get_label().startswith("_")]
+        assert ys == pytest.approx([factor * 1.0, factor * 3.0])
+
+
+def test_surface_and_files(tmp_path):
+    X, Y = np.meshgrid(np.linspace(-1, 1, 5), np.linspace(-1, 1, 5))
+    fig = plots.surface_figure(X, Y, X * Y, xlabel="e", ylabel="de", zlabel="l", title="t")
+    paths = plots.save_figure(fig, tmp_path / "surf")
+    png, svg = paths
+    img = mpimg.imread(png)
+    w_in, h_in = fig.get_size_inches()
+    assert img.shape[0] == round(h_in * plots.DPI) and img.shape[1] == round(w_in * plots.DPI)
+    assert ET.parse(svg).getroot().tag.endswith("svg")
+
+
+def test_rotor_and_path(runs):
+    fig = plots.rotor_speeds_figure(runs, (0.0, 601.0))
+    assert len(fig.axes) == 4
+    assert all(any(ln.get_ydata()[0] == 601.0 for ln in ax.get_lines()) for ax in fig.axes)
+    fig3 = plots.flight_path_figure(runs)
+    ax = fig3.axes[0]
+    xs, ys, zs = ax.get_lines()[1].get_data_3d()
+    np.testing.assert_array_equal(zs, runs[1].x[:, 10])

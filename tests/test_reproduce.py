@@ -1,0 +1,170 @@
+"""The reproduction pipeline: claims logic, report rendering, progress bar, and the end-to-end
+``fuzzysmc reproduce --quick`` run into a temporary folder."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import re
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from fuzzysmc.analysis import claims as cl
+from fuzzysmc.analysis.metrics import CHANNELS, ChannelMetrics
+from fuzzysmc.analysis.report import (
+    format_number,
+    markdown_cell,
+    markdown_to_html,
+    shift_headings,
+)
+from fuzzysmc.progress import ProgressBar, format_duration
+
+# --- claims on synthetic metric tables -----------------------------------------------------
+
+ROLES = {"SMC": "smc", "ISMC-sgn": "sgn", "ISMC-sat": "sat", "AFGS-text": "afgs"}
+
+
+def base_metrics(label: str, ch: str, **kw: float) -> ChannelMetrics:
+    vals = dict(rise_time=0.5, settling_time=1.0, overshoot=0.0, sse_hold=1e-4, sse_final=1e-4,
+                iae=1.0, ise=0.5, itae=2.0, peak_deviation=0.1, recovery_time=2.0, effort=10.0,
+                tv_rate=50.0, hf_share=40.0)
+    vals.update(kw)
+    return ChannelMetrics(label, ch, **vals)
+
+
+def table(**per_label: dict[str, float]) -> dict:
+    out = {}
+    for label in ROLES.values():
+        for ch in CHANNELS:
+            out[(label, ch)] = base_metrics(label, ch, **per_label.get(label, {}))
+    return out
+
+
+def verdicts(results):
+    return {(r.id, r.subject): r.verdict for r in results}
+
+
+def by_id(results, cid):
+    return [r for r in results if r.id == cid]
+
+
+def test_claims_follow_the_numbers():
+    t = table(afgs=dict(recovery_time=1.0, overshoot=3.0, tv_rate=5.0, hf_share=10.0, iae=0.5,
+                        settling_time=0.8, peak_deviation=0.05),
+              sgn=dict(recovery_time=3.2), sat=dict(recovery_time=4.0))
+    res = cl.evaluate_claims(t, ROLES)
+    assert all(r.verdict in (cl.HOLDS, cl.NOT_HOLDS) for r in res)
+    assert by_id(res, "C1")[0].holds
+    assert by_id(res, "C2")[0].holds                # 1.0 s < 3.2 s and < 4.0 s everywhere
+    assert by_id(res, "C3")[0].holds                # 3 % overshoot: slight and visible
+    c4 = {r.subject: r.holds for r in by_id(res, "C4")}
+    assert c4 == {"ISMC (sgn)": True, "ISMC (sat)": False}   # 3.2 <= 3.5 < 4.0
+    assert by_id(res, "C5")[0].holds
+    c6 = by_id(res, "C6")[0]
+    assert c6.holds and "20 of 20" in c6.numbers
+    assert set(c6.figures) >= {"fig11", "fig15"}
+
+
+def test_claims_fail_when_numbers_say_so():
+    # AFGS slower on one channel, no overshoot, chatters more; SMC never settles on psi.
+    t = table(afgs=dict(overshoot=0.0, tv_rate=500.0, iae=2.0))
+    t[("afgs", "psi")] = replace(t[("afgs", "psi")], recovery_time=math.nan)
+    t[("smc", "psi")] = replace(t[("smc", "psi")], settling_time=math.nan)
+    res = cl.evaluate_claims(t, ROLES, {"sgn": "diverged: non-finite state at t = 3 s"})
+    c1 = by_id(res, "C1")[0]
+    assert not c1.holds and "diverged" in c1.numbers and "psi: settling never" in c1.numbers
+    assert not by_id(res, "C2")[0].holds             # NaN recovery counts as never
+    assert "psi: never" in by_id(res, "C2")[0].numbers
+    assert not by_id(res, "C3")[0].holds
+    assert not by_id(res, "C5")[0].holds
+    # Equal metrics are not wins: AFGS loses iae, tv_rate, psi recovery; ties elsewhere.
+    assert not by_id(res, "C6")[0].holds
+
+
+def test_claim_overshoot_thresholds():
+    for os_, ok in ((0.05, False), (0.5, True), (10.0, True), (12.0, False)):
+        t = table(afgs=dict(overshoot=os_))
+        assert by_id(cl.evaluate_claims(t, ROLES), "C3")[0].holds is ok, os_
+
+
+def test_every_claim_row_quotes_the_paper():
+    paper = Path(__file__).resolve().parents[2] / "shared" / "paper" / "afgs-ismc-quadrotor.md"
+    if not paper.is_file():
+        pytest.skip("paper text not available in this checkout")
+    flat = " ".join(paper.read_text(encoding="utf-8").split())
+    for c in cl.CLAIMS.values():
+        assert c.quote in flat, c.id
+
+
+# --- report rendering ----------------------------------------------------------------------
+
+def test_number_format_round_trips_to_six_digits():
+    assert format_number(1234.56789) == "1234.57"
+    assert float(format_number(math.pi)) == pytest.approx(math.pi, rel=1e-6)
+    assert format_number(math.nan) == "nan"
+    assert markdown_cell("recovery_time", math.nan) == "never"
+    assert markdown_cell("iae", math.nan) == "n/a"
+
+
+def test_markdown_to_html_blocks_and_embedding():
+    md = ("# Title\n\nSome *text* with `a|b` and **bold**, a [link](x.csv).\n\n"
+          "| a | b |\n|---|---|\n| 1 | 2 \\| 3 |\n\n- one\n- two\n  continued\n\n"
+          "```\ncode <x>\n```\n\n![fig](figures/f.png)\n")
+    page = markdown_to_html(md, title="T", image_src=lambda s: "data:image/png;base64,AAAA")
+    assert '<h1 id="title">Title</h1>' in page
+    assert "<em>text</em>" in page and "<strong>bold</strong>" in page
+    assert "<code>a|b</code>" in page
+    assert "<td>1</td><td>2 | 3</td>" in page
+    assert "<li>two continued</li>" in page
+    assert "code &lt;x&gt;" in page
+    assert 'src="data:image/png;base64,AAAA"' in page
+    assert 'href="x.csv"' in page
+    # Nothing is loaded from elsewhere.
+    assert not re.search(r'src="(?!data:)', page)
+
+
+def test_shift_headings_outside_code():
+    md = "# A\n## B\n```\n# not a heading\n```\ntext # no\n"
+    assert shift_headings(md, 2) == "### A\n#### B\n```\n# not a heading\n```\ntext # no\n"
+
+
+# --- progress bar --------------------------------------------------------------------------
+
+def test_progress_bar_eta_and_silence():
+    clock = iter([0.0, 3.0, 10.0]).__next__
+    buf = io.StringIO()
+    bar = ProgressBar(10, "runs", stream=buf, force=True, clock=clock)
+    bar.update(3)           # 3 units in 3 s: 7 s to go
+    assert "3/10" in buf.getvalue() and "ETA 0:07" in buf.getvalue()
+    assert " 30%" in buf.getvalue()
+    bar.update(10)
+    assert buf.getvalue().rstrip().endswith("elapsed 0:10  ETA 0:00")
+    bar.close()
+    assert buf.getvalue().endswith("\n")
+    quiet = io.StringIO()          # not a TTY and not forced: silent
+    ProgressBar(5, stream=quiet).update(2)
+    assert quiet.getvalue() == ""
+    assert format_duration(3725) == "1:02:05" and format_duration(math.nan) == "--:--"
+
+
+# --- end to end ------------------------------------------------------------------------------
+
+def _read_csv(path):
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _metric_tables(md: str) -> dict[tuple[str, str], list[str]]:
+    """Parse the per-channel metric tables of report.md -> (controller, channel) -> cells."""
+    section = md.split("\n## Metrics\n", 1)[1].split("\n## ", 1)[0]
+    out = {}
+    for block in re.split(r"\n### Channel ", section)[1:]:
+        ch = block.split(" ", 1)[0]
+        rows = [ln for ln in block.splitlines() if ln.startswith("|")][2:]
+        for ln in rows:
+            cells = [c.strip() for c in ln.strip().strip("|").split("|")]
+            out[(cells[0], ch)] = cells[1:]
+    return out

@@ -163,7 +163,10 @@ def _c1(table: Table, labels: Mapping[str, str], status: Mapping[str, str]) -> C
     if worst_rec[1]:
         parts.append(f"longest recovery time {fmt(worst_rec[0], 's')} "
                      f"({ROLE_NAMES.get(worst_rec[1], worst_rec[1])}, {worst_rec[2]})")
-    parts.extend(bad)
+    if bad:
+        shown = bad[:8]
+        more = f"; and {len(bad) - len(shown)} more" if len(bad) > len(shown) else ""
+        parts.append(f"{len(bad)} failed check(s): " + "; ".join(shown) + more)
     subject = "all controllers: " + ", ".join(ROLE_NAMES.get(r, r) for r in labels)
     return _result("C1", subject, not bad, "; ".join(parts), FIG_STEPS)
 

@@ -95,20 +95,25 @@ CLAIMS: dict[str, Claim] = {c.id: c for c in (
           "Section IV, on Figs 11-14",
           f"on every channel the recovery time after the disturbance is at most "
           f"{ISMC_RECOVERY_LIMIT:g} s (3 s plus 0.5 s for 'about')"),
-    Claim("C5", "The chattering phenomena are further reduced and the control laws are smoother "
-          "due to the use of adaptive fuzzy gains-scheduling supervisors in the contrast to the "
-          "classical ISMC", "Section IV, on Figs 15-18",
-          "on every input u1..u4 both chattering indices of AFGS-ISMC (total variation per "
-          "second and power share above the cutoff) are lower than those of ISMC (sgn)"),
-    Claim("C6", "the proposed fuzzy gains-scheduling approach outperforms all other classical "
+    Claim("C5", "The chattering phenomena are further reduced [...] due to the use of adaptive "
+          "fuzzy gains-scheduling supervisors in the contrast to the classical ISMC",
+          "Section IV, on Figs 15-18",
+          "on every input u1..u4 the total variation per second of AFGS-ISMC is lower than "
+          "that of ISMC (sgn)"),
+    Claim("C6", "the control laws are smoother due to the use of adaptive fuzzy "
+          "gains-scheduling supervisors in the contrast to the classical ISMC",
+          "Section IV, on Figs 15-18",
+          "on every input u1..u4 the share of the power above the cutoff (steady hold) of "
+          "AFGS-ISMC is lower than that of ISMC (sgn)"),
+    Claim("C7", "the proposed fuzzy gains-scheduling approach outperforms all other classical "
           "ISMC techniques with sign and saturation-based sliding functions",
           "Section V (conclusion)",
           "AFGS-ISMC has the lower value in a strict majority of the per-channel comparisons of "
           + ", ".join(OUTPERFORM_METRICS) + " against ISMC (sat)"),
-    Claim("C7", "the proposed fuzzy gains-scheduling approach outperforms all other classical "
+    Claim("C8", "the proposed fuzzy gains-scheduling approach outperforms all other classical "
           "ISMC techniques with sign and saturation-based sliding functions",
           "Section V (conclusion)",
-          "as C6, against ISMC (sgn)"),
+          "as C7, against ISMC (sgn)"),
 )}
 
 
@@ -200,17 +205,18 @@ def _c4(table: Table, labels: Mapping[str, str], ismc: str) -> ClaimResult:
     return _result("C4", ROLE_NAMES[ismc], ok, numbers, FIG_STEPS)
 
 
-def _c5(table: Table, labels: Mapping[str, str], afgs: str) -> ClaimResult:
+def _chattering(cid: str, table: Table, labels: Mapping[str, str], afgs: str,
+                metric: str) -> ClaimResult:
     parts, ok = [], True
     for ch in CHANNELS:
         a, s = table[(labels[afgs], ch)], table[(labels["ISMC-sgn"], ch)]
         unit = CHANNEL_INPUT[ch][2] + "/s"
-        win = _lt(a.tv_rate, s.tv_rate) and _lt(a.hf_share, s.hf_share)
+        win = _lt(getattr(a, metric), getattr(s, metric))
         ok &= win
         parts.append(f"{CHANNEL_INPUT[ch][1]}: TV {fmt(a.tv_rate, unit)} vs "
                      f"{fmt(s.tv_rate, unit)}, HF {fmt(a.hf_share, '%')} vs "
                      f"{fmt(s.hf_share, '%')}" + ("" if win else " (not lower)"))
-    return _result("C5", ROLE_NAMES[afgs] + " vs ISMC (sgn)", ok, "; ".join(parts),
+    return _result(cid, ROLE_NAMES[afgs] + " vs ISMC (sgn)", ok, "; ".join(parts),
                    FIG_CONTROLS)
 
 
@@ -252,7 +258,7 @@ def evaluate_claims(table: Table, labels: Mapping[str, str],
     -------
     list of ClaimResult
         In the order C1, C2 (per AFGS orientation), C3 (per orientation), C4 (per ISMC variant),
-        C5, C6, C7 (per orientation).
+        C5, C6, C7, C8 (per orientation).
     """
     status = status or {}
     afgs_roles = [r for r in ("AFGS-text", "AFGS-paper") if r in labels]
@@ -263,9 +269,10 @@ def evaluate_claims(table: Table, labels: Mapping[str, str],
     out += [_c3(table, labels, r) for r in afgs_roles]
     out += [_c4(table, labels, r) for r in ("ISMC-sgn", "ISMC-sat") if r in labels]
     if "ISMC-sgn" in labels:
-        out += [_c5(table, labels, r) for r in afgs_roles]
+        out += [_chattering("C5", table, labels, r, "tv_rate") for r in afgs_roles]
+        out += [_chattering("C6", table, labels, r, "hf_share") for r in afgs_roles]
     if "ISMC-sat" in labels:
-        out += [_outperform("C6", table, labels, r, "ISMC-sat") for r in afgs_roles]
+        out += [_outperform("C7", table, labels, r, "ISMC-sat") for r in afgs_roles]
     if "ISMC-sgn" in labels:
-        out += [_outperform("C7", table, labels, r, "ISMC-sgn") for r in afgs_roles]
+        out += [_outperform("C8", table, labels, r, "ISMC-sgn") for r in afgs_roles]
     return out

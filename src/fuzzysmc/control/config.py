@@ -96,19 +96,19 @@ class ChannelConfig:
 
 
 def _default_channels() -> dict[str, ChannelConfig]:
+    # Chosen for the paper's vehicle and flight (docs/controllers.md): on the sliding surface the
+    # error obeys e'' + lambda e' + beta e = 0, and the ranges keep it near critical damping
+    # (z: natural frequency about 2 rad/s; attitude about 4 rad/s) within the rotors' authority.
+    attitude = {"lambda_range": (2.0, 10.0), "beta_range": (2.0, 20.0), "boundary_layer": 0.2,
+                "e_scale": 1.0, "de_scale": 4.0, "s_scale": 0.2, "ds_scale": 5.0}
     return {
-        "z": ChannelConfig(lambda_range=(1.0, 4.0), beta_range=(0.5, 2.5), K_range=(1.0, 9.0),
-                           boundary_layer=0.5, e_scale=4.0, de_scale=2.0, s_scale=4.0,
-                           ds_scale=10.0),
-        "phi": ChannelConfig(lambda_range=(2.0, 10.0), beta_range=(2.0, 20.0),
-                             K_range=(0.02, 0.3), boundary_layer=0.2, e_scale=1.0,
-                             de_scale=4.0, s_scale=2.0, ds_scale=20.0),
-        "theta": ChannelConfig(lambda_range=(2.0, 10.0), beta_range=(2.0, 20.0),
-                               K_range=(0.02, 0.3), boundary_layer=0.2, e_scale=1.0,
-                               de_scale=4.0, s_scale=2.0, ds_scale=20.0),
-        "psi": ChannelConfig(lambda_range=(2.0, 10.0), beta_range=(2.0, 20.0),
-                             K_range=(0.01, 0.1), boundary_layer=0.2, e_scale=1.0,
-                             de_scale=4.0, s_scale=2.0, ds_scale=20.0),
+        "z": ChannelConfig(lambda_range=(2.0, 6.0), beta_range=(1.0, 7.0), K_range=(1.0, 12.0),
+                           boundary_layer=0.5, e_scale=4.0, de_scale=2.0, s_scale=1.0,
+                           ds_scale=5.0),
+        "phi": ChannelConfig(K_range=(0.02, 0.3), **attitude),
+        "theta": ChannelConfig(K_range=(0.02, 0.3), **attitude),
+        # Yaw authority is small (the drag torque d w^2 is 1 % of the thrust b w^2).
+        "psi": ChannelConfig(K_range=(0.005, 0.05), **attitude),
     }
 
 
@@ -128,9 +128,9 @@ class ControllerConfig:
         Hold a channel's integral while the nominal rotors cannot realise its command
         (conditional integration).
     integral_init : {"zero", "no-reaching"}
-        ``"zero"``: the integral starts at 0, as eq. (7) writes it. ``"no-reaching"``: it starts
-        at ``-(de + lambda e)`` so that ``s(0) = 0`` (Utkin's integral sliding mode, no reaching
-        phase).
+        ``"no-reaching"`` (default): the integral starts at ``-(de + lambda e)`` so that
+        ``s(0) = 0``, the defining property of integral sliding mode (no reaching phase, so the
+        integral does not wind up during it). ``"zero"``: it starts at 0, as eq. (7) writes it.
     fls1_error : {"x - x_d", "x_d - x"}
         The error FLS1 sees. Tables I and II are not symmetric in e, so the sign matters; the
         default is the convention the control laws use (eq. 16), the other one is eq. (7)'s.
@@ -142,9 +142,9 @@ class ControllerConfig:
         default_factory=lambda: _default_channels()["theta"])
     psi: ChannelConfig = dataclasses.field(default_factory=lambda: _default_channels()["psi"])
     ds_time_constant: float = 0.01
-    cos_floor: float = 0.2
+    cos_floor: float = 0.5
     anti_windup: bool = True
-    integral_init: str = "zero"
+    integral_init: str = "no-reaching"
     fls1_error: str = "x - x_d"
 
     def __post_init__(self) -> None:

@@ -14,7 +14,8 @@ Conventions (docs/paper-notes.md, "Control laws")
   gain sits inside the integral so that a scheduled beta changes the rate of integration, not
   the accumulated value: ``s`` stays continuous when the fuzzy supervisor moves beta.
 * Equivalent control from ``ds/dt = 0`` on the nominal model ``x_dd = f(x) + g(x) u``:
-  ``u_eq = (x_d_dd - f(x) - lambda de - beta e) / g(x)``, with ``f`` taken from the plant kernel
+  ``u_eq = (x_d_dd - f(x) - lambda de - lambda_rate e - beta e) / g(x)``, where
+  ``lambda_rate`` (AFGS-ISMC only) is the backward difference of the scheduled lambda, with ``f`` taken from the plant kernel
   :func:`fuzzysmc.model.derivatives` evaluated with zero input (so the law cancels exactly the
   drift terms the model contains) and ``g = cos(phi) cos(theta) / m, 1/Ix, 1/Iy, 1/Iz``.
 * Control ``u = u_eq - K sw(s)`` with ``sw = sgn`` (eq. 10-11) or ``sat(s / boundary_layer)``.
@@ -63,9 +64,9 @@ CFG_SIZE = CH_BASE + 4 * CH_SIZE
 S_STARTED = 0            # 1 after the first sample
 S_T_PREV = 1             # time of the previous sample, s
 S_OMEGA_R = 2            # residual rotor speed of the last command (nominal mixer), rad/s
-S_CH = 3                 # per channel: integral I, previous s, filtered ds, saturated flag
-SC_INTEGRAL, SC_S_PREV, SC_DS, SC_SATURATED = 0, 1, 2, 3
-SC_SIZE = 4
+S_CH = 3                 # per channel: integral I, previous s, filtered ds, saturated flag,
+SC_INTEGRAL, SC_S_PREV, SC_DS, SC_SATURATED, SC_LAMBDA_PREV = 0, 1, 2, 3, 4   # previous lambda
+SC_SIZE = 5
 S_ZERO = S_CH + 4 * SC_SIZE   # 4 zeros: no input, no disturbance (never written)
 S_DX = S_ZERO + 4             # 12, drift f(x) from the model kernel
 S_W = S_DX + 12               # 4, rotor speeds of the nominal mixer
@@ -181,9 +182,17 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, 
         else:
             K = cfg[g + C_K]
 
+        # A scheduled lambda adds d(lambda)/dt e to ds/dt (eq. 8 assumes constant gains); its
+        # backward difference keeps the equivalent control exact for AFGS-ISMC.
+        lambda_rate = 0.0
+        if kind == KIND_AFGS and started and dt > 0.0:
+            lambda_rate = (lambda_ - state[sc + SC_LAMBDA_PREV]) / dt
+        state[sc + SC_LAMBDA_PREV] = lambda_
+
         # Equivalent control from ds/dt = 0 (eq. 8-9, corrected eq. 18-21), then switching
         # control u_D = -K sw(s) (eq. 10).
-        equivalent_control = (ref[2, j] - drift[c] - lambda_ * de - beta * e) / input_gain[c]
+        equivalent_control = (ref[2, j] - drift[c] - lambda_ * de - lambda_rate * e
+                              - beta * e) / input_gain[c]
         if switching_sat:
             switching = _sat(sliding_surface, cfg[g + C_BOUNDARY])
         else:

@@ -70,7 +70,8 @@ def test_hover_is_an_equilibrium():
     x = np.zeros(12)
     x[10] = 1.0
     dx = state_derivative(p, x, [p.m * p.g, 0.0, 0.0, 0.0])
-    assert np.all(dx == 0.0)
+    # Rounding level only: the coefficients 1/m, 1/I are precomputed (eq. (6) a_i, b_i).
+    np.testing.assert_allclose(dx, 0.0, rtol=0, atol=1e-14)
 
 
 def test_pure_yaw_torque_gives_psi_ddot_u4_over_iz():
@@ -80,7 +81,7 @@ def test_pure_yaw_torque_gives_psi_ddot_u4_over_iz():
     u4 = 0.013
     dx = state_derivative(p, x, [p.m * p.g, 0.0, 0.0, u4], omega_r=37.0)
     assert dx[5] == pytest.approx(u4 / p.Iz, rel=1e-15)
-    assert np.all(np.delete(dx, 5) == 0.0)
+    np.testing.assert_allclose(np.delete(dx, 5), 0.0, rtol=0, atol=1e-14)
 
 
 def test_disturbance_scaling_per_channel():

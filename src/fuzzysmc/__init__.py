@@ -13,6 +13,9 @@ from .params import QuadrotorParams
 __version__ = "0.1.0"
 
 # --- foundation: simulator (issue 2) ---
+from .sim import Case, Disturbance, Result, Scenario, simulate, simulate_many  # noqa: E402
+
+# isort: split
 # --- fuzzy engine (issue 3) ---
 # --- controllers (issue 4) ---
 # --- reproduction (issue 5) ---
@@ -25,4 +28,11 @@ __all__ = [
     "OpenLoop",
     "QuadrotorParams",
     "__version__",
+    # foundation (issue 2)
+    "Case",
+    "Disturbance",
+    "Result",
+    "Scenario",
+    "simulate",
+    "simulate_many",
 ]

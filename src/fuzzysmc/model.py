@@ -51,6 +51,89 @@ def _friction(rate, physical):
     return rate * rate
 
 
+# Layout of the coefficient tuple returned by model_coefficients (the a_i, b_i of eq. (6)).
+C_A1, C_A2, C_A3, C_A4, C_A5, C_A6, C_A7, C_A8, C_A9, C_A10, C_A11 = range(11)
+C_B1, C_B2, C_B3, C_INV_M, C_G, C_FRICTION_ABS, C_GROUND = range(11, 18)
+
+
+@njit(cache=True, nogil=True)
+def model_coefficients(p):
+    """The coefficients of eq. (6) from the parameter array, as a tuple of 18 floats.
+
+    ``a1 = (Iy - Iz)/Ix, a2 = -kappa4/Ix, a3 = -Jr/Ix, a4 = (Iz - Ix)/Iy, a5 = -kappa5/Iy,
+    a6 = +-Jr/Iy`` (sign from ``p[P_GYRO_PITCH_SIGN]``; the paper prints ``-``), ``a7 = (Ix -
+    Iy)/Iz, a8 = -kappa6/Iz, a9..a11 = -kappa1..3/m``, ``b1 = 1/Ix, b2 = 1/Iy, b3 = 1/Iz``
+    (the paper prints ``l/Ix, l/Iy, 1/I``), then ``1/m``, ``g`` and the friction and ground
+    flags. Computing them once per flight keeps divisions out of the integration loop.
+    """
+    ix = p[P_IX]
+    iy = p[P_IY]
+    iz = p[P_IZ]
+    m = p[P_M]
+    jr = p[P_JR]
+    return (
+        (iy - iz) / ix, -p[P_KAPPA4] / ix, -jr / ix,
+        (iz - ix) / iy, -p[P_KAPPA5] / iy, p[P_GYRO_PITCH_SIGN] * jr / iy,
+        (ix - iy) / iz, -p[P_KAPPA6] / iz,
+        -p[P_KAPPA1] / m, -p[P_KAPPA2] / m, -p[P_KAPPA3] / m,
+        1.0 / ix, 1.0 / iy, 1.0 / iz, 1.0 / m, p[P_G],
+        p[P_FRICTION_ABS], p[P_GROUND],
+    )
+
+
+@njit(cache=True, nogil=True, inline="always")
+def derivatives_from_coefficients(c, x, u, omega_r, dist, dx):
+    """:func:`derivatives` with the coefficients of :func:`model_coefficients` precomputed (the
+    simulator's hot path); same arguments otherwise."""
+    physical_friction = c[C_FRICTION_ABS] == 1.0
+    phi = x[X_PHI]
+    dphi = x[X_DPHI]
+    theta = x[X_THETA]
+    dtheta = x[X_DTHETA]
+    psi = x[X_PSI]
+    dpsi = x[X_DPSI]
+
+    # Trigonometry once per call (the translational rows share it).
+    cphi = math.cos(phi)
+    sphi = math.sin(phi)
+    cth = math.cos(theta)
+    sth = math.sin(theta)
+    cpsi = math.cos(psi)
+    spsi = math.sin(psi)
+
+    # Rotational dynamics, eq. (6) rows 2, 4, 6. Eq. (4) prints dphi*dpsi in roll; the
+    # rigid-body term, and eq. (6), is dtheta*dpsi. Disturbance torques add to the inputs.
+    dx[X_PHI] = dphi
+    dx[X_DPHI] = (c[C_A1] * dtheta * dpsi                   # a1 x4 x6
+                  + c[C_A3] * omega_r * dtheta              # a3 Omega_r x4
+                  + c[C_A2] * _friction(dphi, physical_friction)    # a2 x2^2
+                  + c[C_B1] * (u[1] + dist[1]))             # b1 u2
+    dx[X_THETA] = dtheta
+    dx[X_DTHETA] = (c[C_A4] * dphi * dpsi                   # a4 x2 x6
+                    + c[C_A6] * omega_r * dphi              # a6 Omega_r x2
+                    + c[C_A5] * _friction(dtheta, physical_friction)  # a5 x4^2
+                    + c[C_B2] * (u[2] + dist[2]))           # b2 u3
+    dx[X_PSI] = dpsi
+    dx[X_DPSI] = (c[C_A7] * dphi * dtheta                   # a7 x2 x4
+                  + c[C_A8] * _friction(dpsi, physical_friction)    # a8 x6^2
+                  + c[C_B3] * (u[3] + dist[3]))             # b3 u4
+
+    # Translational dynamics, eq. (3) / eq. (6) rows 8, 10, 12; the vertical disturbance is an
+    # earth-frame force.
+    thrust = u[0] * c[C_INV_M]
+    dx[X_X] = x[X_DX]
+    dx[X_DX] = c[C_A9] * x[X_DX] + (cphi * cpsi * sth + sphi * spsi) * thrust
+    dx[X_Y] = x[X_DY]
+    dx[X_DY] = c[C_A10] * x[X_DY] + (cphi * spsi * sth - sphi * cpsi) * thrust
+    dz = x[X_DZ]
+    zdd = c[C_A11] * dz + cphi * cth * thrust - c[C_G] + dist[0] * c[C_INV_M]
+    if c[C_GROUND] == 1.0 and x[X_Z] <= 0.0 and dz <= 0.0 and zdd < 0.0:
+        # Normal force of the ground: it pushes, never pulls.
+        zdd = 0.0
+    dx[X_Z] = dz
+    dx[X_DZ] = zdd
+
+
 @njit(cache=True, nogil=True)
 def derivatives(p, x, u, omega_r, dist, dx):
     """Time derivative of the 12-state, eq. (6) with the corrections of docs/paper-notes.md.
@@ -73,64 +156,14 @@ def derivatives(p, x, u, omega_r, dist, dx):
 
     Notes
     -----
+    With ``p[P_GROUND] == 0`` this is exactly drift ``f(x)`` plus input gain times ``u``.
     Ground contact (``p[P_GROUND] == 1``): while ``z <= 0`` and ``dz <= 0`` a downward net
     vertical acceleration is cancelled by the normal force, so a vehicle at rest stays at rest
     until the upward force exceeds its weight. The simulator also projects the state after each
     integration step (``z < 0 -> z = 0``, ``dz -> max(dz, 0)``). There is no ground friction on
     x and y and no ground reaction torque.
     """
-    m = p[P_M]
-    ix = p[P_IX]
-    iy = p[P_IY]
-    iz = p[P_IZ]
-    jr = p[P_JR]
-    physical_friction = p[P_FRICTION_ABS] == 1.0
-
-    phi = x[X_PHI]
-    dphi = x[X_DPHI]
-    theta = x[X_THETA]
-    dtheta = x[X_DTHETA]
-    psi = x[X_PSI]
-    dpsi = x[X_DPSI]
-
-    # Trigonometry once per call (the translational rows share it).
-    cphi = math.cos(phi)
-    sphi = math.sin(phi)
-    cth = math.cos(theta)
-    sth = math.sin(theta)
-    cpsi = math.cos(psi)
-    spsi = math.sin(psi)
-
-    # Rotational dynamics, eq. (6) rows 2, 4, 6 (eq. (4) prints dphi*dpsi in roll; the
-    # rigid-body term, and eq. (6), is dtheta*dpsi). b1 = 1/Ix, b2 = 1/Iy, b3 = 1/Iz.
-    dx[X_PHI] = dphi
-    dx[X_DPHI] = ((iy - iz) / ix * dtheta * dpsi              # a1 x4 x6
-                  - jr / ix * omega_r * dtheta                # a3 Omega_r x4
-                  - p[P_KAPPA4] / ix * _friction(dphi, physical_friction)   # a2 x2^2
-                  + (u[1] + dist[1]) / ix)                    # b1 u2
-    dx[X_THETA] = dtheta
-    dx[X_DTHETA] = ((iz - ix) / iy * dphi * dpsi              # a4 x2 x6
-                    + p[P_GYRO_PITCH_SIGN] * jr / iy * omega_r * dphi   # a6 Omega_r x2
-                    - p[P_KAPPA5] / iy * _friction(dtheta, physical_friction)  # a5 x4^2
-                    + (u[2] + dist[2]) / iy)                  # b2 u3
-    dx[X_PSI] = dpsi
-    dx[X_DPSI] = ((ix - iy) / iz * dphi * dtheta              # a7 x2 x4
-                  - p[P_KAPPA6] / iz * _friction(dpsi, physical_friction)   # a8 x6^2
-                  + (u[3] + dist[3]) / iz)                    # b3 u4
-
-    # Translational dynamics, eq. (3) / eq. (6) rows 8, 10, 12.
-    u1 = u[0]
-    dx[X_X] = x[X_DX]
-    dx[X_DX] = -p[P_KAPPA1] / m * x[X_DX] + (cphi * cpsi * sth + sphi * spsi) * u1 / m
-    dx[X_Y] = x[X_DY]
-    dx[X_DY] = -p[P_KAPPA2] / m * x[X_DY] + (cphi * spsi * sth - sphi * cpsi) * u1 / m
-    dz = x[X_DZ]
-    zdd = -p[P_KAPPA3] / m * dz + cphi * cth * u1 / m - p[P_G] + dist[0] / m
-    if p[P_GROUND] == 1.0 and x[X_Z] <= 0.0 and dz <= 0.0 and zdd < 0.0:
-        # Normal force of the ground: it pushes, never pulls.
-        zdd = 0.0
-    dx[X_Z] = dz
-    dx[X_DZ] = zdd
+    derivatives_from_coefficients(model_coefficients(p), x, u, omega_r, dist, dx)
 
 
 @njit(cache=True, nogil=True)

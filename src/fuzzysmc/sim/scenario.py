@@ -1,0 +1,587 @@
+"""Flight scenarios: duration, sampling, initial state, references and disturbances.
+
+Everything here is an immutable, validated description. The simulator turns a scenario into flat
+arrays: the references sampled at the controller instants (with their exact first and second
+derivatives), the deterministic disturbance shapes as a flat table that the compiled loop
+evaluates at every Runge-Kutta stage, and the seeded noise as a pre-drawn array held over each
+controller sample.
+
+Channels
+--------
+References use the public order (phi, theta, psi, z) of the controllers' ``ref`` array;
+disturbances name their channel ``"z"`` (earth-frame vertical force, N) or ``"phi"``, ``"theta"``,
+``"psi"`` (body torques, N m).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..control.laws import CHANNELS
+from ..errors import ConfigError, require
+
+#: Column order of the reference array (value, d/dt, d2/dt2 rows; these columns).
+REFERENCE_CHANNELS = ("phi", "theta", "psi", "z")
+
+# --- The paper's flight (Section IV). The disturbance sizes are not printed in the paper; these
+# --- starting values are kept here, in one place, for the reproduction to calibrate.
+PAPER_DURATION = 20.0  # s
+PAPER_TS = 1e-3  # s
+PAPER_TARGETS = {"phi": 0.9, "theta": 0.5, "psi": 0.5, "z": 4.0}  # rad, rad, rad, m
+PAPER_DISTURBANCE_START = 10.0  # s
+# The paper does not give its disturbance. Ours: a 0.3 s gust on every channel, each a little
+# stronger than the default ISMC switching gain of that channel can reject (z: an earth-frame
+# downward force of 64 % of the weight; roll, pitch, yaw: body torques), so that every channel
+# visibly leaves its 2 % band under ISMC and the recovery can be compared (docs/paper-notes.md).
+PAPER_DISTURBANCES = {"z": -7.0, "phi": 0.18, "theta": 0.18, "psi": 0.032}  # N, N m, N m, N m
+PAPER_DISTURBANCE_DURATION = 0.3  # s
+
+# Codes of the deterministic disturbance shapes in the kernel table.
+SHAPE_WINDOW = 0  # constant magnitude on [start, start + duration)
+SHAPE_SINUSOID = 1  # magnitude * sin(2 pi f (t - start) + phase) on the same window
+DIST_RECORD = 7  # shape, channel, magnitude, start, end, angular frequency, phase
+
+
+def _real(owner: str, name: str, value: Any, *, allow_inf: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ConfigError(f"{owner}.{name} = {value!r}: must be a real number")
+    v = float(value)
+    require(not math.isnan(v), owner, name, value, "must not be NaN")
+    if not allow_inf:
+        require(math.isfinite(v), owner, name, value, "must be finite")
+    return v
+
+
+def _inf_in(v: Any) -> Any:
+    return math.inf if v == "inf" else v
+
+
+def _inf_out(v: float) -> Any:
+    return "inf" if isinstance(v, float) and math.isinf(v) and v > 0 else v
+
+
+def _check_keys(owner: str, data: Mapping[str, Any], known: Iterable[str]) -> None:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{owner}: expected a table/mapping, got {data!r}")
+    known = set(known)
+    for key in data:
+        if key not in known:
+            raise ConfigError(f"{owner}.{key}: unknown field (known: {sorted(known)})")
+
+
+# ===================================================================================== references
+class Reference:
+    """Base class of reference signals: ``samples(t)`` gives value, first and second derivative.
+
+    References add: ``Step(0, 0, 1) + Sinusoid(amplitude=0.1, frequency=0.5)`` is a :class:`Sum`.
+    """
+
+    type_name: ClassVar[str] = ""
+
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        """Rows value, d/dt, d2/dt2 at the times ``t`` (s); shape (3, len(t))."""
+        raise NotImplementedError
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"type": self.type_name}
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            out[f.name] = getattr(self, f.name)
+        return out
+
+    def __add__(self, other: Reference) -> Sum:
+        if not isinstance(other, Reference):
+            return NotImplemented
+        left = self.terms if isinstance(self, Sum) else (self,)
+        right = other.terms if isinstance(other, Sum) else (other,)
+        return Sum(left + right)
+
+
+@dataclass(frozen=True)
+class Constant(Reference):
+    """A constant reference ``value`` (rad or m)."""
+
+    value: float = 0.0
+    type_name: ClassVar[str] = "constant"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "value", _real("Constant", "value", self.value))
+
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        out = np.zeros((3, len(t)))
+        out[0] = self.value
+        return out
+
+
+@dataclass(frozen=True)
+class Step(Reference):
+    """A step from ``initial`` to ``final`` at ``time`` (s); the value is ``final`` from ``time``
+    on (right-continuous). Its derivatives are zero (the impulse at the edge is not represented;
+    use :class:`SmoothStep` for a reference with exact derivatives)."""
+
+    time: float = 0.0
+    initial: float = 0.0
+    final: float = 0.0
+    type_name: ClassVar[str] = "step"
+
+    def __post_init__(self) -> None:
+        for name in ("time", "initial", "final"):
+            object.__setattr__(self, name, _real("Step", name, getattr(self, name)))
+
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        out = np.zeros((3, len(t)))
+        out[0] = np.where(t >= self.time, self.final, self.initial)
+        return out
+
+
+@dataclass(frozen=True)
+class SmoothStep(Reference):
+    """A C2 ramp from ``initial`` to ``final`` that starts at ``time`` and lasts ``duration`` (s):
+    ``initial + (final - initial) (10 s^3 - 15 s^4 + 6 s^5)`` with ``s = (t - time)/duration``
+    clipped to [0, 1]; first and second derivatives are exact and zero at both ends."""
+
+    time: float = 0.0
+    initial: float = 0.0
+    final: float = 0.0
+    duration: float = 1.0
+    type_name: ClassVar[str] = "smooth_step"
+
+    def __post_init__(self) -> None:
+        for name in ("time", "initial", "final", "duration"):
+            object.__setattr__(self, name, _real("SmoothStep", name, getattr(self, name)))
+        require(self.duration > 0, "SmoothStep", "duration", self.duration, "must be > 0 s")
+
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        s = np.clip((np.asarray(t, dtype=float) - self.time) / self.duration, 0.0, 1.0)
+        delta = self.final - self.initial
+        out = np.empty((3, len(s)))
+        out[0] = self.initial + delta * s**3 * (10.0 + s * (-15.0 + 6.0 * s))
+        out[1] = delta / self.duration * 30.0 * s**2 * (1.0 - s) ** 2
+        out[2] = delta / self.duration**2 * 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s)
+        return out
+
+
+@dataclass(frozen=True)
+class Sinusoid(Reference):
+    """``offset + amplitude sin(2 pi frequency t + phase)``; frequency in Hz, phase in rad."""
+
+    offset: float = 0.0
+    amplitude: float = 0.0
+    frequency: float = 0.0
+    phase: float = 0.0
+    type_name: ClassVar[str] = "sinusoid"
+
+    def __post_init__(self) -> None:
+        for name in ("offset", "amplitude", "frequency", "phase"):
+            object.__setattr__(self, name, _real("Sinusoid", name, getattr(self, name)))
+        require(self.frequency >= 0, "Sinusoid", "frequency", self.frequency, "must be >= 0 Hz")
+
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        w = 2.0 * math.pi * self.frequency
+        arg = w * np.asarray(t, dtype=float) + self.phase
+        out = np.empty((3, len(arg)))
+        out[0] = self.offset + self.amplitude * np.sin(arg)
+        out[1] = self.amplitude * w * np.cos(arg)
+        out[2] = -self.amplitude * w * w * np.sin(arg)
+        return out
+
+
+@dataclass(frozen=True)
+class Sum(Reference):
+    """The sum of several references (values and derivatives add)."""
+
+    terms: tuple[Reference, ...] = ()
+    type_name: ClassVar[str] = "sum"
+
+    def __post_init__(self) -> None:
+        terms = tuple(as_reference_signal(r, "Sum.terms") for r in self.terms)
+        object.__setattr__(self, "terms", terms)
+
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        out = np.zeros((3, len(t)))
+        for term in self.terms:
+            out += term.samples(t)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"type": "sum", "terms": [r.to_dict() for r in self.terms]}
+
+
+_REFERENCE_TYPES: dict[str, type[Reference]] = {
+    cls.type_name: cls for cls in (Constant, Step, SmoothStep, Sinusoid, Sum)}
+
+
+def as_reference_signal(value: Any, where: str = "reference") -> Reference:
+    """Accept a :class:`Reference`, a number (constant) or a dict with a ``type`` key."""
+    if isinstance(value, Reference):
+        return value
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+        return Constant(float(value))
+    if isinstance(value, Mapping):
+        kind = value.get("type")
+        if kind not in _REFERENCE_TYPES:
+            raise ConfigError(f"{where}.type = {kind!r}: must be one of "
+                              f"{sorted(_REFERENCE_TYPES)}")
+        cls = _REFERENCE_TYPES[kind]
+        fields_ = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        _check_keys(where, value, fields_ | {"type"})
+        args = {k: v for k, v in value.items() if k != "type"}
+        if cls is Sum:
+            terms = args.get("terms", [])
+            if isinstance(terms, (str, bytes)) or not isinstance(terms, Sequence):
+                raise ConfigError(f"{where}.terms = {terms!r}: expected a list of references")
+            return Sum(tuple(as_reference_signal(r, f"{where}.terms[{i}]")
+                             for i, r in enumerate(terms)))
+        return cls(**args)
+    raise ConfigError(f"{where} = {value!r}: expected a number, a reference object or a table "
+                      "with a 'type' key")
+
+
+# ================================================================================== disturbances
+DISTURBANCE_KINDS = ("step", "pulse", "sinusoid", "noise")
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """An additive external disturbance on one channel.
+
+    Parameters
+    ----------
+    channel : {"z", "phi", "theta", "psi"}
+        ``"z"``: an earth-frame vertical force in N (adds ``magnitude/m`` to ``zdd``);
+        ``"phi"``, ``"theta"``, ``"psi"``: a body torque in N m (adds ``magnitude/I``).
+    kind : {"step", "pulse", "sinusoid", "noise"}
+        ``step``: ``magnitude`` from ``start`` on. ``pulse``: ``magnitude`` on
+        ``[start, start + duration)``. ``sinusoid``: ``magnitude sin(2 pi frequency (t - start) +
+        phase)`` on ``[start, start + duration)``. ``noise``: Gaussian with standard deviation
+        ``magnitude``, drawn from ``seed`` once per controller sample and held over the sample.
+    magnitude : float
+        Size (N or N m); the amplitude of a sinusoid, the standard deviation of noise.
+    start : float
+        Time the disturbance starts, s.
+    duration : float
+        How long it lasts, s (``inf``: to the end); a pulse needs a finite duration.
+    frequency : float
+        Sinusoid frequency, Hz.
+    phase : float
+        Sinusoid phase at ``start``, rad.
+    seed : int
+        Noise seed (runs are reproducible).
+    """
+
+    channel: str = "z"
+    kind: str = "step"
+    magnitude: float = 0.0
+    start: float = 0.0
+    duration: float = math.inf
+    frequency: float = 0.0
+    phase: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        o = "Disturbance"
+        require(self.channel in CHANNELS, o, "channel", self.channel, f"must be one of {CHANNELS}")
+        require(self.kind in DISTURBANCE_KINDS, o, "kind", self.kind,
+                f"must be one of {DISTURBANCE_KINDS}")
+        for name in ("magnitude", "start", "frequency", "phase"):
+            object.__setattr__(self, name, _real(o, name, getattr(self, name)))
+        object.__setattr__(self, "duration", _real(o, "duration", _inf_in(self.duration),
+                                                   allow_inf=True))
+        require(self.duration > 0, o, "duration", self.duration, "must be > 0 s")
+        require(self.frequency >= 0, o, "frequency", self.frequency, "must be >= 0 Hz")
+        if self.kind == "step":
+            require(math.isinf(self.duration), o, "duration", self.duration,
+                    "a step lasts to the end (use kind = 'pulse' for a finite duration)")
+        if self.kind == "pulse":
+            require(math.isfinite(self.duration), o, "duration", self.duration,
+                    "a pulse needs a finite duration in s")
+        if self.kind == "noise":
+            require(self.magnitude >= 0, o, "magnitude", self.magnitude,
+                    "the standard deviation of noise must be >= 0")
+        require(isinstance(self.seed, (int, np.integer)) and not isinstance(self.seed, bool)
+                and self.seed >= 0, o, "seed", self.seed, "must be an integer >= 0")
+
+    # --- constructors ---------------------------------------------------------------------
+    @classmethod
+    def step(cls, channel: str, magnitude: float, start: float = 0.0) -> Disturbance:
+        """``magnitude`` (N or N m) on ``channel`` from ``start`` (s) on."""
+        return cls(channel, "step", magnitude, start)
+
+    @classmethod
+    def pulse(cls, channel: str, magnitude: float, start: float, duration: float) -> Disturbance:
+        """``magnitude`` on ``[start, start + duration)`` (s)."""
+        return cls(channel, "pulse", magnitude, start, duration)
+
+    @classmethod
+    def sinusoid(cls, channel: str, amplitude: float, frequency: float, phase: float = 0.0,
+                 start: float = 0.0, duration: float = math.inf) -> Disturbance:
+        """``amplitude sin(2 pi frequency (t - start) + phase)`` while active."""
+        return cls(channel, "sinusoid", amplitude, start, duration, frequency, phase)
+
+    @classmethod
+    def noise(cls, channel: str, std: float, seed: int = 0, start: float = 0.0,
+              duration: float = math.inf) -> Disturbance:
+        """Seeded Gaussian noise of standard deviation ``std``, held over each sample."""
+        return cls(channel, "noise", std, start, duration, seed=seed)
+
+    # --- serialisation --------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        keys = {"step": ("magnitude", "start"), "pulse": ("magnitude", "start", "duration"),
+                "sinusoid": ("magnitude", "start", "duration", "frequency", "phase"),
+                "noise": ("magnitude", "start", "duration", "seed")}[self.kind]
+        out: dict[str, Any] = {"channel": self.channel, "kind": self.kind}
+        for k in keys:
+            out[k] = _inf_out(getattr(self, k))
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], where: str = "Disturbance") -> Disturbance:
+        _check_keys(where, data, (f.name for f in dataclasses.fields(cls)))
+        return cls(**{k: _inf_in(v) for k, v in data.items()})
+
+    @property
+    def end(self) -> float:
+        """Time the disturbance stops, s (``inf`` when it lasts to the end)."""
+        return self.start + self.duration
+
+
+# ====================================================================================== scenario
+def _default_references() -> tuple[Reference, ...]:
+    return tuple(Constant(0.0) for _ in REFERENCE_CHANNELS)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One flight: sampling, duration, initial state, references and disturbances.
+
+    Parameters
+    ----------
+    duration : float
+        Flight time, s; a whole number of samples ``Ts``.
+    Ts : float
+        Controller sample period, s (zero-order hold of the inputs in between).
+    substeps : int
+        RK4 plant steps per controller sample (integration step ``Ts / substeps``).
+    x0 : sequence of 12 floats
+        Initial state, paper order (phi, dphi, theta, dtheta, psi, dpsi, x, dx, y, dy, z, dz);
+        rad, rad/s, m, m/s. Default: at rest on the ground.
+    references : mapping or sequence
+        Per channel ``{"phi": ..., "theta": ..., "psi": ..., "z": ...}`` (missing channels are
+        held at 0), or four references in that order. Each is a :class:`Reference`, a number or
+        a table with a ``type`` key. Stored as a tuple in the order (phi, theta, psi, z).
+    disturbances : sequence of Disturbance
+        Added to the plant in channel order (z force N, roll/pitch/yaw torques N m).
+    max_rate : float
+        Divergence bound on ``|dphi|, |dtheta|, |dpsi|``, rad/s.
+    max_speed : float
+        Divergence bound on ``|dx|, |dy|, |dz|``, m/s. Positions are not bounded: with x and y
+        uncontrolled the paper's flight drifts by kilometres.
+    name : str
+        Free label.
+
+    Examples
+    --------
+    >>> import fuzzysmc as fs
+    >>> from fuzzysmc.sim import SmoothStep
+    >>> sc = fs.Scenario(duration=5.0, references={"z": SmoothStep(0.0, 0.0, 2.0, 1.5)})
+    >>> sc.reference_samples([0.75]).shape
+    (1, 3, 4)
+    """
+
+    duration: float = 20.0
+    Ts: float = 1e-3
+    substeps: int = 1
+    x0: tuple[float, ...] = (0.0,) * 12
+    references: Any = field(default_factory=_default_references)
+    disturbances: tuple[Disturbance, ...] = ()
+    max_rate: float = 100.0
+    max_speed: float = 1000.0
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        o = "Scenario"
+        duration = _real(o, "duration", self.duration)
+        ts = _real(o, "Ts", self.Ts)
+        require(ts > 0, o, "Ts", self.Ts, "must be > 0 s")
+        require(duration > 0, o, "duration", self.duration, "must be > 0 s")
+        steps = duration / ts
+        require(abs(steps - round(steps)) <= 1e-6 * max(1.0, steps), o, "duration",
+                self.duration, f"must be a whole number of samples Ts = {ts!r} s")
+        require(round(steps) <= 100_000_000, o, "duration", self.duration,
+                "more than 1e8 samples; increase Ts")
+        object.__setattr__(self, "duration", duration)
+        object.__setattr__(self, "Ts", ts)
+        require(isinstance(self.substeps, (int, np.integer)) and not isinstance(self.substeps, bool)
+                and 1 <= self.substeps <= 10_000, o, "substeps", self.substeps,
+                "must be an integer in [1, 10000]")
+        object.__setattr__(self, "substeps", int(self.substeps))
+        x0 = self.x0
+        if isinstance(x0, (str, bytes)) or not isinstance(x0, (Sequence, np.ndarray)) \
+                or len(x0) != 12:
+            raise ConfigError(f"Scenario.x0 = {x0!r}: expected 12 numbers in paper order (phi, "
+                              "dphi, theta, dtheta, psi, dpsi, x, dx, y, dy, z, dz)")
+        object.__setattr__(self, "x0", tuple(_real(o, f"x0[{i}]", v) for i, v in enumerate(x0)))
+        object.__setattr__(self, "references", self._normalise_references(self.references))
+        dist = self.disturbances
+        if isinstance(dist, (Disturbance, Mapping, str)) or not isinstance(dist, Iterable):
+            raise ConfigError(f"Scenario.disturbances = {dist!r}: expected a list of "
+                              "disturbances")
+        items = []
+        for i, d in enumerate(dist):
+            if isinstance(d, Mapping):
+                d = Disturbance.from_dict(d, f"Scenario.disturbances[{i}]")
+            if not isinstance(d, Disturbance):
+                raise ConfigError(f"Scenario.disturbances[{i}] = {d!r}: expected a Disturbance")
+            items.append(d)
+        object.__setattr__(self, "disturbances", tuple(items))
+        for name in ("max_rate", "max_speed"):
+            v = _real(o, name, _inf_in(getattr(self, name)), allow_inf=True)
+            require(v > 0, o, name, v, "must be > 0 (inf for no bound)")
+            object.__setattr__(self, name, v)
+        require(isinstance(self.name, str), o, "name", self.name, "must be a string")
+
+    @staticmethod
+    def _normalise_references(refs: Any) -> tuple[Reference, ...]:
+        if isinstance(refs, Mapping):
+            for key in refs:
+                if key not in REFERENCE_CHANNELS:
+                    raise ConfigError(f"Scenario.references.{key}: unknown channel (known: "
+                                      f"{list(REFERENCE_CHANNELS)})")
+            return tuple(as_reference_signal(refs.get(c, 0.0), f"Scenario.references.{c}")
+                         for c in REFERENCE_CHANNELS)
+        if isinstance(refs, (str, bytes)) or not isinstance(refs, Sequence) or len(refs) != 4:
+            raise ConfigError(f"Scenario.references = {refs!r}: expected a mapping channel -> "
+                              "reference or four references in the order (phi, theta, psi, z)")
+        return tuple(as_reference_signal(r, f"Scenario.references.{c}")
+                     for r, c in zip(refs, REFERENCE_CHANNELS, strict=True))
+
+    # --- derived --------------------------------------------------------------------------
+    @property
+    def n_samples(self) -> int:
+        """Number of recorded samples ``N = round(duration / Ts) + 1`` (t = 0 included)."""
+        return int(round(self.duration / self.Ts)) + 1
+
+    def times(self) -> np.ndarray:
+        """The sample instants ``t_k = k Ts``, s (exactly the times the compiled loop uses)."""
+        return np.arange(self.n_samples, dtype=np.float64) * self.Ts
+
+    def reference(self, channel: str) -> Reference:
+        """The reference of one channel ("phi", "theta", "psi" or "z")."""
+        if channel not in REFERENCE_CHANNELS:
+            raise ConfigError(f"channel = {channel!r}: must be one of {REFERENCE_CHANNELS}")
+        return self.references[REFERENCE_CHANNELS.index(channel)]
+
+    def reference_samples(self, t: Any) -> np.ndarray:
+        """References at times ``t`` (s): shape (N, 3, 4), rows value, d/dt, d2/dt2, columns
+        (phi, theta, psi, z) -- the ``ref`` layout of :mod:`fuzzysmc.control.laws`."""
+        tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        out = np.empty((len(tt), 3, 4))
+        for j, r in enumerate(self.references):
+            out[:, :, j] = r.samples(tt).T
+        return out
+
+    def disturbance_table(self) -> np.ndarray:
+        """The deterministic disturbances as the flat table the compiled loop evaluates at every
+        RK4 stage (records of ``DIST_RECORD`` floats; noise is not in it)."""
+        rows = []
+        for d in self.disturbances:
+            if d.kind == "noise":
+                continue
+            shape = SHAPE_SINUSOID if d.kind == "sinusoid" else SHAPE_WINDOW
+            rows.append([shape, CHANNELS.index(d.channel), d.magnitude, d.start, d.end,
+                         2.0 * math.pi * d.frequency, d.phase])
+        return np.array(rows, dtype=np.float64).reshape(-1)
+
+    def noise_samples(self) -> np.ndarray:
+        """The seeded noise per sample, shape (N, 4) in channel order (z, phi, theta, psi); row k
+        acts on the plant over ``[t_k, t_k + Ts)``."""
+        t = self.times()
+        out = np.zeros((len(t), 4))
+        for d in self.disturbances:
+            if d.kind != "noise":
+                continue
+            draws = np.random.default_rng(d.seed).standard_normal(len(t)) * d.magnitude
+            active = (t >= d.start) & (t < d.end)
+            out[:, CHANNELS.index(d.channel)] += np.where(active, draws, 0.0)
+        return out
+
+    def disturbance_at(self, t: Any) -> np.ndarray:
+        """All disturbances at times ``t`` (s) as the plant sees them, shape (N, 4) in channel
+        order; noise is the value held from the last sample (for plots and checks)."""
+        tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        out = np.zeros((len(tt), 4))
+        for d in self.disturbances:
+            c = CHANNELS.index(d.channel)
+            active = (tt >= d.start) & (tt < d.end)
+            if d.kind in ("step", "pulse"):
+                out[:, c] += np.where(active, d.magnitude, 0.0)
+            elif d.kind == "sinusoid":
+                val = d.magnitude * np.sin(2 * math.pi * d.frequency * (tt - d.start) + d.phase)
+                out[:, c] += np.where(active, val, 0.0)
+        if any(d.kind == "noise" for d in self.disturbances):
+            k = np.clip(np.floor(tt / self.Ts + 1e-9).astype(np.int64), 0, self.n_samples - 1)
+            out += self.noise_samples()[k]
+        return out
+
+    # --- construction helpers -------------------------------------------------------------
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    with_ = replace
+
+    def with_reference(self, channel: str, reference: Any) -> Scenario:
+        """A copy with one channel's reference replaced."""
+        refs = dict(zip(REFERENCE_CHANNELS, self.references, strict=True))
+        if channel not in refs:
+            raise ConfigError(f"channel = {channel!r}: must be one of {REFERENCE_CHANNELS}")
+        refs[channel] = reference
+        return self.replace(references=refs)
+
+    def with_disturbances(self, *disturbances: Disturbance) -> Scenario:
+        """A copy with these disturbances added to the existing ones."""
+        return self.replace(disturbances=self.disturbances + tuple(disturbances))
+
+    def without_disturbances(self) -> Scenario:
+        """A copy with no disturbances."""
+        return self.replace(disturbances=())
+
+    @classmethod
+    def paper(cls) -> Scenario:
+        """The paper's flight (Section IV): from rest on the ground, steps at t = 0 to
+        z = 4 m, phi = 0.9, theta = 0.5, psi = 0.5 rad; Ts = 1 ms, 20 s; a 0.3 s pulse disturbance
+        on all four channels at t = 10 s (sizes: ``PAPER_DISTURBANCES``, not printed in the
+        paper)."""
+        refs = {c: Step(0.0, 0.0, v) for c, v in PAPER_TARGETS.items()}
+        dist = tuple(Disturbance.pulse(c, v, PAPER_DISTURBANCE_START, PAPER_DISTURBANCE_DURATION)
+                     for c, v in PAPER_DISTURBANCES.items())
+        return cls(duration=PAPER_DURATION, Ts=PAPER_TS, references=refs, disturbances=dist,
+                   name="paper")
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields as plain values (JSON and TOML friendly; ``inf`` as the string "inf")."""
+        return {
+            "duration": self.duration, "Ts": self.Ts, "substeps": self.substeps,
+            "x0": list(self.x0),
+            "references": {c: r.to_dict()
+                           for c, r in zip(REFERENCE_CHANNELS, self.references, strict=True)},
+            "disturbances": [d.to_dict() for d in self.disturbances],
+            "max_rate": _inf_out(self.max_rate), "max_speed": _inf_out(self.max_speed),
+            "name": self.name,
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
+        """Build from a mapping such as a TOML table; unknown keys are rejected by name."""
+        _check_keys("Scenario", data, (f.name for f in dataclasses.fields(cls)))
+        values = dict(data)
+        if "x0" in values and isinstance(values["x0"], list):
+            values["x0"] = tuple(values["x0"])
+        if "disturbances" in values and isinstance(values["disturbances"], list):
+            values["disturbances"] = tuple(values["disturbances"])
+        return cls(**values)

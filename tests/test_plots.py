@@ -52,13 +52,25 @@ def test_step_response_curves_and_inset(runs):
     assert lo < 0.8 < 0.9 < hi
 
 
-def test_control_law_axis_keeps_hold_readable(runs):
+def test_control_law_panels_share_a_readable_axis(runs):
     fig = plots.control_law_figure(runs, "z", 5.0)
-    ax = fig.axes[0]
-    assert "u1" in ax.get_ylabel() and "(N)" in ax.get_ylabel()
-    lo, hi = ax.get_ylim()
+    assert len(fig.axes) == 4                          # (full flight, zoom) per run
+    full_a, zoom_a, full_b, zoom_b = fig.axes
+    assert "u1" in full_b.get_ylabel() and "(N)" in full_b.get_ylabel()
+    np.testing.assert_array_equal(full_b.get_lines()[0].get_ydata(), runs[1].u[:, 0])
+    lo, hi = full_b.get_ylim()
+    assert full_a.get_ylim() == (lo, hi)
     assert lo < 10.8 - 0.03 and hi > 10.8 + 0.03     # the tone of run B (+-0.03 N) is visible
     assert hi - lo < 1.0                              # and not squashed by a huge range
+    assert zoom_b.get_xlim() == pytest.approx((4.95, 5.15))
+
+
+def test_robust_limits_ignore_isolated_spikes():
+    t = np.arange(10001) * 1e-3
+    y = np.sin(2 * np.pi * t)
+    y[5000] = 1000.0
+    lo, hi = plots._robust_limits([(t, y)], 0.0)
+    assert -2.0 < lo < -1.0 and 1.0 < hi < 2.0
 
 
 def test_gains_panels(runs):

@@ -167,6 +167,12 @@ def _prepare_dir(out_dir: str | Path) -> Path:
     return out
 
 
+def _gain_units(channel: str) -> dict[str, str]:
+    """Units of the scheduled gains (fuzzysmc.control.config): lambda 1/s, beta 1/s^2, K in the
+    input's unit (N for z, N m for the angles)."""
+    return {"lambda": "1/s", "beta": "1/s\u00b2", "K": CHANNEL_INPUT[channel][2]}
+
+
 def _surface_grid(system: Any, output: str, n: int = 41) -> tuple[np.ndarray, ...]:
     a, b = system.inputs
     xa = np.linspace(a.lo, a.hi, n)
@@ -404,7 +410,7 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
             makers[fid] = (lambda f=fig: f)
         for i, ch in enumerate(CHANNELS):
             makers[f"fig{7 + i:02d}"] = (lambda ch=ch: plots.gains_figure(
-                afgs if afgs else results, ch, t_dist))
+                afgs if afgs else results, ch, t_dist, units=_gain_units(ch)))
             makers[f"fig{11 + i:02d}"] = (lambda ch=ch: plots.step_response_figure(
                 results, ch, t_dist))
             makers[f"fig{15 + i:02d}"] = (lambda ch=ch: plots.control_law_figure(

@@ -111,43 +111,67 @@ def step_response_figure(results: Sequence[Any], channel: str, t_dist: float | N
     return fig
 
 
+def _robust_limits(series: Sequence[tuple[np.ndarray, np.ndarray]], t0: float,
+                   q: float = 0.5, pad: float = 0.3) -> tuple[float, float]:
+    """Limits from the ``q`` and ``100 - q`` percentiles of all samples after ``t0``, padded,
+    so that a few isolated spikes do not squash every other curve."""
+    vals = [y[(t >= t0) & np.isfinite(y)] for t, y in series]
+    vals = [v for v in vals if v.size]
+    if not vals:
+        return (-1.0, 1.0)
+    allv = np.concatenate(vals)
+    lo, hi = (float(v) for v in np.percentile(allv, [q, 100.0 - q]))
+    span = hi - lo if hi > lo else max(abs(hi), 1e-6)
+    return lo - pad * span, hi + pad * span
+
+
 def control_law_figure(results: Sequence[Any], channel: str, t_dist: float | None, *,
                        title: str = "", zoom: tuple[float, float] = (-0.05, 0.15)) -> Figure:
-    """Figs 15-18: the applied input driving ``channel`` (u1 for z, u2 for phi, ...) for every
-    run, with an inset that magnifies ``t_dist + zoom`` so that switching is visible."""
+    """Figs 15-18: the applied input driving ``channel`` (u1 for z, u2 for phi, ...), one row
+    per run (overlaid switching laws hide each other). Left: the whole flight on a common y axis
+    (limits from the 0.5-99.5 percentiles after the first 0.5 s, so the hold stays readable;
+    the full range is in the CSVs). Right: ``t_dist + zoom`` magnified, where the switching
+    itself is visible."""
     k, uname, uunit = CHANNEL_INPUT[channel]
-    fig = Figure(figsize=(8.0, 4.8), layout="constrained")
-    ax = fig.add_subplot()
-    us = []
-    for i, r in enumerate(results):
-        u = np.asarray(r.u[:, k])
-        us.append(u)
-        ax.plot(r.t, u, color=_colour(i), lw=0.8, label=r.label)
-    _mark_disturbance(ax, t_dist)
-    ax.set_xlabel("time t (s)")
-    ax.set_ylabel(f"{uname} ({uunit})")
-    ax.set_title(title or f"Control law {uname} ({CHANNEL_TITLES[channel]})")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    # Control laws start with a large transient; clip the main axis to the bulk of the data so
-    # that the hold and the disturbance response stay readable (the full range is in the CSVs).
+    n = len(results)
+    ncols = 2 if t_dist is not None else 1
+    fig = Figure(figsize=(9.0, 1.2 + 1.45 * n), layout="constrained")
+    grid = fig.subplots(n, ncols, squeeze=False,
+                        gridspec_kw={"width_ratios": [3, 1]} if ncols == 2 else None)
+    us = [np.asarray(r.u[:, k]) for r in results]
     series = [(r.t, u) for r, u in zip(results, us, strict=True)]
-    t_end = max(float(r.t[-1]) for r in results)
-    lo, hi = _zoom_limits(series, 0.5, t_end, pad=0.15)
-    lo0, hi0 = _zoom_limits(series, 0.0, t_end, pad=0.05)
-    ax.set_ylim(max(lo, lo0), min(hi, hi0))
-    if t_dist is not None:
-        t0, t1 = t_dist + zoom[0], t_dist + zoom[1]
-        ins = ax.inset_axes((0.40, 0.06, 0.36, 0.34))
-        for i, r in enumerate(results):
+    common = _robust_limits(series, float(results[0].t[0]) + 0.5)
+    for i, (r, u) in enumerate(zip(results, us, strict=True)):
+        ax = grid[i, 0]
+        ax.plot(r.t, u, color=_colour(i), lw=0.6)
+        _mark_disturbance(ax, t_dist)
+        ax.set_ylim(*common)
+        ax.set_ylabel(f"{uname} ({uunit})", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(True, alpha=0.3)
+        ax.text(0.01, 0.92, r.label, transform=ax.transAxes, fontsize=8, va="top",
+                bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
+        if i < n - 1:
+            ax.tick_params(labelbottom=False)
+        if t_dist is not None:
+            t0, t1 = t_dist + zoom[0], t_dist + zoom[1]
             m = (r.t >= t0) & (r.t <= t1)
-            ins.plot(r.t[m], us[i][m], color=_colour(i), lw=0.8)
-        ins.axvline(t_dist, color="0.5", lw=0.8, ls=":")
-        ins.set_xlim(t0, t1)
-        ins.set_ylim(*_zoom_limits(series, t0, t1))
-        ins.tick_params(labelsize=7)
-        ins.set_title(f"zoom: {1000 * (t1 - t0):.0f} ms around t = {t_dist:g} s", fontsize=7)
-        ins.grid(True, alpha=0.3)
+            zax = grid[i, 1]
+            zax.plot(r.t[m], u[m], color=_colour(i), lw=0.7)
+            zax.axvline(t_dist, color="0.5", lw=0.8, ls=":")
+            zax.set_xlim(t0, t1)
+            zax.set_ylim(*_zoom_limits([(r.t, u)], t0, t1))
+            zax.tick_params(labelsize=6)
+            zax.grid(True, alpha=0.3)
+            if i < n - 1:
+                zax.tick_params(labelbottom=False)
+    grid[-1, 0].set_xlabel("time t (s)")
+    if ncols == 2:
+        grid[-1, 1].set_xlabel("time t (s), zoom")
+        grid[0, 1].set_title(f"{1000 * (zoom[1] - zoom[0]):.0f} ms around t = {t_dist:g} s",
+                             fontsize=8)
+    fig.suptitle(title or f"Control law {uname} ({CHANNEL_TITLES[channel]}), applied",
+                 fontsize=10)
     return fig
 
 

@@ -32,6 +32,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     # --- subcommands: each _add_* registers one and sets args.func ---
     _add_reproduce(sub)
+    _add_simulate(sub)
+    _add_bench(sub)
     return parser
 
 
@@ -92,6 +94,92 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
               file=sys.stderr)
     return 0
 # --- end reproduce ---------------------------------------------------------------------------
+
+
+# --- simulate and bench (issue 4) -----------------------------------------------------------
+EPILOG_SIMULATE = """examples:
+  fuzzysmc simulate flight.toml --out run.csv    fly it, write the time series + JSON sidecar
+  fuzzysmc simulate flight.toml                  fly it and print the summary only
+
+flight.toml (every table and field optional; defaults: the paper's vehicle and flight with
+AFGS-ISMC):
+  [vehicle]                 # QuadrotorParams fields, SI units
+  m = 1.2
+  [controller]
+  type = "ISMC"             # SMC | ISMC | AFGS-ISMC
+  switching = "sat"         # sgn | sat
+  [controller.config.z]     # per-channel gains: lambda_range, beta_range, K_range, ...
+  K_range = [1.0, 12.0]
+  [scenario]
+  preset = "paper"          # start from the paper's flight, then override fields
+  duration = 15.0
+See docs/controllers.md and docs/simulation.md for every field and its unit.
+"""
+
+
+def _add_simulate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("simulate", help="fly one flight described in a TOML file",
+                       description="Fly the vehicle, controller and scenario described in a "
+                                   "TOML file and print a summary of the tracking errors.",
+                       epilog=EPILOG_SIMULATE,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("config", metavar="CONFIG.toml", help="flight description")
+    p.add_argument("--out", metavar="FILE.csv", default=None,
+                   help="write the time series (CSV, GUIDE column names) and a JSON sidecar")
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .control.laws import CHANNELS
+    from .runconfig import load_run_config
+    from .sim.simulate import simulate
+
+    params, controller, scenario = load_run_config(args.config)
+    result = simulate(params, controller, scenario)
+    print(f"{controller.name}: {result.status}, {result.t.size} samples, "
+          f"t = 0 .. {result.t[-1]:.3f} s")
+    units = {"z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}
+    last = result.t >= result.t[-1] - 1.0
+    for c in CHANNELS:
+        e = result.output(c) - result.reference(c)
+        print(f"  {c:5s}  final error {e[-1]: .3e} {units[c]}   "
+              f"max |e| over the last second {np.abs(e[last]).max():.3e} {units[c]}   "
+              f"RMS error {np.sqrt(np.mean(e**2)):.3e} {units[c]}")
+    if args.out:
+        result.save(args.out)
+        print(f"wrote {args.out} and its JSON sidecar")
+    return 0 if result.ok else 1
+
+
+def _add_bench(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="time the compiled simulator on this machine",
+                       description="Time the paper's 20 s flight at 1 kHz (open loop, ISMC, "
+                                   "AFGS-ISMC) after compilation: median per run and batch "
+                                   "throughput over all cores. The full benchmarks, with the "
+                                   "peers, are the scripts in bench/.",
+                       epilog="example:\n  fuzzysmc bench --repeats 11",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--repeats", type=int, default=7, help="timed runs (default: %(default)s)")
+    p.add_argument("--batch", type=int, default=16,
+                   help="flights in the batch measurement (default: %(default)s)")
+    p.set_defaults(func=_cmd_bench)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .errors import ConfigError
+    from .timing import cores, run_quick_bench
+
+    if args.repeats < 1 or args.batch < 1:
+        raise ConfigError(f"--repeats {args.repeats} --batch {args.batch}: both must be >= 1")
+    print(f"paper flight, 20 s at Ts = 1 ms, {cores()} cores (medians of {args.repeats})")
+    for tm in run_quick_bench(args.repeats, args.batch):
+        print(f"  {tm.label:34s} {1e3 * tm.median_run_s:8.2f} ms/run  "
+              f"{tm.real_time_factor:8.0f} x real time  "
+              f"{tm.batch_steps_per_s / 1e6:6.2f} M steps/s in batch")
+    return 0
+# --- end simulate and bench ------------------------------------------------------------------
 
 
 def main(argv: Sequence[str] | None = None) -> int:

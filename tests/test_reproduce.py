@@ -62,10 +62,10 @@ def test_claims_follow_the_numbers():
     assert by_id(res, "C3")[0].holds                # 3 % overshoot: slight and visible
     c4 = {r.subject: r.holds for r in by_id(res, "C4")}
     assert c4 == {"ISMC (sgn)": True, "ISMC (sat)": False}   # 3.2 <= 3.5 < 4.0
-    assert by_id(res, "C5")[0].holds
-    c6 = by_id(res, "C6")[0]
-    assert c6.holds and "20 of 20" in c6.numbers
-    assert set(c6.figures) >= {"fig11", "fig15"}
+    assert by_id(res, "C5")[0].holds and by_id(res, "C6")[0].holds
+    c7 = by_id(res, "C7")[0]
+    assert c7.holds and "20 of 20" in c7.numbers
+    assert set(c7.figures) >= {"fig11", "fig15"}
 
 
 def test_claims_fail_when_numbers_say_so():
@@ -79,9 +79,10 @@ def test_claims_fail_when_numbers_say_so():
     assert not by_id(res, "C2")[0].holds             # NaN recovery counts as never
     assert "psi: never" in by_id(res, "C2")[0].numbers
     assert not by_id(res, "C3")[0].holds
-    assert not by_id(res, "C5")[0].holds
+    assert not by_id(res, "C5")[0].holds             # more total variation
+    assert not by_id(res, "C6")[0].holds             # equal power share is not lower
     # Equal metrics are not wins: AFGS loses iae, tv_rate, psi recovery; ties elsewhere.
-    assert not by_id(res, "C6")[0].holds
+    assert not by_id(res, "C7")[0].holds
 
 
 def test_claim_overshoot_thresholds():
@@ -96,7 +97,10 @@ def test_every_claim_row_quotes_the_paper():
         pytest.skip("paper text not available in this checkout")
     flat = " ".join(paper.read_text(encoding="utf-8").split())
     for c in cl.CLAIMS.values():
-        assert c.quote in flat, c.id
+        pos = 0
+        for part in c.quote.split(" [...] "):     # "[...]" marks an omission, parts in order
+            pos = flat.find(part, pos)
+            assert pos >= 0, (c.id, part)
 
 
 # --- report rendering ----------------------------------------------------------------------
@@ -168,3 +172,89 @@ def _metric_tables(md: str) -> dict[tuple[str, str], list[str]]:
             cells = [c.strip() for c in ln.strip().strip("|").split("|")]
             out[(cells[0], ch)] = cells[1:]
     return out
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    """``fuzzysmc reproduce --quick`` into a temporary folder, once for the module."""
+    from fuzzysmc.cli import main
+
+    out = tmp_path_factory.mktemp("reproduce")
+    code = main(["reproduce", "--out", str(out), "--quick", "--no-progress"])
+    return code, out
+
+
+def test_end_to_end_outputs_complete_and_consistent(quick_run):
+    import matplotlib.image as mpimg
+
+    from fuzzysmc.analysis.metrics import METRICS
+    from fuzzysmc.analysis.report import METRIC_COLUMNS
+    from fuzzysmc.reproduce import FIGURES, PAPER_LABELS
+
+    code, out = quick_run
+    assert code == 0
+    # Every figure, as PNG (decodable) and SVG.
+    for spec in FIGURES:
+        png = out / "figures" / f"{spec.stem}.png"
+        assert mpimg.imread(png).shape[0] > 100, spec.stem
+        assert (out / "figures" / f"{spec.stem}.svg").stat().st_size > 1000, spec.stem
+    # Every table row: five controllers x four channels, every metric column.
+    rows = _read_csv(out / "metrics.csv")
+    assert tuple(rows[0].keys()) == METRIC_COLUMNS
+    keys = {(r["controller"], r["channel"]) for r in rows}
+    assert keys == {(lbl, ch) for lbl in PAPER_LABELS.values() for ch in CHANNELS}
+    # Every claim row, with a binary verdict, in claims.csv and in report.md.
+    claims = _read_csv(out / "claims.csv")
+    ids = [c["id"] for c in claims]
+    assert ids == ["C1"] + ["C2"] * 2 + ["C3"] * 2 + ["C4"] * 2 + ["C5"] * 2 + ["C6"] * 2 \
+        + ["C7"] * 2 + ["C8"] * 2
+    md = (out / "report.md").read_text(encoding="utf-8")
+    claim_section = md.split("\n## Claims\n", 1)[1].split("\n## ", 1)[0]
+    md_claims = [ln for ln in claim_section.splitlines() if re.match(r"^\| C\d ", ln)]
+    assert len(md_claims) == len(claims)
+    for ln, c in zip(md_claims, claims, strict=True):
+        assert c["verdict"] in (cl.HOLDS, cl.NOT_HOLDS)
+        assert f"| {c['id']} |" in ln and f"**{c['verdict']}**" in ln
+    # The numbers in report.md are those of metrics.csv, cell by cell.
+    tables = _metric_tables(md)
+    assert set(tables) == keys
+    for r in rows:
+        cells = tables[(r["controller"], r["channel"])]
+        expected = [r[m.name] if r[m.name] != "nan" else markdown_cell(m.name, math.nan)
+                    for m in METRICS]
+        assert cells == expected, (r["controller"], r["channel"])
+    # The self-contained page embeds every figure and loads nothing from elsewhere.
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert page.count('src="data:image/png;base64,') == len(FIGURES)
+    assert not re.search(r'src="(?!data:)', page)
+    assert "Interpretations of the paper" in page
+
+
+def test_end_to_end_time_series_reproduce_the_metrics(quick_run):
+    """Re-computing the metrics from the saved time series gives metrics.csv again."""
+    import fuzzysmc as fs
+    from fuzzysmc.analysis.metrics import result_metrics
+    from fuzzysmc.analysis.report import format_number
+    from fuzzysmc.reproduce import PAPER_LABELS
+
+    code, out = quick_run
+    assert code == 0
+    rows = {(r["controller"], r["channel"]): r for r in _read_csv(out / "metrics.csv")}
+    run = fs.Result.load(out / "runs" / "ismc-sgn.csv")
+    assert run.label == PAPER_LABELS["ISMC-sgn"]
+    scenario = fs.Scenario.from_dict(run.config["scenario"])
+    for cm in result_metrics(run, scenario):
+        row = rows[(cm.controller, cm.channel)]
+        for name, v in cm.values().items():
+            assert format_number(v) == row[name], (cm.channel, name)
+
+
+def test_unwritable_out_dir_is_one_line_error(tmp_path, capsys):
+    from fuzzysmc.cli import main
+
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    code = main(["reproduce", "--out", str(blocker / "sub"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and "cannot write" in err and "a-file" in err

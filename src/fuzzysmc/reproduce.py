@@ -114,14 +114,15 @@ def paper_controllers(params: Any) -> list[tuple[str, Any]]:
     SMC, ISMC with sgn switching, ISMC with a saturation boundary layer, and AFGS-ISMC with
     Table III in the "text" and in the "paper" orientation, each with its default configuration.
     """
-    import fuzzysmc as fs
+    from .control.afgs import AFGSISMC
+    from .control.smc import ISMC, SMC
 
     return [
-        (PAPER_LABELS["SMC"], fs.SMC(params)),
-        (PAPER_LABELS["ISMC-sgn"], fs.ISMC(params, switching="sgn")),
-        (PAPER_LABELS["ISMC-sat"], fs.ISMC(params, switching="sat")),
-        (PAPER_LABELS["AFGS-text"], fs.AFGSISMC(params, orientation="text")),
-        (PAPER_LABELS["AFGS-paper"], fs.AFGSISMC(params, orientation="paper")),
+        (PAPER_LABELS["SMC"], SMC(params)),
+        (PAPER_LABELS["ISMC-sgn"], ISMC(params, switching="sgn")),
+        (PAPER_LABELS["ISMC-sat"], ISMC(params, switching="sat")),
+        (PAPER_LABELS["AFGS-text"], AFGSISMC(params, orientation="text")),
+        (PAPER_LABELS["AFGS-paper"], AFGSISMC(params, orientation="paper")),
     ]
 
 

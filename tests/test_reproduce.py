@@ -85,6 +85,13 @@ def test_claims_fail_when_numbers_say_so():
     assert not by_id(res, "C7")[0].holds
 
 
+def test_claim_smoother_needs_a_real_margin():
+    # 99.5 % vs 100 %: both laws switch, the 0.5 point difference does not make one smoother.
+    for share, ok in ((99.5, False), (98.5, True), (0.0, True)):
+        t = table(afgs=dict(hf_share=share), sgn=dict(hf_share=100.0))
+        assert by_id(cl.evaluate_claims(t, ROLES), "C6")[0].holds is ok, share
+
+
 def test_claim_overshoot_thresholds():
     for os_, ok in ((0.05, False), (0.5, True), (10.0, True), (12.0, False)):
         t = table(afgs=dict(overshoot=os_))

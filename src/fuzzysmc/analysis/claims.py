@@ -21,6 +21,7 @@ __all__ = [
     "Claim",
     "ClaimResult",
     "CLAIMS",
+    "HF_SHARE_MARGIN",
     "HOLDS",
     "NOT_HOLDS",
     "ISMC_RECOVERY_LIMIT",
@@ -38,6 +39,9 @@ ISMC_RECOVERY_LIMIT = 3.5
 # "a slight overshoot": more than 0.1 % somewhere (visible), at most 10 % everywhere (slight).
 OVERSHOOT_MIN = 0.1
 OVERSHOOT_SLIGHT_MAX = 10.0
+# "smoother": the power share above the cutoff must be lower by at least this many percentage
+# points; shares of switching laws all sit near 100 %, where smaller differences mean nothing.
+HF_SHARE_MARGIN = 1.0
 # "outperforms": lower is better on each of these, per channel; a strict majority of wins.
 OUTPERFORM_METRICS = ("iae", "settling_time", "recovery_time", "peak_deviation", "tv_rate")
 
@@ -104,7 +108,8 @@ CLAIMS: dict[str, Claim] = {c.id: c for c in (
           "gains-scheduling supervisors in the contrast to the classical ISMC",
           "Section IV, on Figs 15-18",
           "on every input u1..u4 the share of the power above the cutoff (steady hold) of "
-          "AFGS-ISMC is lower than that of ISMC (sgn)"),
+          f"AFGS-ISMC is lower than that of ISMC (sgn) by at least {HF_SHARE_MARGIN:g} "
+          "percentage point"),
     Claim("C7", "the proposed fuzzy gains-scheduling approach outperforms all other classical "
           "ISMC techniques with sign and saturation-based sliding functions",
           "Section V (conclusion)",
@@ -211,7 +216,8 @@ def _chattering(cid: str, table: Table, labels: Mapping[str, str], afgs: str,
     for ch in CHANNELS:
         a, s = table[(labels[afgs], ch)], table[(labels["ISMC-sgn"], ch)]
         unit = CHANNEL_INPUT[ch][2] + "/s"
-        win = _lt(getattr(a, metric), getattr(s, metric))
+        margin = HF_SHARE_MARGIN if metric == "hf_share" else 0.0
+        win = _lt(getattr(a, metric) + margin, getattr(s, metric))
         ok &= win
         parts.append(f"{CHANNEL_INPUT[ch][1]}: TV {fmt(a.tv_rate, unit)} vs "
                      f"{fmt(s.tv_rate, unit)}, HF {fmt(a.hf_share, '%')} vs "

@@ -33,8 +33,8 @@ from numba import njit
 
 from ..fuzzy.inference import infer
 from ..mixer import mix
-from ..model import derivatives
-from ..params import N_PARAMS, P_IX, P_IY, P_IZ, P_M
+from ..model import C_B1, C_B2, C_B3, C_INV_M, derivatives_from_coefficients
+from ..params import N_PARAMS
 
 # Controller kinds handled here (same values as in laws.py).
 KIND_SMC = 1
@@ -51,7 +51,9 @@ G_FLS1_ERROR_SIGN = 5    # +1: FLS1 sees e = x - x_d; -1: it sees x_d - x (eq. 7
 G_WORK1_SIZE = 6         # scratch length of FLS1
 G_WORK2_SIZE = 7         # scratch length of FLS2
 G_PARAMS = 8             # nominal QuadrotorParams.to_array() (ground contact off)
-CH_BASE = G_PARAMS + N_PARAMS
+G_COEFFS = G_PARAMS + N_PARAMS   # model_coefficients() of the nominal parameters
+N_COEFFS = 18
+CH_BASE = G_COEFFS + N_COEFFS
 
 # Per-channel block, channels in input order (z, phi, theta, psi).
 C_LAMBDA, C_BETA, C_K, C_BOUNDARY = 0, 1, 2, 3
@@ -124,12 +126,14 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, 
     work1 = state[S_WORK:S_WORK + n1]
     work2 = state[S_WORK + n1:S_WORK + n1 + n2]
 
-    # Drift terms f(x) of eq. (6), with the gyroscopic coupling of the last command.
-    derivatives(p, x, zero, state[S_OMEGA_R], zero, f)
+    # Drift terms f(x) of eq. (6), with the gyroscopic coupling of the last command, from the
+    # plant kernel itself (coefficients precomputed when the controller was built).
+    coeffs = cfg[G_COEFFS:G_COEFFS + N_COEFFS]
+    derivatives_from_coefficients(coeffs, x, zero, state[S_OMEGA_R], zero, f)
     drift = (f[11], f[1], f[3], f[5])
     # Guard of eq. (18) against cos(phi) cos(theta) -> 0 (the mixer bounds the thrust).
     tilt = max(math.cos(x[0]) * math.cos(x[2]), cfg[G_COS_FLOOR])
-    input_gain = (tilt / p[P_M], 1.0 / p[P_IX], 1.0 / p[P_IY], 1.0 / p[P_IZ])
+    input_gain = (tilt * coeffs[C_INV_M], coeffs[C_B1], coeffs[C_B2], coeffs[C_B3])
     switching_sat = cfg[G_SWITCHING] == 1.0
     ds_alpha = dt / (cfg[G_DS_TIME_CONSTANT] + dt) if dt > 0.0 else 0.0
 

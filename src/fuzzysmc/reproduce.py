@@ -29,7 +29,6 @@ from typing import Any
 import numpy as np
 
 from . import __version__
-from .analysis import plots
 from .analysis.claims import HOLDS, ClaimResult, evaluate_claims
 from .analysis.metrics import (
     CHANNEL_INPUT,
@@ -185,6 +184,7 @@ def _surface_grid(system: Any, output: str, n: int = 41) -> tuple[np.ndarray, ..
 
 
 def _surface_figures() -> dict[str, Any]:
+    from .analysis import plots
     from .fuzzy import paper
 
     f1 = paper.fls1()
@@ -344,6 +344,8 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         If ``out_dir`` cannot be written.
     """
     import fuzzysmc as fs
+
+    from .analysis import plots  # matplotlib is imported only when figures are drawn
 
     t_start = time.perf_counter()
     timings: dict[str, float] = {}

@@ -25,7 +25,6 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
-from scipy.signal import periodogram
 
 from ..errors import ConfigError
 
@@ -253,6 +252,8 @@ def high_frequency_share(u: Any, Ts: float, cutoff: float = 50.0) -> float:
         raise ConfigError(f"Ts = {Ts!r}: expected a positive sample period in s")
     if u.size < 8 or not np.all(np.isfinite(u)):
         return math.nan
+    from scipy.signal import periodogram  # imported here: scipy.signal is slow to import
+
     f, p = periodogram(u, fs=1.0 / Ts, window="hann", detrend="linear", scaling="spectrum")
     total = float(np.sum(p))
     # Below this the detrended signal is rounding noise (relative power 1e-20, ~1e-10 in

@@ -19,6 +19,9 @@ from .sim import Case, Disturbance, Result, Scenario, simulate, simulate_many  #
 # --- fuzzy engine (issue 3) ---
 # --- controllers (issue 4) ---
 # --- reproduction (issue 5) ---
+# isort: split
+from .analysis.metrics import ChannelMetrics, MetricsSettings, result_metrics  # noqa: E402
+from .reproduce import paper_controllers, reproduce_paper  # noqa: E402
 
 __all__ = [
     "ConfigError",
@@ -35,4 +38,10 @@ __all__ = [
     "Scenario",
     "simulate",
     "simulate_many",
+    # reproduction (issue 5)
+    "ChannelMetrics",
+    "MetricsSettings",
+    "paper_controllers",
+    "reproduce_paper",
+    "result_metrics",
 ]

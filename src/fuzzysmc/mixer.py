@@ -44,7 +44,7 @@ def allocation_matrix(b: float, d: float, l: float) -> np.ndarray:
                      [d, -d, d, -d]])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def inverse_allocation(p, u, w2):
     """Squared rotor speeds ``w2 = A^-1 u`` (rad^2/s^2), closed form of the inverse of eq. (5);
     may be negative (an unrealisable command)."""
@@ -61,7 +61,7 @@ def inverse_allocation(p, u, w2):
     w2[3] = thrust + roll - yaw
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def allocate(p, w2, u):
     """Inputs ``u = A w2`` of eq. (5) from squared rotor speeds ``w2`` (rad^2/s^2)."""
     b = p[P_B]
@@ -73,7 +73,7 @@ def allocate(p, w2, u):
     u[3] = d * (w2[0] - w2[1] + w2[2] - w2[3])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def mix(p, u_cmd, w, u_applied):
     """Turn commanded inputs into rotor speeds and the inputs the rotors really produce.
 

@@ -166,7 +166,7 @@ def derivatives(p, x, u, omega_r, dist, dx):
     derivatives_from_coefficients(model_coefficients(p), x, u, omega_r, dist, dx)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def ground_projection(p, x):
     """Keep the vehicle on or above the ground after an integration step (``p[P_GROUND] == 1``):
     ``z < 0 -> z = 0`` and ``dz -> max(dz, 0)`` (a fully inelastic touch-down)."""

@@ -479,10 +479,15 @@ class Scenario:
     def reference_samples(self, t: Any) -> np.ndarray:
         """References at times ``t`` (s): shape (N, 3, 4), rows value, d/dt, d2/dt2, columns
         (phi, theta, psi, z) -- the ``ref`` layout of :mod:`fuzzysmc.control.laws`."""
+        return np.ascontiguousarray(self.reference_rows(t).transpose(1, 0, 2))
+
+    def reference_rows(self, t: Any) -> np.ndarray:
+        """The same references laid out (3, N, 4): ``[0]`` values, ``[1]`` first and ``[2]``
+        second derivatives, each a contiguous (N, 4) block (the simulator's layout)."""
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
-        out = np.empty((len(tt), 3, 4))
+        out = np.empty((3, len(tt), 4))
         for j, r in enumerate(self.references):
-            out[:, :, j] = r.samples(tt).T
+            out[:, :, j] = r.samples(tt)
         return out
 
     def disturbance_table(self) -> np.ndarray:

@@ -26,8 +26,12 @@ numbers. Terms are numbered globally, input variables' terms first, then the out
 
 * input variable ``v``: ints ``[n_terms, first_term]`` at ``fis_i[H_OFF_IN + 2 v]``;
   floats ``[lo, hi]`` at ``fis_f[2 v]``.
-* output variable ``o``: ints ``[n_terms, first_term, piecewise_linear]`` at
-  ``fis_i[H_OFF_OUT + 3 o]``; floats ``[lo, hi, default]`` at ``fis_f[F_OFF_OUT + 3 o]``.
+* output variable ``o``: ints ``[n_terms, first_term, piecewise_linear, n_static, f_static,
+  i_cover]`` at ``fis_i[H_OFF_OUT + 6 o]``; floats ``[lo, hi, default]`` at
+  ``fis_f[F_OFF_OUT + 3 o]``. For a piecewise-linear output, ``fis_f[f_static:+n_static]`` are
+  the sorted range ends and term vertices inside the range, and ``fis_i[i_cover + k]`` ..
+  ``fis_i[i_cover + k + 1]`` delimit the list (in ``fis_i``) of the global indices of the terms
+  that are non-zero on static interval ``k``.
 * term ``g``: type ``fis_i[H_OFF_TERMS + g]`` (``TERM_*``), parameters
   ``fis_f[F_OFF_TERMS + 4 g : + 4]``.
 * rule ``r`` (stride ``1 + n_in + n_out``): connective (``CONN_AND`` / ``CONN_OR``), then per
@@ -70,7 +74,9 @@ H_W_PIECES = 18
 H_F_OFF_OUT = 19
 H_F_OFF_TERMS = 20
 H_F_OFF_RULES = 21
-HEADER_SIZE = 22
+H_OFF_GROUPS = 22
+HEADER_SIZE = 23
+OUT_STRIDE = 7
 
 # --- method codes ----------------------------------------------------------------------------
 AND_MIN, AND_PROD = 0, 1
@@ -96,14 +102,11 @@ TERM_GAUSS = 3      # (mean, sigma)
 _MOM_RTOL = 1e-12
 
 
-@njit(cache=True, inline="always")
-def membership(ttype, f, off, x):
-    """Membership degree in [0, 1] of crisp ``x`` in the term stored at ``f[off:off + 4]``."""
+@njit(cache=True, error_model="numpy")
+def membership(ttype, a, b, c, d, x):
+    """Membership degree in [0, 1] of crisp ``x`` in a term of type ``ttype`` with encoded
+    parameters ``(a, b, c, d)`` (see the ``TERM_*`` constants)."""
     if ttype == TERM_TRAPEZOID:
-        a = f[off]
-        b = f[off + 1]
-        c = f[off + 2]
-        d = f[off + 3]
         if x < a or x > d:
             return 0.0
         if x < b:
@@ -112,33 +115,25 @@ def membership(ttype, f, off, x):
             return 1.0
         return (d - x) / (d - c)
     if ttype == TERM_LEFT:
-        a = f[off]
-        b = f[off + 1]
         if x <= a:
             return 1.0
         if x >= b:
             return 0.0
         return (b - x) / (b - a)
     if ttype == TERM_RIGHT:
-        a = f[off]
-        b = f[off + 1]
         if x <= a:
             return 0.0
         if x >= b:
             return 1.0
         return (x - a) / (b - a)
-    z = (x - f[off]) / f[off + 1]
+    z = (x - a) / b
     return math.exp(-0.5 * z * z)
 
 
-@njit(cache=True, inline="always")
-def _membership_slope(ttype, f, off, x):
+@njit(cache=True, error_model="numpy")
+def membership_slope(ttype, a, b, c, d, x):
     """d mu / dx of a piecewise-linear term at a point that is not one of its vertices."""
     if ttype == TERM_TRAPEZOID:
-        a = f[off]
-        b = f[off + 1]
-        c = f[off + 2]
-        d = f[off + 3]
         if x < a or x > d:
             return 0.0
         if x < b:
@@ -146,8 +141,6 @@ def _membership_slope(ttype, f, off, x):
         if x <= c:
             return 0.0
         return -1.0 / (d - c)
-    a = f[off]
-    b = f[off + 1]
     if x <= a or x >= b:
         return 0.0
     if ttype == TERM_LEFT:
@@ -155,264 +148,18 @@ def _membership_slope(ttype, f, off, x):
     return 1.0 / (b - a)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def membership_array(ttype, params, xs, out):
-    """Vectorised :func:`membership` for one term (used by plotting and the Python API)."""
+    """:func:`membership` of every ``xs[i]`` into ``out[i]`` (for plots and the Python API)."""
+    a = params[0]
+    b = params[1]
+    c = params[2]
+    d = params[3]
     for i in range(xs.shape[0]):
-        out[i] = membership(ttype, params, 0, xs[i])
+        out[i] = membership(ttype, a, b, c, d, xs[i])
 
 
-@njit(cache=True, inline="always")
-def _push_break(work, n, lo, hi, x):
-    if x > lo and x < hi:
-        work[n] = x
-        return n + 1
-    return n
-
-
-@njit(cache=True)
-def _pieces_linear(fis_i, fis_f, work, o):
-    """Write the linear pieces of output ``o``'s aggregated set into ``work``; return count."""
-    base_o = fis_i[H_OFF_OUT] + 3 * o
-    n_terms = fis_i[base_o]
-    first = fis_i[base_o + 1]
-    lo = fis_f[fis_i[H_F_OFF_OUT] + 3 * o]
-    hi = fis_f[fis_i[H_F_OFF_OUT] + 3 * o + 1]
-    imp = fis_i[H_IMPLICATION]
-    off_tt = fis_i[H_OFF_TERMS]
-    off_tf = fis_i[H_F_OFF_TERMS]
-    wb = fis_i[H_W_BREAKS]
-    wl = fis_i[H_W_LINES]
-    wp = fis_i[H_W_PIECES]
-
-    # Breakpoints: range ends, vertices and clip points of the active terms.
-    nb = wb
-    work[nb] = lo
-    nb += 1
-    work[nb] = hi
-    nb += 1
-    for k in range(n_terms):
-        g = first + k
-        alpha = work[g]
-        if alpha <= 0.0:
-            continue
-        tt = fis_i[off_tt + g]
-        p = off_tf + 4 * g
-        clip = imp == IMP_MIN and alpha < 1.0
-        if tt == TERM_TRAPEZOID:
-            a = fis_f[p]
-            b = fis_f[p + 1]
-            c = fis_f[p + 2]
-            d = fis_f[p + 3]
-            nb = _push_break(work, nb, lo, hi, a)
-            nb = _push_break(work, nb, lo, hi, b)
-            nb = _push_break(work, nb, lo, hi, c)
-            nb = _push_break(work, nb, lo, hi, d)
-            if clip:
-                if b > a:
-                    nb = _push_break(work, nb, lo, hi, a + alpha * (b - a))
-                if d > c:
-                    nb = _push_break(work, nb, lo, hi, d - alpha * (d - c))
-        else:
-            a = fis_f[p]
-            b = fis_f[p + 1]
-            nb = _push_break(work, nb, lo, hi, a)
-            nb = _push_break(work, nb, lo, hi, b)
-            if clip and b > a:
-                if tt == TERM_LEFT:
-                    nb = _push_break(work, nb, lo, hi, b - alpha * (b - a))
-                else:
-                    nb = _push_break(work, nb, lo, hi, a + alpha * (b - a))
-    # Insertion sort: a few tens of points at most.
-    for i in range(wb + 1, nb):
-        v = work[i]
-        j = i - 1
-        while j >= wb and work[j] > v:
-            work[j + 1] = work[j]
-            j -= 1
-        work[j + 1] = v
-
-    n_pieces = 0
-    for i in range(wb, nb - 1):
-        x0 = work[i]
-        x1 = work[i + 1]
-        if not x1 > x0:
-            continue
-        xm = 0.5 * (x0 + x1)
-        # Every active term is linear on (x0, x1): store it as value at x0 and slope.
-        n_lines = 0
-        for k in range(n_terms):
-            g = first + k
-            alpha = work[g]
-            if alpha <= 0.0:
-                continue
-            tt = fis_i[off_tt + g]
-            p = off_tf + 4 * g
-            v = membership(tt, fis_f, p, xm)
-            s = _membership_slope(tt, fis_f, p, xm)
-            if imp == IMP_MIN:
-                if v > alpha:
-                    v = alpha
-                    s = 0.0
-            else:
-                v *= alpha
-                s *= alpha
-            work[wl + 2 * n_lines] = v - s * (xm - x0)
-            work[wl + 2 * n_lines + 1] = s
-            n_lines += 1
-        # Upper envelope of the lines on [x0, x1]: it is convex, so walk it left to right,
-        # switching to the steeper line that overtakes the current one first.
-        cur = 0
-        for j in range(1, n_lines):
-            vj = work[wl + 2 * j]
-            vc = work[wl + 2 * cur]
-            if vj > vc or (vj == vc and work[wl + 2 * j + 1] > work[wl + 2 * cur + 1]):
-                cur = j
-        x = x0
-        while True:
-            vc0 = work[wl + 2 * cur]
-            sc = work[wl + 2 * cur + 1]
-            vcx = vc0 + sc * (x - x0)
-            best_x = x1
-            best = -1
-            for j in range(n_lines):
-                sj = work[wl + 2 * j + 1]
-                if sj > sc:
-                    vjx = work[wl + 2 * j] + sj * (x - x0)
-                    # Rounding can put the crossing a hair left of x: never walk back.
-                    xc = max(x, x + (vcx - vjx) / (sj - sc))
-                    if xc < best_x or (xc == best_x and best >= 0
-                                       and sj > work[wl + 2 * best + 1]):
-                        best_x = xc
-                        best = j
-            if best_x > x:
-                q = wp + 4 * n_pieces
-                work[q] = x
-                work[q + 1] = best_x
-                work[q + 2] = vcx
-                work[q + 3] = vc0 + sc * (best_x - x0)
-                n_pieces += 1
-            if best < 0:
-                break
-            x = best_x
-            cur = best
-    return n_pieces
-
-
-@njit(cache=True)
-def _pieces_grid(fis_i, fis_f, work, o):
-    """Aggregated set of output ``o`` sampled on a uniform grid, as linear pieces."""
-    base_o = fis_i[H_OFF_OUT] + 3 * o
-    n_terms = fis_i[base_o]
-    first = fis_i[base_o + 1]
-    lo = fis_f[fis_i[H_F_OFF_OUT] + 3 * o]
-    hi = fis_f[fis_i[H_F_OFF_OUT] + 3 * o + 1]
-    imp = fis_i[H_IMPLICATION]
-    off_tt = fis_i[H_OFF_TERMS]
-    off_tf = fis_i[H_F_OFF_TERMS]
-    wp = fis_i[H_W_PIECES]
-    n = fis_i[H_RESOLUTION]
-    h = (hi - lo) / (n - 1)
-    prev_y = lo
-    prev_m = 0.0
-    for i in range(n):
-        y = lo + i * h if i < n - 1 else hi
-        m = 0.0
-        for k in range(n_terms):
-            g = first + k
-            alpha = work[g]
-            if alpha <= 0.0:
-                continue
-            v = membership(fis_i[off_tt + g], fis_f, off_tf + 4 * g, y)
-            if imp == IMP_MIN:
-                v = min(v, alpha)
-            else:
-                v *= alpha
-            if v > m:
-                m = v
-        if i > 0:
-            q = wp + 4 * (i - 1)
-            work[q] = prev_y
-            work[q + 1] = y
-            work[q + 2] = prev_m
-            work[q + 3] = m
-        prev_y = y
-        prev_m = m
-    return n - 1
-
-
-@njit(cache=True)
-def _defuzzify(method, work, wp, n_pieces, default):
-    """Crisp value of the aggregated set given as linear pieces ``(ya, yb, fa, fb)``."""
-    area = 0.0
-    moment = 0.0
-    for i in range(n_pieces):
-        q = wp + 4 * i
-        ya = work[q]
-        yb = work[q + 1]
-        fa = work[q + 2]
-        fb = work[q + 3]
-        h = yb - ya
-        area += 0.5 * h * (fa + fb)
-        moment += h * (ya * (2.0 * fa + fb) + yb * (fa + 2.0 * fb)) / 6.0
-    if not area > 0.0:
-        return default
-    if method == DEFUZZ_CENTROID:
-        return moment / area
-    if method == DEFUZZ_BISECTOR:
-        half = 0.5 * area
-        acc = 0.0
-        for i in range(n_pieces):
-            q = wp + 4 * i
-            ya = work[q]
-            yb = work[q + 1]
-            fa = work[q + 2]
-            fb = work[q + 3]
-            h = yb - ya
-            a_i = 0.5 * h * (fa + fb)
-            if acc + a_i >= half and a_i > 0.0:
-                r = half - acc
-                slope = (fb - fa) / h
-                # Solve fa u + slope u^2 / 2 = r for u in [0, h], in the cancellation-free form.
-                u = 2.0 * r / (fa + math.sqrt(max(fa * fa + 2.0 * slope * r, 0.0)))
-                return ya + min(max(u, 0.0), h)
-            acc += a_i
-        return work[wp + 4 * (n_pieces - 1) + 1]
-    # Mean of maxima: centroid of the set where mu is maximal (mean of its points if it has no
-    # length), as MATLAB and scikit-fuzzy define it on their grids.
-    top = 0.0
-    for i in range(n_pieces):
-        q = wp + 4 * i
-        top = max(top, work[q + 2], work[q + 3])
-    tol = _MOM_RTOL * top
-    length = 0.0
-    first_moment = 0.0
-    n_points = 0
-    point_sum = 0.0
-    last_point = -np.inf
-    for i in range(n_pieces):
-        q = wp + 4 * i
-        ya = work[q]
-        yb = work[q + 1]
-        fa_top = work[q + 2] >= top - tol
-        fb_top = work[q + 3] >= top - tol
-        if fa_top and fb_top:
-            length += yb - ya
-            first_moment += 0.5 * (yb * yb - ya * ya)
-        if fa_top and ya != last_point:
-            point_sum += ya
-            n_points += 1
-            last_point = ya
-        if fb_top and yb != last_point:
-            point_sum += yb
-            n_points += 1
-            last_point = yb
-    if length > 0.0:
-        return first_moment / length
-    return point_sum / n_points
-
-
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def infer(fis_i, fis_f, work, inputs, outputs):
     """Evaluate one crisp input vector (allocation-free).
 
@@ -430,22 +177,26 @@ def infer(fis_i, fis_f, work, inputs, outputs):
     outputs : float64[:]
         ``(n_out,)`` written: crisp outputs; an output for which no rule fires gets its
         variable's default value.
+
+    Notes
+    -----
+    Written as one function on purpose: any call that passes an array to a helper makes numba
+    keep atomic reference-count updates of every array argument, which used to cost more than
+    the inference itself. Only scalar helpers are called.
     """
     n_in = fis_i[H_N_IN]
     n_out = fis_i[H_N_OUT]
-    n_rules = fis_i[H_N_RULES]
     n_terms = fis_i[H_N_TERMS]
     off_in = fis_i[H_OFF_IN]
     off_tt = fis_i[H_OFF_TERMS]
     off_tf = fis_i[H_F_OFF_TERMS]
 
     # Fuzzification, with inputs clamped to their variable's range.
+    nan_input = False
     for v in range(n_in):
         x = inputs[v]
         if x != x:
-            for o in range(n_out):
-                outputs[o] = np.nan
-            return
+            nan_input = True
         lo = fis_f[2 * v]
         hi = fis_f[2 * v + 1]
         if x < lo:
@@ -454,58 +205,79 @@ def infer(fis_i, fis_f, work, inputs, outputs):
             x = hi
         nt = fis_i[off_in + 2 * v]
         first = fis_i[off_in + 2 * v + 1]
-        for k in range(first, first + nt):
-            work[k] = membership(fis_i[off_tt + k], fis_f, off_tf + 4 * k, x)
-    first_out_term = fis_i[fis_i[H_OFF_OUT] + 1] if n_out > 0 else n_terms
+        for g in range(first, first + nt):
+            p = off_tf + 4 * g
+            work[g] = membership(fis_i[off_tt + g], fis_f[p], fis_f[p + 1], fis_f[p + 2],
+                                 fis_f[p + 3], x)
+    off_out = fis_i[H_OFF_OUT]
+    first_out_term = fis_i[off_out + 1] if n_out > 0 else n_terms
     for g in range(first_out_term, n_terms):
         work[g] = 0.0
 
-    # Rule firing and max aggregation per output term (eq. 22-23 are rules of this form).
+    # Rule firing (rules of the form of eq. 22-23) and max aggregation per output term:
+    # max_r min(alpha_r, mu_T) = min(max_r alpha_r, mu_T), likewise for the product.
     and_m = fis_i[H_AND]
     or_m = fis_i[H_OR]
     stride = 1 + n_in + n_out
     off_r = fis_i[H_OFF_RULES]
     off_w = fis_i[H_F_OFF_RULES]
-    for r in range(n_rules):
-        base = off_r + r * stride
-        conj = fis_i[base] == CONN_AND
-        strength = 1.0 if conj else 0.0
-        for v in range(n_in):
-            code = fis_i[base + 1 + v]
-            if code == 0:
-                continue
-            if code > 0:
-                m = work[code - 1]
-            else:
-                m = 1.0 - work[-code - 1]
-            if conj:
-                if and_m == AND_MIN:
-                    if m < strength:
-                        strength = m
+    # Rules are grouped by the term of the first input they require (compile time), so only
+    # the groups of that input's non-zero terms are visited; the last group holds the rest.
+    off_gr = fis_i[H_OFF_GROUPS]
+    n0 = fis_i[off_in]
+    first0 = fis_i[off_in + 1]
+    for t in range(n0 + 1):
+        if t < n0 and not work[first0 + t] > 0.0:
+            continue
+        for r in range(fis_i[off_gr + 2 * t], fis_i[off_gr + 2 * t + 1]):
+            base = off_r + r * stride
+            conj = fis_i[base] == CONN_AND
+            strength = 1.0 if conj else 0.0
+            for v in range(n_in):
+                code = fis_i[base + 1 + v]
+                if code == 0:
+                    continue
+                if code > 0:
+                    m = work[code - 1]
                 else:
-                    strength *= m
-            else:
-                if or_m == OR_MAX:
+                    m = 1.0 - work[-code - 1]
+                if conj:
+                    if m <= 0.0:
+                        strength = 0.0
+                        break  # most rules of a grid do not fire: stop at the first zero
+                    if and_m == AND_MIN:
+                        if m < strength:
+                            strength = m
+                    else:
+                        strength *= m
+                elif or_m == OR_MAX:
                     if m > strength:
                         strength = m
                 else:
                     strength = strength + m - strength * m
-        strength *= fis_f[off_w + r]
-        if strength <= 0.0:
-            continue
-        for o in range(n_out):
-            code = fis_i[base + 1 + n_in + o]
-            if code > 0 and strength > work[code - 1]:
-                work[code - 1] = strength
+            strength *= fis_f[off_w + r]
+            if strength <= 0.0:
+                continue
+            for o in range(n_out):
+                code = fis_i[base + 1 + n_in + o]
+                if code > 0 and strength > work[code - 1]:
+                    work[code - 1] = strength
 
     # Defuzzification, one output at a time.
     method = fis_i[H_DEFUZZ]
-    wp = fis_i[H_W_PIECES]
-    off_out = fis_i[H_OFF_OUT]
+    store = method != DEFUZZ_CENTROID  # the centroid needs only the running sums
+    clip = fis_i[H_IMPLICATION] == IMP_MIN
     f_off_out = fis_i[H_F_OFF_OUT]
+    wb = fis_i[H_W_BREAKS]
+    wl = fis_i[H_W_LINES]
+    wp = fis_i[H_W_PIECES]
     for o in range(n_out):
-        nt = fis_i[off_out + 3 * o]
-        first = fis_i[off_out + 3 * o + 1]
+        if nan_input:
+            outputs[o] = np.nan
+            continue
+        base_o = off_out + OUT_STRIDE * o
+        nt = fis_i[base_o]
+        first = fis_i[base_o + 1]
         default = fis_f[f_off_out + 3 * o + 2]
         fired = False
         for g in range(first, first + nt):
@@ -515,21 +287,300 @@ def infer(fis_i, fis_f, work, inputs, outputs):
         if not fired:
             outputs[o] = default
             continue
-        if fis_i[off_out + 3 * o + 2] == 1:
-            n_pieces = _pieces_linear(fis_i, fis_f, work, o)
+        area = 0.0  # twice the area and six times the first moment: divide once at the end
+        moment = 0.0
+        n_pieces = 0
+        if fis_i[base_o + 2] == 1:
+            # Exact: the range is cut at the terms' vertices (sorted at compile time); on each
+            # static interval every term is a precompiled line, listed only where non-zero.
+            # Inside an interval the extra breakpoints are the clip points, and the crossings
+            # of the clipped lines, which the envelope walk below finds.
+            n_static = fis_i[base_o + 3]
+            f_breaks = fis_i[base_o + 4]
+            i_cover = fis_i[base_o + 5]
+            f_lines = fis_i[base_o + 6] - 2 * (i_cover + n_static)  # slot of list entry q
+            for k in range(n_static - 1):
+                x0 = fis_f[f_breaks + k]
+                x1 = fis_f[f_breaks + k + 1]
+                # Active terms here as lines: value at x0, slope, clip level (the first two
+                # also in registers for the common case of a partition).
+                n_lines = 0
+                v0a = sa = ca = v0b = sb = cb = 0.0
+                for q in range(fis_i[i_cover + k], fis_i[i_cover + k + 1]):
+                    alpha = work[fis_i[q]]
+                    if alpha <= 0.0:
+                        continue
+                    v0 = fis_f[f_lines + 2 * q]
+                    s = fis_f[f_lines + 2 * q + 1]
+                    if not clip:
+                        v0 *= alpha
+                        s *= alpha
+                        alpha = np.inf
+                    if n_lines == 0:
+                        v0a, sa, ca = v0, s, alpha
+                    elif n_lines == 1:
+                        v0b, sb, cb = v0, s, alpha
+                    ln = wl + 3 * n_lines
+                    work[ln] = v0
+                    work[ln + 1] = s
+                    work[ln + 2] = alpha
+                    n_lines += 1
+                if n_lines == 0:
+                    continue
+                if n_lines <= 2:
+                    # Sub-intervals split at the (at most two) clip points; on each, one or
+                    # two lines, so at most one crossing.
+                    p1 = x1
+                    p2 = x1
+                    if sa != 0.0:
+                        xc = x0 + (ca - v0a) / sa
+                        if xc > x0 and xc < x1:
+                            p1 = xc
+                    if n_lines == 2 and sb != 0.0:
+                        xc = x0 + (cb - v0b) / sb
+                        if xc > x0 and xc < x1:
+                            if xc < p1:
+                                p2 = p1
+                                p1 = xc
+                            else:
+                                p2 = xc
+                    for seg in range(3):
+                        if seg == 0:
+                            a = x0
+                            b = p1
+                        elif seg == 1:
+                            a = p1
+                            b = p2
+                        else:
+                            a = p2
+                            b = x1
+                        if not b > a:
+                            continue
+                        sm = 0.5 * (a + b)
+                        if v0a + sa * (sm - x0) > ca:
+                            fa = ca
+                            fb = ca
+                        else:
+                            fa = v0a + sa * (a - x0)
+                            fb = v0a + sa * (b - x0)
+                        xm = b
+                        fm = fb
+                        if n_lines == 2:
+                            if v0b + sb * (sm - x0) > cb:
+                                ga = cb
+                                gb = cb
+                            else:
+                                ga = v0b + sb * (a - x0)
+                                gb = v0b + sb * (b - x0)
+                            da = fa - ga
+                            db = fb - gb
+                            if da <= 0.0 and db <= 0.0:
+                                fa = ga
+                                fb = gb
+                                fm = gb
+                            elif da < 0.0 or db < 0.0:
+                                t = da / (da - db)
+                                xm = a + t * (b - a)
+                                fm = fa + t * (fb - fa)
+                                fa = max(fa, ga)
+                                fb = max(fb, gb)
+                        # Exact integrals of mu and y mu over the pieces [a, xm], [xm, b].
+                        h1 = xm - a
+                        h2 = b - xm
+                        area += h1 * (fa + fm) + h2 * (fm + fb)
+                        moment += (h1 * (a * (2.0 * fa + fm) + xm * (fa + 2.0 * fm))
+                                   + h2 * (xm * (2.0 * fm + fb) + b * (fm + 2.0 * fb)))
+                        if store:
+                            pq = wp + 4 * n_pieces
+                            work[pq] = a
+                            work[pq + 1] = xm
+                            work[pq + 2] = fa
+                            work[pq + 3] = fm
+                            work[pq + 4] = xm
+                            work[pq + 5] = b
+                            work[pq + 6] = fm
+                            work[pq + 7] = fb
+                        n_pieces += 2
+                    continue
+                # General case: sorted clip points, then the envelope walk on each piece.
+                nb = wb + 1
+                for j in range(n_lines):
+                    ln = wl + 3 * j
+                    s = work[ln + 1]
+                    if s != 0.0:
+                        xc = x0 + (work[ln + 2] - work[ln]) / s
+                        if xc > x0 and xc < x1:
+                            i = nb - 1  # insertion keeps the clip points sorted
+                            while i > wb and work[i] > xc:
+                                work[i + 1] = work[i]
+                                i -= 1
+                            work[i + 1] = xc
+                            nb += 1
+                work[wb] = x0
+                work[nb] = x1
+                nb += 1
+                lv = wl + 3 * n_lines  # lines on one sub-interval: value at its start, slope
+                for i in range(wb, nb - 1):
+                    a = work[i]
+                    b = work[i + 1]
+                    if not b > a:
+                        continue
+                    sm = 0.5 * (a + b)
+                    cur = 0
+                    for j in range(n_lines):
+                        ln = wl + 3 * j
+                        if work[ln] + work[ln + 1] * (sm - x0) > work[ln + 2]:
+                            work[lv + 2 * j] = work[ln + 2]
+                            work[lv + 2 * j + 1] = 0.0
+                        else:
+                            work[lv + 2 * j] = work[ln] + work[ln + 1] * (a - x0)
+                            work[lv + 2 * j + 1] = work[ln + 1]
+                        vj = work[lv + 2 * j]
+                        vc = work[lv + 2 * cur]
+                        if vj > vc or (vj == vc and work[lv + 2 * j + 1] > work[lv + 2 * cur + 1]):
+                            cur = j
+                    # The upper envelope of lines is convex: walk it left to right, switching
+                    # to the steeper line that overtakes the current one first.
+                    x = a
+                    while True:
+                        vc0 = work[lv + 2 * cur]
+                        sc = work[lv + 2 * cur + 1]
+                        fa = vc0 + sc * (x - a)
+                        best_x = b
+                        best = -1
+                        for j in range(n_lines):
+                            sj = work[lv + 2 * j + 1]
+                            if sj > sc:
+                                vjx = work[lv + 2 * j] + sj * (x - a)
+                                # Rounding can put the crossing a hair left of x: never back.
+                                xc = max(x, x + (fa - vjx) / (sj - sc))
+                                if xc < best_x or (xc == best_x and best >= 0
+                                                   and sj > work[lv + 2 * best + 1]):
+                                    best_x = xc
+                                    best = j
+                        if best_x > x:
+                            # Exact integrals of mu and y mu over the linear piece.
+                            fb = vc0 + sc * (best_x - a)
+                            h = best_x - x
+                            area += h * (fa + fb)
+                            moment += h * (x * (2.0 * fa + fb) + best_x * (fa + 2.0 * fb))
+                            if store:
+                                pq = wp + 4 * n_pieces
+                                work[pq] = x
+                                work[pq + 1] = best_x
+                                work[pq + 2] = fa
+                                work[pq + 3] = fb
+                            n_pieces += 1
+                        if best < 0:
+                            break
+                        x = best_x
+                        cur = best
         else:
-            n_pieces = _pieces_grid(fis_i, fis_f, work, o)
-        outputs[o] = _defuzzify(method, work, wp, n_pieces, default)
+            # Non-linear terms: the aggregated set on a uniform grid, trapezoidal rule.
+            lo = fis_f[f_off_out + 3 * o]
+            hi = fis_f[f_off_out + 3 * o + 1]
+            n = fis_i[H_RESOLUTION]
+            step = (hi - lo) / (n - 1)
+            prev_y = lo
+            prev_m = 0.0
+            for i in range(n):
+                y = lo + i * step if i < n - 1 else hi
+                m = 0.0
+                for g in range(first, first + nt):
+                    alpha = work[g]
+                    if alpha <= 0.0:
+                        continue
+                    p = off_tf + 4 * g
+                    mu = membership(fis_i[off_tt + g], fis_f[p], fis_f[p + 1], fis_f[p + 2],
+                                    fis_f[p + 3], y)
+                    mu = min(mu, alpha) if clip else mu * alpha
+                    if mu > m:
+                        m = mu
+                if i > 0:
+                    h = y - prev_y
+                    area += h * (prev_m + m)
+                    moment += h * (prev_y * (2.0 * prev_m + m) + y * (prev_m + 2.0 * m))
+                    if store:
+                        pq = wp + 4 * n_pieces
+                        work[pq] = prev_y
+                        work[pq + 1] = y
+                        work[pq + 2] = prev_m
+                        work[pq + 3] = m
+                    n_pieces += 1
+                prev_y = y
+                prev_m = m
+        if not area > 0.0:
+            outputs[o] = default
+        elif method == DEFUZZ_CENTROID:
+            outputs[o] = moment / (3.0 * area)
+        elif method == DEFUZZ_BISECTOR:
+            # First point where the area to its left reaches half the total.
+            half = 0.25 * area
+            acc = 0.0
+            res = work[wp + 4 * (n_pieces - 1) + 1]
+            for i in range(n_pieces):
+                q = wp + 4 * i
+                ya = work[q]
+                fa = work[q + 2]
+                fb = work[q + 3]
+                h = work[q + 1] - ya
+                a_i = 0.5 * h * (fa + fb)
+                if acc + a_i >= half and a_i > 0.0:
+                    r = half - acc
+                    slope = (fb - fa) / h
+                    # fa u + slope u^2 / 2 = r for u in [0, h], in the cancellation-free form.
+                    u = 2.0 * r / (fa + math.sqrt(max(fa * fa + 2.0 * slope * r, 0.0)))
+                    res = ya + min(max(u, 0.0), h)
+                    break
+                acc += a_i
+            outputs[o] = res
+        else:
+            # Mean of maxima: centroid of the set where mu is maximal (mean of its points if it
+            # has no length), as MATLAB and scikit-fuzzy define it on their grids.
+            top = 0.0
+            for i in range(n_pieces):
+                q = wp + 4 * i
+                top = max(top, work[q + 2], work[q + 3])
+            tol = _MOM_RTOL * top
+            length = 0.0
+            first_moment = 0.0
+            n_points = 0
+            point_sum = 0.0
+            last_point = -np.inf
+            for i in range(n_pieces):
+                q = wp + 4 * i
+                ya = work[q]
+                yb = work[q + 1]
+                fa_top = work[q + 2] >= top - tol
+                fb_top = work[q + 3] >= top - tol
+                if fa_top and fb_top:
+                    length += yb - ya
+                    first_moment += 0.5 * (yb * yb - ya * ya)
+                if fa_top and ya != last_point:
+                    point_sum += ya
+                    n_points += 1
+                    last_point = ya
+                if fb_top and yb != last_point:
+                    point_sum += yb
+                    n_points += 1
+                    last_point = yb
+            outputs[o] = first_moment / length if length > 0.0 else point_sum / n_points
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _infer_rows(fis_i, fis_f, inputs2d, outputs2d, start, stop):
     work = np.empty(fis_i[H_WORK_SIZE])
+    x = np.empty(inputs2d.shape[1])
+    y = np.empty(outputs2d.shape[1])
     for i in range(start, stop):
-        infer(fis_i, fis_f, work, inputs2d[i], outputs2d[i])
+        for j in range(x.shape[0]):
+            x[j] = inputs2d[i, j]
+        infer(fis_i, fis_f, work, x, y)
+        for j in range(y.shape[0]):
+            outputs2d[i, j] = y[j]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def infer_batch(fis_i, fis_f, inputs2d, outputs2d):
     """Evaluate every row of ``inputs2d`` (n, n_in) into ``outputs2d`` (n, n_out).
 

@@ -433,50 +433,98 @@ class FuzzySystem:
         n_terms = g
         off_in = inf.HEADER_SIZE
         off_out = off_in + 2 * n_in
-        off_terms = off_out + 3 * n_out
+        off_terms = off_out + inf.OUT_STRIDE * n_out
         off_rules = off_terms + n_terms
         stride = 1 + n_in + n_out
-        ints = np.zeros(off_rules + stride * n_rules, dtype=np.int64)
         f_off_out = 2 * n_in
         f_off_terms = f_off_out + 3 * n_out
         f_off_rules = f_off_terms + 4 * n_terms
-        floats = np.zeros(f_off_rules + n_rules, dtype=np.float64)
+        ints_l = [0] * (off_rules + stride * n_rules)
+        floats_l = [0.0] * (f_off_rules + n_rules)
 
         for i, v in enumerate(self.inputs):
-            ints[off_in + 2 * i: off_in + 2 * i + 2] = (len(v.terms), term_first[i])
-            floats[2 * i: 2 * i + 2] = v.range
-        max_terms = 1
+            ints_l[off_in + 2 * i: off_in + 2 * i + 2] = (len(v.terms), term_first[i])
+            floats_l[2 * i: 2 * i + 2] = v.range
+        g = 0
+        for v in self.inputs + self.outputs:
+            for t in v.terms:
+                ints_l[off_terms + g] = t.code
+                floats_l[f_off_terms + 4 * g: f_off_terms + 4 * g + 4] = t.encoded()
+                g += 1
+        # Group the rules by the term of the first input that they require ("and" rules with a
+        # positive premise on input 0), the rest last; max aggregation makes order irrelevant.
+        n0 = len(self.inputs[0].terms)
+
+        def group(rule: tuple) -> int:
+            ante, _, conn, _ = rule
+            return ante[0] - 1 if conn == "and" and ante[0] > 0 else n0
+
+        ordered = sorted(self._encoded_rules, key=group)
+        groups = [0] * (2 * (n0 + 1))
+        for t in range(n0 + 1):
+            members = [i for i, rule in enumerate(ordered) if group(rule) == t]
+            groups[2 * t: 2 * t + 2] = ((members[0], members[-1] + 1) if members else (0, 0))
+        off_groups = len(ints_l)
+        ints_l.extend(groups)
+        for r, (ante, cons, conn, weight) in enumerate(ordered):
+            base = off_rules + r * stride
+            ints_l[base] = inf.CONN_AND if conn == "and" else inf.CONN_OR
+            for v, k in enumerate(ante):
+                # Local 1-based term index -> global 1-based index, sign kept for "not".
+                if k != 0:
+                    ints_l[base + 1 + v] = (1 if k > 0 else -1) * (term_first[v] + abs(k))
+            for o, k in enumerate(cons):
+                ints_l[base + 1 + n_in + o] = 0 if k < 0 else term_first[n_in + o] + k + 1
+            floats_l[f_off_rules + r] = weight
+
+        # Output geometry: static breakpoints (range ends and term vertices inside the range)
+        # and, per static interval, the terms non-zero on it; appended after the rules.
+        max_cover = 1
+        n_pieces = 1
         needs_grid = False
         for o, v in enumerate(self.outputs):
             pl = all(t.piecewise_linear for t in v.terms)
             needs_grid |= not pl
-            max_terms = max(max_terms, len(v.terms))
-            ints[off_out + 3 * o: off_out + 3 * o + 3] = (len(v.terms), term_first[n_in + o],
-                                                          int(pl))
-            floats[f_off_out + 3 * o: f_off_out + 3 * o + 3] = (v.lo, v.hi, v.default)
-        g = 0
-        for v in self.inputs + self.outputs:
-            for t in v.terms:
-                ints[off_terms + g] = t.code
-                floats[f_off_terms + 4 * g: f_off_terms + 4 * g + 4] = t.encoded()
-                g += 1
-        for r, (ante, cons, conn, weight) in enumerate(self._encoded_rules):
-            base = off_rules + r * stride
-            ints[base] = inf.CONN_AND if conn == "and" else inf.CONN_OR
-            for v, k in enumerate(ante):
-                # Local 1-based term index -> global 1-based index, sign kept for "not".
-                if k != 0:
-                    ints[base + 1 + v] = (1 if k > 0 else -1) * (term_first[v] + abs(k))
-            for o, k in enumerate(cons):
-                ints[base + 1 + n_in + o] = 0 if k < 0 else term_first[n_in + o] + k + 1
-            floats[f_off_rules + r] = weight
+            first = term_first[n_in + o]
+            static = sorted({v.lo, v.hi} | {x for t in v.terms for x in t.vertices()
+                                             if v.lo < x < v.hi}) if pl else [v.lo, v.hi]
+            f_static = len(floats_l)
+            floats_l.extend(static)
+            i_cover = len(ints_l)
+            n_int = len(static) - 1
+            ints_l.extend([0] * (n_int + 1))
+            lines: list[float] = []
+            pieces_o = 0
+            for k in range(n_int):
+                ints_l[i_cover + k] = len(ints_l)
+                x0, x1 = static[k], static[k + 1]
+                xm = 0.5 * (x0 + x1)
+                n_cover = 0
+                for j, t in enumerate(v.terms if pl else ()):
+                    mu = inf.membership(t.code, *t.encoded(), xm)
+                    if mu > 0.0:
+                        # The term is linear on (x0, x1): store its value at x0 and its slope.
+                        slope = inf.membership_slope(t.code, *t.encoded(), xm)
+                        ints_l.append(first + j)
+                        lines.extend((mu - slope * (xm - x0), slope))
+                        n_cover += 1
+                max_cover = max(max_cover, n_cover)
+                # Sub-intervals (<= 1 + one clip point per line) times envelope pieces.
+                pieces_o += (1 + n_cover) * max(n_cover, 2)
+            ints_l[i_cover + n_int] = len(ints_l)
+            f_lines = len(floats_l)
+            floats_l.extend(lines)
+            n_pieces = max(n_pieces, pieces_o)
+            ints_l[off_out + inf.OUT_STRIDE * o: off_out + inf.OUT_STRIDE * (o + 1)] = (
+                len(v.terms), first, int(pl), len(static), f_static, i_cover, f_lines)
+            floats_l[f_off_out + 3 * o: f_off_out + 3 * o + 3] = (v.lo, v.hi, v.default)
+        ints = np.array(ints_l, dtype=np.int64)
+        floats = np.array(floats_l, dtype=np.float64)
 
-        # Scratch layout: memberships/alphas, breakpoints, lines, pieces.
-        n_breaks = 2 + 6 * max_terms
+        # Scratch layout: memberships/alphas, sub-interval breakpoints, lines, pieces.
         w_breaks = n_terms
-        w_lines = w_breaks + n_breaks
-        w_pieces = w_lines + 2 * max_terms
-        n_pieces = (n_breaks - 1) * max_terms
+        w_lines = w_breaks + 2 + max_cover
+        w_pieces = w_lines + 5 * max_cover
         if needs_grid:
             n_pieces = max(n_pieces, self.resolution - 1)
         work_size = w_pieces + 4 * n_pieces
@@ -493,11 +541,10 @@ class FuzzySystem:
             inf.H_RESOLUTION: self.resolution, inf.H_W_BREAKS: w_breaks,
             inf.H_W_LINES: w_lines, inf.H_W_PIECES: w_pieces, inf.H_F_OFF_OUT: f_off_out,
             inf.H_F_OFF_TERMS: f_off_terms, inf.H_F_OFF_RULES: f_off_rules,
+            inf.H_OFF_GROUPS: off_groups,
         }
         for k, val in header.items():
             ints[k] = val
-        ints.setflags(write=False)
-        floats.setflags(write=False)
         return CompiledFIS(ints=ints, floats=floats, work_size=int(work_size),
                            input_names=self.input_names, output_names=self.output_names,
                            input_ranges=tuple(v.range for v in self.inputs),

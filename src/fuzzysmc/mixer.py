@@ -44,36 +44,101 @@ def allocation_matrix(b: float, d: float, l: float) -> np.ndarray:
                      [d, -d, d, -d]])
 
 
+@njit(cache=True, nogil=True)
+def mixer_coefficients(p):
+    """The constants of :func:`mix_rotors` from the parameter array: ``(1/(4b), 1/(2lb),
+    1/(4d), b, lb, d, w_min^2, w_max^2, rotor_limits)`` (computed once per flight)."""
+    b = p[P_B]
+    d = p[P_D]
+    lb = p[P_L] * b
+    return (0.25 / b, 0.5 / lb, 0.25 / d, b, lb, d, p[P_W_MIN] * p[P_W_MIN],
+            p[P_W_MAX] * p[P_W_MAX], p[P_ROTOR_LIMITS])
+
+
 @njit(cache=True, nogil=True, inline="always")
+def squared_speeds(mc, u1, u2, u3, u4):
+    """Inverse of eq. (5) in closed form: squared rotor speeds (rad^2/s^2) that produce the
+    inputs ``u1..u4``; may be negative (an unrealisable command)."""
+    thrust = u1 * mc[0]
+    roll = u2 * mc[1]
+    pitch = u3 * mc[1]
+    yaw = u4 * mc[2]
+    return thrust - pitch + yaw, thrust - roll - yaw, thrust + pitch + yaw, thrust + roll - yaw
+
+
+@njit(cache=True, nogil=True, inline="always")
+def inputs_from_squared_speeds(mc, s1, s2, s3, s4):
+    """Eq. (5): thrust N and torques N m produced by squared rotor speeds ``s1..s4``."""
+    return (mc[3] * (s1 + s2 + s3 + s4), mc[4] * (s4 - s2), mc[4] * (s3 - s1),
+            mc[5] * (s1 - s2 + s3 - s4))
+
+
+@njit(cache=True, nogil=True)
 def inverse_allocation(p, u, w2):
-    """Squared rotor speeds ``w2 = A^-1 u`` (rad^2/s^2), closed form of the inverse of eq. (5);
-    may be negative (an unrealisable command)."""
-    b = p[P_B]
-    d = p[P_D]
-    lb = p[P_L] * b
-    thrust = u[0] / (4.0 * b)
-    roll = u[1] / (2.0 * lb)
-    pitch = u[2] / (2.0 * lb)
-    yaw = u[3] / (4.0 * d)
-    w2[0] = thrust - pitch + yaw
-    w2[1] = thrust - roll - yaw
-    w2[2] = thrust + pitch + yaw
-    w2[3] = thrust + roll - yaw
+    """Array form of :func:`squared_speeds`: ``w2 = A^-1 u``."""
+    r = squared_speeds(mixer_coefficients(p), u[0], u[1], u[2], u[3])
+    for i in range(4):
+        w2[i] = r[i]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def allocate(p, w2, u):
-    """Inputs ``u = A w2`` of eq. (5) from squared rotor speeds ``w2`` (rad^2/s^2)."""
-    b = p[P_B]
-    d = p[P_D]
-    lb = p[P_L] * b
-    u[0] = b * (w2[0] + w2[1] + w2[2] + w2[3])
-    u[1] = lb * (w2[3] - w2[1])
-    u[2] = lb * (w2[2] - w2[0])
-    u[3] = d * (w2[0] - w2[1] + w2[2] - w2[3])
+    """Array form of :func:`inputs_from_squared_speeds`: ``u = A w2``."""
+    r = inputs_from_squared_speeds(mixer_coefficients(p), w2[0], w2[1], w2[2], w2[3])
+    for i in range(4):
+        u[i] = r[i]
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _signed_sqrt(v):
+    r = math.sqrt(abs(v))
+    return r if v >= 0.0 else -r
+
+
+@njit(cache=True, nogil=True, inline="always")
+def mix_rotors(mc, u1, u2, u3, u4):
+    """Eq. (5) mixing on scalars (the one implementation; :func:`mix` wraps it for arrays).
+
+    Parameters
+    ----------
+    mc : tuple
+        :func:`mixer_coefficients`.
+    u1, u2, u3, u4 : float
+        Commanded thrust N and torques N m.
+
+    Returns
+    -------
+    tuple of 9 floats
+        Rotor speeds ``w1..w4`` (rad/s), applied inputs ``u1..u4`` and ``Omega_r``.
+    """
+    s1, s2, s3, s4 = squared_speeds(mc, u1, u2, u3, u4)
+    if mc[8] == 1.0:
+        lo = mc[6]
+        hi = mc[7]
+        s1 = min(max(s1, lo), hi)
+        s2 = min(max(s2, lo), hi)
+        s3 = min(max(s3, lo), hi)
+        s4 = min(max(s4, lo), hi)
+        w1 = math.sqrt(s1)
+        w2 = math.sqrt(s2)
+        w3 = math.sqrt(s3)
+        w4 = math.sqrt(s4)
+        # What the clipped rotors really produce, eq. (5).
+        a1, a2, a3, a4 = inputs_from_squared_speeds(mc, s1, s2, s3, s4)
+    else:
+        # Ideal actuator: the command is applied exactly; unrealisable speeds keep their sign.
+        w1 = _signed_sqrt(s1)
+        w2 = _signed_sqrt(s2)
+        w3 = _signed_sqrt(s3)
+        w4 = _signed_sqrt(s4)
+        a1 = u1
+        a2 = u2
+        a3 = u3
+        a4 = u4
+    return w1, w2, w3, w4, a1, a2, a3, a4, w1 - w2 + w3 - w4
+
+
+@njit(cache=True, nogil=True)
 def mix(p, u_cmd, w, u_applied):
     """Turn commanded inputs into rotor speeds and the inputs the rotors really produce.
 
@@ -95,25 +160,11 @@ def mix(p, u_cmd, w, u_applied):
     float
         Residual rotor speed ``Omega_r = w1 - w2 + w3 - w4`` of the reported speeds, rad/s.
     """
-    # w doubles as the scratch array for the squared speeds: no allocation in the hot path.
-    inverse_allocation(p, u_cmd, w)
-    if p[P_ROTOR_LIMITS] == 1.0:
-        lo = p[P_W_MIN] * p[P_W_MIN]
-        hi = p[P_W_MAX] * p[P_W_MAX]
-        for i in range(4):
-            if w[i] < lo:
-                w[i] = lo
-            elif w[i] > hi:
-                w[i] = hi
-        allocate(p, w, u_applied)
-        for i in range(4):
-            w[i] = math.sqrt(w[i])
-    else:
-        for i in range(4):
-            r = math.sqrt(abs(w[i]))
-            w[i] = r if w[i] >= 0.0 else -r
-            u_applied[i] = u_cmd[i]
-    return w[0] - w[1] + w[2] - w[3]
+    r = mix_rotors(mixer_coefficients(p), u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3])
+    for i in range(4):
+        w[i] = r[i]
+        u_applied[i] = r[4 + i]
+    return r[8]
 
 
 def mix_inputs(params, u_cmd) -> tuple[np.ndarray, np.ndarray, float]:

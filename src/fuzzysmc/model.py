@@ -82,9 +82,27 @@ def model_coefficients(p):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def derivatives_from_coefficients(c, x, u, omega_r, dist, dx):
-    """:func:`derivatives` with the coefficients of :func:`model_coefficients` precomputed (the
-    simulator's hot path); same arguments otherwise."""
+def rates(c, x, u1, u2, u3, u4, omega_r, d_z, d_phi, d_theta, d_psi):
+    """The time derivative of the state as a 12-tuple: eq. (6) with the corrections of
+    docs/paper-notes.md. This is the one implementation of the model; :func:`derivatives` wraps
+    it for arrays.
+
+    Scalars and tuples only (no arrays in or out): in numba's compiled loops this avoids the
+    reference counting of array arguments, which cost as much as the physics itself.
+
+    Parameters
+    ----------
+    c : tuple
+        :func:`model_coefficients` of the vehicle.
+    x : tuple or array of 12 floats
+        State, paper order.
+    u1, u2, u3, u4 : float
+        Applied inputs: thrust N, roll, pitch, yaw torques N m.
+    omega_r : float
+        Residual rotor speed, rad/s.
+    d_z, d_phi, d_theta, d_psi : float
+        Disturbance: earth-frame vertical force N, body torques N m.
+    """
     physical_friction = c[C_FRICTION_ABS] == 1.0
     phi = x[X_PHI]
     dphi = x[X_DPHI]
@@ -103,35 +121,40 @@ def derivatives_from_coefficients(c, x, u, omega_r, dist, dx):
 
     # Rotational dynamics, eq. (6) rows 2, 4, 6. Eq. (4) prints dphi*dpsi in roll; the
     # rigid-body term, and eq. (6), is dtheta*dpsi. Disturbance torques add to the inputs.
-    dx[X_PHI] = dphi
-    dx[X_DPHI] = (c[C_A1] * dtheta * dpsi                   # a1 x4 x6
-                  + c[C_A3] * omega_r * dtheta              # a3 Omega_r x4
-                  + c[C_A2] * _friction(dphi, physical_friction)    # a2 x2^2
-                  + c[C_B1] * (u[1] + dist[1]))             # b1 u2
-    dx[X_THETA] = dtheta
-    dx[X_DTHETA] = (c[C_A4] * dphi * dpsi                   # a4 x2 x6
-                    + c[C_A6] * omega_r * dphi              # a6 Omega_r x2
-                    + c[C_A5] * _friction(dtheta, physical_friction)  # a5 x4^2
-                    + c[C_B2] * (u[2] + dist[2]))           # b2 u3
-    dx[X_PSI] = dpsi
-    dx[X_DPSI] = (c[C_A7] * dphi * dtheta                   # a7 x2 x4
-                  + c[C_A8] * _friction(dpsi, physical_friction)    # a8 x6^2
-                  + c[C_B3] * (u[3] + dist[3]))             # b3 u4
+    ddphi = (c[C_A1] * dtheta * dpsi                        # a1 x4 x6
+             + c[C_A3] * omega_r * dtheta                   # a3 Omega_r x4
+             + c[C_A2] * _friction(dphi, physical_friction)  # a2 x2^2
+             + c[C_B1] * (u2 + d_phi))                      # b1 u2
+    ddtheta = (c[C_A4] * dphi * dpsi                        # a4 x2 x6
+               + c[C_A6] * omega_r * dphi                   # a6 Omega_r x2
+               + c[C_A5] * _friction(dtheta, physical_friction)  # a5 x4^2
+               + c[C_B2] * (u3 + d_theta))                  # b2 u3
+    ddpsi = (c[C_A7] * dphi * dtheta                        # a7 x2 x4
+             + c[C_A8] * _friction(dpsi, physical_friction)  # a8 x6^2
+             + c[C_B3] * (u4 + d_psi))                      # b3 u4
 
     # Translational dynamics, eq. (3) / eq. (6) rows 8, 10, 12; the vertical disturbance is an
     # earth-frame force.
-    thrust = u[0] * c[C_INV_M]
-    dx[X_X] = x[X_DX]
-    dx[X_DX] = c[C_A9] * x[X_DX] + (cphi * cpsi * sth + sphi * spsi) * thrust
-    dx[X_Y] = x[X_DY]
-    dx[X_DY] = c[C_A10] * x[X_DY] + (cphi * spsi * sth - sphi * cpsi) * thrust
-    dz = x[X_DZ]
-    zdd = c[C_A11] * dz + cphi * cth * thrust - c[C_G] + dist[0] * c[C_INV_M]
-    if c[C_GROUND] == 1.0 and x[X_Z] <= 0.0 and dz <= 0.0 and zdd < 0.0:
+    thrust = u1 * c[C_INV_M]
+    vx = x[X_DX]
+    vy = x[X_DY]
+    vz = x[X_DZ]
+    ddx = c[C_A9] * vx + (cphi * cpsi * sth + sphi * spsi) * thrust
+    ddy = c[C_A10] * vy + (cphi * spsi * sth - sphi * cpsi) * thrust
+    ddz = c[C_A11] * vz + cphi * cth * thrust - c[C_G] + d_z * c[C_INV_M]
+    if c[C_GROUND] == 1.0 and x[X_Z] <= 0.0 and vz <= 0.0 and ddz < 0.0:
         # Normal force of the ground: it pushes, never pulls.
-        zdd = 0.0
-    dx[X_Z] = dz
-    dx[X_DZ] = zdd
+        ddz = 0.0
+    return (dphi, ddphi, dtheta, ddtheta, dpsi, ddpsi, vx, ddx, vy, ddy, vz, ddz)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def derivatives_from_coefficients(c, x, u, omega_r, dist, dx):
+    """:func:`derivatives` with the coefficients of :func:`model_coefficients` precomputed;
+    same arguments otherwise."""
+    r = rates(c, x, u[0], u[1], u[2], u[3], omega_r, dist[0], dist[1], dist[2], dist[3])
+    for i in range(N_STATES):
+        dx[i] = r[i]
 
 
 @njit(cache=True, nogil=True)
@@ -167,13 +190,13 @@ def derivatives(p, x, u, omega_r, dist, dx):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def ground_projection(p, x):
-    """Keep the vehicle on or above the ground after an integration step (``p[P_GROUND] == 1``):
-    ``z < 0 -> z = 0`` and ``dz -> max(dz, 0)`` (a fully inelastic touch-down)."""
-    if p[P_GROUND] == 1.0 and x[X_Z] < 0.0:
-        x[X_Z] = 0.0
-        if x[X_DZ] < 0.0:
-            x[X_DZ] = 0.0
+def ground_projection(c, x):
+    """Keep the vehicle on or above the ground after an integration step: with ground contact
+    (coefficients ``c`` of :func:`model_coefficients`), ``z < 0 -> z = 0`` and ``dz -> max(dz,
+    0)`` (a fully inelastic touch-down). ``x`` is a 12-tuple; returns the projected tuple."""
+    if c[C_GROUND] == 1.0 and x[X_Z] < 0.0:
+        return x[:X_Z] + (0.0, max(x[X_DZ], 0.0))
+    return x
 
 
 def state_derivative(params, x, u, omega_r: float = 0.0, dist=None) -> np.ndarray:

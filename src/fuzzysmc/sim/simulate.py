@@ -24,13 +24,8 @@ from numba import njit
 from ..control.base import Controller
 from ..control.laws import CHANNELS, N_SIGNALS, SIGNAL_NAMES, controller_update
 from ..errors import ConfigError
-from ..mixer import mix
-from ..model import (
-    STATE_NAMES,
-    derivatives_from_coefficients,
-    ground_projection,
-    model_coefficients,
-)
+from ..mixer import mix_rotors, mixer_coefficients
+from ..model import STATE_NAMES, ground_projection, model_coefficients, rates
 from ..params import QuadrotorParams
 from .result import Result
 from .scenario import DIST_RECORD, SHAPE_WINDOW, Scenario
@@ -48,97 +43,125 @@ _EDGE_INSET = 1e-6
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _disturbance(table, t, t_edge, noise_row, dist):
-    """Disturbance in channel order at stage time ``t`` (windows tested at ``t_edge``)."""
-    for c in range(4):
-        dist[c] = noise_row[c]
-    n = table.shape[0] // DIST_RECORD
-    for i in range(n):
+def _disturbance(table, t, t_edge, n0, n1, n2, n3):
+    """Disturbance in channel order (z, phi, theta, psi) at stage time ``t``: the held noise
+    ``n0..n3`` plus the table's shapes (their windows tested at ``t_edge``)."""
+    d0, d1, d2, d3 = n0, n1, n2, n3
+    for i in range(table.shape[0] // DIST_RECORD):
         r = i * DIST_RECORD
         start = table[r + 3]
         if t_edge >= start and t_edge < table[r + 4]:
-            c = int(table[r + 1])
             if table[r] == SHAPE_WINDOW:
-                dist[c] += table[r + 2]
+                v = table[r + 2]
             else:
-                dist[c] += table[r + 2] * math.sin(table[r + 5] * (t - start) + table[r + 6])
+                v = table[r + 2] * math.sin(table[r + 5] * (t - start) + table[r + 6])
+            c = table[r + 1]
+            if c == 0.0:
+                d0 += v
+            elif c == 1.0:
+                d1 += v
+            elif c == 2.0:
+                d2 += v
+            else:
+                d3 += v
+    return d0, d1, d2, d3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _axpy(x, a, k):
+    """The 12-tuple ``x + a k`` (RK4 stage states)."""
+    return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3],
+            x[4] + a * k[4], x[5] + a * k[5], x[6] + a * k[6], x[7] + a * k[7],
+            x[8] + a * k[8], x[9] + a * k[9], x[10] + a * k[10], x[11] + a * k[11])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _rk4_combine(x, h6, k1, k2, k3, k4):
+    """The classical RK4 update ``x + h/6 (k1 + 2 k2 + 2 k3 + k4)`` on 12-tuples."""
+    return (x[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            x[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            x[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            x[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            x[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+            x[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+            x[6] + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
+            x[7] + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
+            x[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
+            x[9] + h6 * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
+            x[10] + h6 * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]),
+            x[11] + h6 * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]))
 
 
 @njit(cache=True, nogil=True)
 def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts, substeps,
                      refs, table, noise, max_rate, max_speed,
                      out_t, out_x, out_ucmd, out_u, out_w, out_sig):
-    """Run one flight; returns (status, rows recorded, offending state index, its value)."""
+    """Run one flight; returns (status, rows recorded, offending state index, its value).
+
+    The plant state and the RK4 stages live in tuples, not arrays: numba reference-counts
+    arrays passed into the inlined helpers, which doubled the cost of a step.
+    """
     n = out_t.shape[0]
     coef = model_coefficients(p)  # eq. (6) a_i, b_i once per flight
-    x = x0.copy()
-    xt = np.empty(12)
-    k1 = np.empty(12)
-    k2 = np.empty(12)
-    k3 = np.empty(12)
-    k4 = np.empty(12)
+    mc = mixer_coefficients(p)  # eq. (5) constants once per flight
+    x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8], x0[9], x0[10], x0[11])
+    xa = np.empty(12)  # the measured state handed to the controller
     u_cmd = np.zeros(4)
-    u = np.zeros(4)
-    w = np.zeros(4)
-    dist = np.zeros(4)
     sig = np.full((4, N_SIGNALS), np.nan)
     ref = np.zeros((3, 4))
-    noise_row = np.zeros(4)
     h = ts / substeps
     half = 0.5 * h
+    h6 = h / 6.0
     inset = _EDGE_INSET * h
-    has_table = table.shape[0] > 0
     for k in range(n):
         t = k * ts
         out_t[k] = t
         for i in range(12):
+            xa[i] = x[i]
             out_x[k, i] = x[i]
         for a in range(3):
             for c in range(4):
                 ref[a, c] = refs[a, k, c]
-        controller_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, ref, u_cmd,
+        controller_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, xa, ref, u_cmd,
                           sig)
-        omega_r = mix(p, u_cmd, w, u)
-        finite = True
+        w1, w2, w3, w4, u1, u2, u3, u4, omega_r = mix_rotors(mc, u_cmd[0], u_cmd[1],
+                                                             u_cmd[2], u_cmd[3])
+        out_u[k, 0] = u1
+        out_u[k, 1] = u2
+        out_u[k, 2] = u3
+        out_u[k, 3] = u4
+        out_w[k, 0] = w1
+        out_w[k, 1] = w2
+        out_w[k, 2] = w3
+        out_w[k, 3] = w4
+        finite = (math.isfinite(u1) and math.isfinite(u2) and math.isfinite(u3)
+                  and math.isfinite(u4))
         for i in range(4):
             out_ucmd[k, i] = u_cmd[i]
-            out_u[k, i] = u[i]
-            out_w[k, i] = w[i]
+            finite = finite and math.isfinite(u_cmd[i])
             for j in range(N_SIGNALS):
                 out_sig[i, j, k] = sig[i, j]
-            if not (math.isfinite(u_cmd[i]) and math.isfinite(u[i])):
-                finite = False
         if not finite:
             return STATUS_NONFINITE_INPUT, k + 1, -1, np.nan
         if k == n - 1:
             break
-        for c in range(4):
-            noise_row[c] = noise[k, c]
+        # Noise held over the sample; u and omega_r held (zero-order hold).
+        kn = k if noise.shape[0] > 1 else 0  # a single zero row when there is no noise
+        n0 = noise[kn, 0]
+        n1 = noise[kn, 1]
+        n2 = noise[kn, 2]
+        n3 = noise[kn, 3]
         for j in range(substeps):
             ta = t + j * h
-            # Zero-order hold of u and omega_r; disturbances at the RK4 stage times.
-            if has_table:
-                _disturbance(table, ta, ta + inset, noise_row, dist)
-            else:
-                for c in range(4):
-                    dist[c] = noise_row[c]
-            derivatives_from_coefficients(coef, x, u, omega_r, dist, k1)
-            for i in range(12):
-                xt[i] = x[i] + half * k1[i]
-            if has_table:
-                _disturbance(table, ta + half, ta + half, noise_row, dist)
-            derivatives_from_coefficients(coef, xt, u, omega_r, dist, k2)
-            for i in range(12):
-                xt[i] = x[i] + half * k2[i]
-            derivatives_from_coefficients(coef, xt, u, omega_r, dist, k3)
-            for i in range(12):
-                xt[i] = x[i] + h * k3[i]
-            if has_table:
-                _disturbance(table, ta + h, ta + h - inset, noise_row, dist)
-            derivatives_from_coefficients(coef, xt, u, omega_r, dist, k4)
-            for i in range(12):
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            ground_projection(p, x)
+            # Disturbances at the RK4 stage times (windows tested just inside the sub-step).
+            d0, d1, d2, d3 = _disturbance(table, ta, ta + inset, n0, n1, n2, n3)
+            k1 = rates(coef, x, u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
+            d0, d1, d2, d3 = _disturbance(table, ta + half, ta + half, n0, n1, n2, n3)
+            k2 = rates(coef, _axpy(x, half, k1), u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
+            k3 = rates(coef, _axpy(x, half, k2), u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
+            d0, d1, d2, d3 = _disturbance(table, ta + h, ta + h - inset, n0, n1, n2, n3)
+            k4 = rates(coef, _axpy(x, h, k3), u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
+            x = ground_projection(coef, _rk4_combine(x, h6, k1, k2, k3, k4))
         # Divergence check on the new state x(t_{k+1}); rows 0..k stay recorded.
         for i in range(12):
             if not math.isfinite(x[i]):
@@ -256,10 +279,12 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     n = len(t)
     refs = sc.reference_rows(t)  # (3, N, 4): value, rate, acceleration rows
     table = sc.disturbance_table()
-    noise = sc.noise_samples()
-    # One block for all outputs: a single large allocation gets transparent huge pages, which
-    # saves ~1.5 ms of page faults per 20 s flight against six separate arrays.
-    block = np.empty(n * (1 + 12 + 4 + 4 + 4 + 4 * N_SIGNALS))
+    has_noise = any(d.kind == "noise" for d in sc.disturbances)
+    noise = sc.noise_samples() if has_noise else np.zeros((1, 4))
+    # One block for all outputs, from np.zeros (calloc): fresh memory without numpy's huge-page
+    # advice, whose page compaction made a kept-alive 20 s result cost ~15 ms more here
+    # (np.empty); see docs/performance.md.
+    block = np.zeros(n * (1 + 12 + 4 + 4 + 4 + 4 * N_SIGNALS))
     sizes = (1, 12, 4, 4, 4)
     offsets = np.cumsum((0,) + sizes) * n
     out_t = block[offsets[0]:offsets[1]]

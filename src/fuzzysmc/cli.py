@@ -34,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reproduce(sub)
     _add_simulate(sub)
     _add_bench(sub)
+    _add_surfaces(sub)
+    _add_fuzzy(sub)
     return parser
 
 
@@ -180,6 +182,167 @@ def _cmd_bench(args: argparse.Namespace) -> int:
               f"{tm.batch_steps_per_s / 1e6:6.2f} M steps/s in batch")
     return 0
 # --- end simulate and bench ------------------------------------------------------------------
+
+
+# --- surfaces and fuzzy (issue 3) -----------------------------------------------------------
+EPILOG_SURFACES = """examples:
+  fuzzysmc surfaces --out surfaces                  Figs 4-6: lambda, beta and K (both Table
+                                                    III orientations) as PNG + CSV grids
+  fuzzysmc surfaces --out figs --orientation text --format svg --points 81
+
+writes into DIR: fig04_surface_lambda, fig05_surface_beta, fig06_surface_K_<orientation>
+(.png|.svg|.pdf and .csv with columns input 1, input 2, output).
+"""
+
+
+def _add_surfaces(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("surfaces", help="plot the lambda, beta and K fuzzy surfaces (Figs 4-6)",
+                       description="Evaluate FLS1 (lambda, beta over e, de) and FLS2 (K over "
+                                   "|s|, |ds|) on a grid and plot the surfaces of the paper's "
+                                   "Figs 4-6.",
+                       epilog=EPILOG_SURFACES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", metavar="DIR", default="surfaces",
+                   help="output folder, created if needed (default: %(default)s)")
+    p.add_argument("--orientation", choices=("text", "paper", "both"), default="both",
+                   help="Table III orientation(s) for K (default: %(default)s)")
+    p.add_argument("--points", type=int, default=41, metavar="N",
+                   help="grid points per axis (default: %(default)s)")
+    p.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                   help="figure format (default: %(default)s)")
+    p.set_defaults(func=_cmd_surfaces)
+
+
+def _cmd_surfaces(args: argparse.Namespace) -> int:
+    from .fuzzy.surfaces import paper_surfaces
+
+    orientations = ("text", "paper") if args.orientation == "both" else (args.orientation,)
+    files = paper_surfaces(args.out, orientations, n=args.points, fmt=args.format)
+    for f in files:
+        print(f)
+    return 0
+
+
+EPILOG_FUZZY = """examples:
+  fuzzysmc fuzzy export paper-fls1 --format fis --out fls1.fis
+  fuzzysmc fuzzy export paper-fls2 --orientation paper --format fll --out fls2.fll
+  fuzzysmc fuzzy export my.fis --format fll --out my.fll       convert a MATLAB file
+  fuzzysmc fuzzy eval fls1.fis --inputs in.csv --out out.csv
+
+in.csv has a header row with one column per input variable, by name (other columns are
+ignored); out.csv has the input columns and one column per output variable.
+"""
+
+
+def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("fuzzy", help="export and evaluate fuzzy systems (.fis, .fll)",
+                       description="Export the paper's supervisors (or a .fis file) to MATLAB "
+                                   ".fis or fuzzylite .fll, and evaluate a .fis file on a CSV "
+                                   "of inputs with the exact compiled engine.",
+                       epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
+    fsub = p.add_subparsers(dest="fuzzy_command", metavar="ACTION")
+    fsub.required = True
+    ex = fsub.add_parser("export", help="write a system as .fis or .fll",
+                         description="Write FLS1, FLS2 or a system read from a .fis file as "
+                                     "a MATLAB .fis or a fuzzylite .fll file.",
+                         epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ex.add_argument("source", metavar="SOURCE", help="paper-fls1, paper-fls2 or FILE.fis")
+    ex.add_argument("--format", choices=("fis", "fll"), required=True, help="file format")
+    ex.add_argument("--out", metavar="FILE", required=True, help="file to write")
+    ex.add_argument("--orientation", choices=("text", "paper"), default="text",
+                    help="Table III orientation for paper-fls2 (default: %(default)s)")
+    ex.add_argument("--resolution", type=int, default=10_000, metavar="N",
+                    help="fuzzylite defuzzifier samples written to .fll (default: %(default)s)")
+    ex.set_defaults(func=_cmd_fuzzy_export)
+    ev = fsub.add_parser("eval", help="evaluate a .fis file on a CSV of inputs",
+                         description="Evaluate a MATLAB .fis system on every row of a CSV file.",
+                         epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ev.add_argument("file", metavar="FILE.fis", help="the system")
+    ev.add_argument("--inputs", metavar="IN.csv", required=True, help="inputs, by column name")
+    ev.add_argument("--out", metavar="OUT.csv", default="-",
+                    help="where to write the results (default: standard output)")
+    ev.set_defaults(func=_cmd_fuzzy_eval)
+
+
+def _fuzzy_source(source: str, orientation: str):
+    from .fuzzy import fls1, fls2
+    from .fuzzy.fis import read_fis
+
+    if source == "paper-fls1":
+        return fls1()
+    if source == "paper-fls2":
+        return fls2(orientation)
+    if source.lower().endswith(".fis"):
+        return read_fis(source)
+    from .errors import ConfigError
+    raise ConfigError(f"SOURCE = {source!r}: expected paper-fls1, paper-fls2 or a .fis file")
+
+
+def _cmd_fuzzy_export(args: argparse.Namespace) -> int:
+    from .fuzzy.fis import write_fis
+    from .fuzzy.fll import write_fll
+
+    system = _fuzzy_source(args.source, args.orientation)
+    if args.format == "fis":
+        path = write_fis(system, args.out)
+    else:
+        path = write_fll(system, args.out, resolution=args.resolution)
+    print(f"wrote {path} ({system.name}: {len(system.inputs)} inputs, "
+          f"{len(system.outputs)} outputs, {len(system.rules)} rules)")
+    return 0
+
+
+def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
+    import csv
+
+    import numpy as np
+
+    from .errors import FileFormatError
+    from .fuzzy.fis import read_fis
+
+    system = read_fis(args.file)
+    try:
+        with open(args.inputs, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except FileNotFoundError:
+        raise FileFormatError(f"{args.inputs}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise FileFormatError(f"{args.inputs}: cannot read: {exc}") from None
+    if not rows:
+        raise FileFormatError(f"{args.inputs}: empty file (expected a header row)")
+    header = [h.strip() for h in rows[0]]
+    missing = [n for n in system.input_names if n not in header]
+    if missing:
+        raise FileFormatError(f"{args.inputs}, line 1: missing column(s) {missing} "
+                              f"(the system's inputs are {list(system.input_names)})")
+    cols = [header.index(n) for n in system.input_names]
+    x = np.empty((len(rows) - 1, len(cols)))
+    for i, row in enumerate(rows[1:]):
+        for j, c in enumerate(cols):
+            try:
+                x[i, j] = float(row[c])
+            except (IndexError, ValueError):
+                cell = row[c] if c < len(row) else ""
+                raise FileFormatError(f"{args.inputs}, line {i + 2}: column "
+                                      f"{system.input_names[j]!r} = {cell!r} is not a number"
+                                      ) from None
+    y = system.evaluate(x) if x.shape[0] else np.empty((0, len(system.outputs)))
+    out = sys.stdout if args.out == "-" else None
+    try:
+        fh = out or open(args.out, "w", newline="", encoding="utf-8")
+    except OSError as exc:
+        raise FileFormatError(f"{args.out}: cannot write: {exc.strerror}") from None
+    try:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(list(system.input_names) + list(system.output_names))
+        for xi, yi in zip(x, y, strict=True):
+            w.writerow([repr(float(v)) for v in xi] + [repr(float(v)) for v in yi])
+    finally:
+        if out is None:
+            fh.close()
+    if out is None:
+        print(f"wrote {args.out} ({x.shape[0]} rows)", file=sys.stderr)
+    return 0
+# --- end surfaces and fuzzy -----------------------------------------------------------------
 
 
 def main(argv: Sequence[str] | None = None) -> int:

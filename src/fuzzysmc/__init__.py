@@ -17,6 +17,24 @@ from .sim import Case, Disturbance, Result, Scenario, simulate, simulate_many  #
 
 # isort: split
 # --- fuzzy engine (issue 3) ---
+from .fuzzy import (  # noqa: E402
+    FuzzySystem,
+    Gaussian,
+    InputVariable,
+    LeftShoulder,
+    OutputVariable,
+    RightShoulder,
+    Rule,
+    Trapezoid,
+    Triangle,
+    fls1,
+    fls2,
+    read_fis,
+    write_fis,
+    write_fll,
+)
+
+# isort: split
 # --- controllers (issue 4) ---
 # --- reproduction (issue 5) ---
 # isort: split
@@ -38,6 +56,21 @@ __all__ = [
     "Scenario",
     "simulate",
     "simulate_many",
+    # fuzzy engine (issue 3)
+    "FuzzySystem",
+    "Gaussian",
+    "InputVariable",
+    "LeftShoulder",
+    "OutputVariable",
+    "RightShoulder",
+    "Rule",
+    "Trapezoid",
+    "Triangle",
+    "fls1",
+    "fls2",
+    "read_fis",
+    "write_fis",
+    "write_fll",
     # reproduction (issue 5)
     "ChannelMetrics",
     "MetricsSettings",

@@ -3,6 +3,8 @@ the paper's supervisors FLS1 / FLS2, and MATLAB ``.fis`` / fuzzylite ``.fll`` in
 
 from __future__ import annotations
 
+from .fis import from_fis, read_fis, to_fis, write_fis
+from .fll import to_fll, write_fll
 from .inference import infer, infer_batch
 from .paper import (
     ORIENTATIONS,
@@ -52,8 +54,14 @@ __all__ = [
     "Variable",
     "fls1",
     "fls2",
+    "from_fis",
     "infer",
     "infer_batch",
+    "read_fis",
     "table_rules",
+    "to_fis",
+    "to_fll",
     "uniform_triangles",
+    "write_fis",
+    "write_fll",
 ]

@@ -1,0 +1,195 @@
+"""Benchmark of the fuzzy engine against scikit-fuzzy and pyfuzzylite, side by side in one run.
+
+Measures
+--------
+* ns per scalar call of :func:`fuzzysmc.fuzzy.infer` inside a compiled loop (FLS1 with both
+  outputs, FLS2), the way the controllers call it;
+* batch evaluations per second of :meth:`FuzzySystem.evaluate` (all cores);
+* scikit-fuzzy (its control API when networkx is installed, else the same Mamdani inference
+  written with its functional API) and pyfuzzylite (a .fll export, per point and vectorised) on
+  the same inputs, with the ratios to fuzzysmc.
+
+Run: ``python bench/bench_fuzzy.py [--repeats 7] [--batch 1000000] [--peer-points 200]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import numba
+import numpy as np
+from numba import njit
+
+from fuzzysmc.fuzzy import fls1, fls2, infer
+from fuzzysmc.fuzzy.fll import to_fll
+
+
+@njit(cache=True, nogil=True)
+def _scalar_loop(fis_i, fis_f, work, xs, out):
+    acc = 0.0
+    x = np.empty(xs.shape[1])
+    for i in range(xs.shape[0]):
+        for j in range(xs.shape[1]):
+            x[j] = xs[i, j]
+        infer(fis_i, fis_f, work, x, out)
+        acc += out[0]
+    return acc
+
+
+def median_time(fn, repeats: int) -> float:
+    fn()  # warm-up (and compilation)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def scalar_ns(system, xs, repeats):
+    c = system.compile()
+    work = c.new_work()
+    out = np.empty(c.n_outputs)
+    t = median_time(lambda: _scalar_loop(c.ints, c.floats, work, xs, out), repeats)
+    return 1e9 * t / xs.shape[0]
+
+
+def batch_rate(system, xs, repeats):
+    return xs.shape[0] / median_time(lambda: system.evaluate(xs), repeats)
+
+
+def skfuzzy_evaluator(system):
+    """The same Mamdani system in scikit-fuzzy: the control API if networkx is importable,
+    else its functional API (memberships, fmin/fmax, defuzz) on 1001-point universes."""
+    import skfuzzy as fuzz
+
+    def mf(term, u):
+        return fuzz.trimf(u, [term.a, term.b, term.d])
+
+    try:
+        from skfuzzy import control as ctrl
+
+        ants = {v.name: ctrl.Antecedent(np.linspace(v.lo, v.hi, 201), v.name)
+                for v in system.inputs}
+        cons = {v.name: ctrl.Consequent(np.linspace(v.lo, v.hi, 1001), v.name)
+                for v in system.outputs}
+        for v in system.inputs + system.outputs:
+            var = ants.get(v.name) or cons[v.name]
+            for t in v.terms:
+                var[t.name] = mf(t, var.universe)
+        rules = []
+        for r in system.rules:
+            a = [ants[n][t] for n, t in r.antecedent]
+            rules.append(ctrl.Rule(a[0] & a[1], tuple(cons[n][t] for n, t in r.consequent)))
+        sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+
+        def run(x):
+            for j, n in enumerate(system.input_names):
+                sim.input[n] = x[j]
+            sim.compute()
+            return [sim.output[n] for n in system.output_names]
+
+        return "scikit-fuzzy control API", run
+    except ImportError:
+        pass
+
+    universes = {v.name: np.linspace(v.lo, v.hi, 1001) for v in system.inputs + system.outputs}
+    sampled = {(v.name, t.name): mf(t, universes[v.name])
+               for v in system.inputs + system.outputs for t in v.terms}
+
+    def run(x):
+        mu = {}
+        for v, xv in zip(system.inputs, x, strict=True):
+            for t in v.terms:
+                mu[(v.name, t.name)] = fuzz.interp_membership(
+                    universes[v.name], sampled[(v.name, t.name)], xv)
+        res = []
+        for o in system.outputs:
+            agg = np.zeros_like(universes[o.name])
+            for r in system.rules:
+                s = min(mu[k] for k in r.antecedent)
+                agg = np.fmax(agg, np.fmin(s, sampled[(o.name, dict(r.consequent)[o.name])]))
+            res.append(fuzz.defuzz(universes[o.name], agg, "centroid"))
+        return res
+
+    return "scikit-fuzzy functional API (networkx missing)", run
+
+
+def fuzzylite_engine(system):
+    import fuzzylite as fl
+
+    return fl.FllImporter().from_string(to_fll(system, resolution=1000))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--scalar", type=int, default=200_000, help="calls per scalar timing")
+    ap.add_argument("--batch", type=int, default=1_000_000, help="rows per batch timing")
+    ap.add_argument("--peer-points", type=int, default=200,
+                    help="points evaluated by scikit-fuzzy / pyfuzzylite (they are slow)")
+    args = ap.parse_args()
+
+    print(f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__},"
+          f" {os.cpu_count()} cores, {platform.processor() or platform.machine()}")
+    rng = np.random.default_rng(0)
+    f1 = fls1()
+    f2 = fls2("text")
+    x1 = rng.uniform(-1, 1, (args.scalar, 2))
+    x2 = rng.uniform(0, 1, (args.scalar, 2))
+    print("\nfuzzysmc, compiled scalar path (infer in a compiled loop, median of "
+          f"{args.repeats} x {args.scalar} calls)")
+    ns1 = scalar_ns(f1, x1, args.repeats)
+    ns2 = scalar_ns(f2, x2, args.repeats)
+    print(f"  FLS1 (lambda and beta)   {ns1:8.1f} ns/call")
+    print(f"  FLS2 (K)                 {ns2:8.1f} ns/call")
+
+    xb1 = rng.uniform(-1, 1, (args.batch, 2))
+    xb2 = rng.uniform(0, 1, (args.batch, 2))
+    r1 = batch_rate(f1, xb1, args.repeats)
+    r2 = batch_rate(f2, xb2, args.repeats)
+    print(f"\nfuzzysmc, batch evaluate ({args.batch} rows, all cores)")
+    print(f"  FLS1 (2 outputs)         {r1 / 1e6:8.2f} M evaluations/s "
+          f"({2 * r1 / 1e6:.2f} M single-output evaluations/s)")
+    print(f"  FLS2 (1 output)          {r2 / 1e6:8.2f} M evaluations/s")
+
+    n = args.peer_points
+    xp = x1[:n]
+    label, sk_run = skfuzzy_evaluator(f1)
+    t_sk = median_time(lambda: [sk_run(x) for x in xp], max(1, args.repeats // 3)) / n
+    ref = np.array([sk_run(x) for x in xp])
+    engine = fuzzylite_engine(f1)
+    e_in = engine.input_variable("e")
+    de_in = engine.input_variable("de")
+
+    def fl_points():
+        for x in xp:
+            e_in.value = x[0]
+            de_in.value = x[1]
+            engine.process()
+
+    def fl_vector():
+        e_in.value = xp[:, 0]
+        de_in.value = xp[:, 1]
+        engine.process()
+
+    t_fl = median_time(fl_points, max(1, args.repeats // 3)) / n
+    t_flv = median_time(fl_vector, args.repeats) / n
+    ours = f1.evaluate(xp)
+    print(f"\npeers on the same {n} FLS1 inputs (medians; ratio = peer time / fuzzysmc "
+          "scalar time)")
+    print(f"  {label:48s} {1e6 * t_sk:10.1f} us/eval  x{t_sk / (ns1 * 1e-9):9.0f}"
+          f"   max |diff| {np.abs(ref - ours).max():.1e}")
+    print(f"  {'pyfuzzylite, one point per process()':48s} {1e6 * t_fl:10.1f} us/eval  "
+          f"x{t_fl / (ns1 * 1e-9):9.0f}")
+    print(f"  {'pyfuzzylite, vectorised process()':48s} {1e6 * t_flv:10.1f} us/eval  "
+          f"x{t_flv / (ns1 * 1e-9):9.0f}")
+    print(f"  {'fuzzysmc batch evaluate':48s} {1e6 / r1:10.3f} us/eval")
+    print(f"  {'fuzzysmc compiled scalar':48s} {1e-3 * ns1:10.3f} us/eval")
+
+
+if __name__ == "__main__":
+    main()

@@ -96,7 +96,7 @@ def test_rk4_agrees_with_solve_ivp_under_zero_order_hold():
         sol = solve_ivp(rhs, (t0, t0 + sc.Ts), x, method="DOP853", rtol=1e-10, atol=1e-12)
         x = sol.y[:, -1]
         worst = max(worst, float(np.max(np.abs(x - r.x[k + 1]))))
-    assert worst < 1e-6
+    assert worst < 1e-6, worst
     assert np.max(np.abs(r.x[-1] - np.array(x0))) > 0.1  # the flight really moved
 
 

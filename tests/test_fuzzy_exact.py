@@ -223,3 +223,15 @@ def test_output_term_entirely_outside_range_never_gives_nan():
                        default=0.25)
     fis = FuzzySystem([e], [u], ["if e is A then u is OUT"])
     assert fis(e=0.2)["u"] == 0.25
+
+
+def test_bisector_on_a_gap_is_the_middle_of_the_gap():
+    # Two equal lumps on [1, 3] and [7, 9]: every point of [3, 7] halves the area.
+    e = InputVariable("e", (0, 1), (Triangle("A", -1, 0, 1), Triangle("B", 0, 1, 2)))
+    u = OutputVariable("u", (0, 10), (Triangle("P", 1, 2, 3), Triangle("Q", 7, 8, 9)))
+    fis = FuzzySystem([e], [u], ["if e is A then u is P", "if e is B then u is Q"],
+                      defuzzification="bisector")
+    assert fis(e=0.5)["u"] == pytest.approx(5.0, abs=1e-9)
+    # Unequal lumps: inside the bigger one, where brute force puts it.
+    (y, agg, d), = brute_aggregate(fis, [0.3])
+    assert fis(e=0.3)["u"] == pytest.approx(brute_defuzz(y, agg, d, "bisector"), abs=1e-8)

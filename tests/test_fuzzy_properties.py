@@ -47,13 +47,15 @@ def grid_case(draw):
     m = draw(st.integers(2, 7))
     table = draw(st.lists(st.lists(st.integers(-1, m - 1), min_size=n, max_size=n),
                           min_size=n, max_size=n))
-    lo = draw(st.floats(-5, 0))
-    hi = lo + draw(st.floats(0.5, 5))
-    ylo = draw(st.floats(-5, 0))
-    yhi = ylo + draw(st.floats(0.5, 5))
+    # Dyadic ranges and points: the mirror lo + hi - x is then exact in floating point.
+    lo = float(draw(st.integers(-4, 0)))
+    hi = lo + float(draw(st.sampled_from([0.5, 1, 2, 4])))
+    ylo = float(draw(st.integers(-4, 0)))
+    yhi = ylo + float(draw(st.sampled_from([0.5, 1, 2, 4])))
     imp = draw(st.sampled_from(["min", "prod"]))
     method = draw(st.sampled_from(["centroid", "bisector"]))
-    pts = draw(st.lists(st.tuples(st.floats(0, 1), st.floats(0, 1)), min_size=1, max_size=8))
+    pts = draw(st.lists(st.tuples(st.integers(0, 64), st.integers(0, 64)), min_size=1,
+                        max_size=8))
     return n, m, table, lo, hi, ylo, yhi, imp, method, pts
 
 
@@ -66,7 +68,7 @@ def test_mirrored_rules_give_mirrored_outputs(case):
     mirrored = [[-1 if table[n - 1 - i][n - 1 - j] < 0 else m - 1 - table[n - 1 - i][n - 1 - j]
                  for j in range(n)] for i in range(n)]
     fis_m = _grid_system(n, m, mirrored, lo, hi, ylo, yhi, imp, method)
-    x = lo + (hi - lo) * np.array(pts)
+    x = lo + (hi - lo) * np.array(pts, dtype=float) / 64.0
     y = fis.evaluate(x)[:, 0]
     y_m = fis_m.evaluate(lo + hi - x)[:, 0]
     # Where nothing fires both give the default, the middle of the range: mirrored as well.

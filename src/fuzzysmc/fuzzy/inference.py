@@ -514,10 +514,16 @@ def infer(fis_i, fis_f, work, inputs, outputs):
         elif method == DEFUZZ_CENTROID:
             outputs[o] = moment / (3.0 * area)
         elif method == DEFUZZ_BISECTOR:
-            # First point where the area to its left reaches half the total.
+            # The point that halves the area. Where the half is reached on a zero-membership
+            # gap (any point of it halves the area), the middle of the gap, so that mirrored
+            # systems give mirrored results: y_lo / y_hi are where the running area reaches
+            # half -/+ a rounding tolerance.
             half = 0.25 * area
+            tol = 1e-12 * half
             acc = 0.0
-            res = work[wp + 4 * (n_pieces - 1) + 1]
+            y_lo = work[wp]
+            y_hi = work[wp + 4 * (n_pieces - 1) + 1]
+            found_lo = False
             for i in range(n_pieces):
                 q = wp + 4 * i
                 ya = work[q]
@@ -525,15 +531,28 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                 fb = work[q + 3]
                 h = work[q + 1] - ya
                 a_i = 0.5 * h * (fa + fb)
-                if acc + a_i >= half and a_i > 0.0:
-                    r = half - acc
+                if a_i > 0.0:
                     slope = (fb - fa) / h
-                    # fa u + slope u^2 / 2 = r for u in [0, h], in the cancellation-free form.
-                    u = 2.0 * r / (fa + math.sqrt(max(fa * fa + 2.0 * slope * r, 0.0)))
-                    res = ya + min(max(u, 0.0), h)
-                    break
+                    for side in range(2):
+                        target = half - tol if side == 0 else half + tol
+                        if (side == 0 and found_lo) or acc + a_i < target:
+                            continue
+                        if side == 1 and acc + a_i == target:
+                            continue
+                        r = max(target - acc, 0.0)
+                        # fa u + slope u^2 / 2 = r for u in [0, h], cancellation-free form.
+                        den = fa + math.sqrt(max(fa * fa + 2.0 * slope * r, 0.0))
+                        u = 2.0 * r / den if den > 0.0 else 0.0
+                        y = ya + min(max(u, 0.0), h)
+                        if side == 0:
+                            y_lo = y
+                            found_lo = True
+                        else:
+                            y_hi = y
+                    if acc + a_i > half + tol:
+                        break
                 acc += a_i
-            outputs[o] = res
+            outputs[o] = 0.5 * (y_lo + y_hi)
         else:
             # Mean of maxima: centroid of the set where mu is maximal (mean of its points if it
             # has no length), as MATLAB and scikit-fuzzy define it on their grids.

@@ -5,19 +5,16 @@ The public API is re-exported here; see the README and docs/ for a tour.
 
 from __future__ import annotations
 
+from ._jit import stamp_package_kernels
+from ._version import __version__
+from .analysis.metrics import ChannelMetrics, MetricsSettings, result_metrics
+from .control.afgs import AFGSISMC
 from .control.base import Controller
+from .control.config import ChannelConfig, ControllerConfig
 from .control.openloop import OpenLoop
+from .control.smc import ISMC, SMC
 from .errors import ConfigError, FileFormatError, FuzzysmcError
-from .params import QuadrotorParams
-
-__version__ = "0.1.0"
-
-# --- foundation: simulator (issue 2) ---
-from .sim import Case, Disturbance, Result, Scenario, simulate, simulate_many  # noqa: E402
-
-# isort: split
-# --- fuzzy engine (issue 3) ---
-from .fuzzy import (  # noqa: E402
+from .fuzzy import (
     FuzzySystem,
     Gaussian,
     InputVariable,
@@ -33,13 +30,12 @@ from .fuzzy import (  # noqa: E402
     write_fis,
     write_fll,
 )
+from .params import QuadrotorParams
+from .reproduce import paper_controllers, reproduce_paper
+from .sim import Case, Disturbance, Result, Scenario, simulate, simulate_many
 
-# isort: split
-# --- controllers (issue 4) ---
-# --- reproduction (issue 5) ---
-# isort: split
-from .analysis.metrics import ChannelMetrics, MetricsSettings, result_metrics  # noqa: E402
-from .reproduce import paper_controllers, reproduce_paper  # noqa: E402
+# Every cached kernel is now imported: tie its cache to the package sources (see _jit.py).
+stamp_package_kernels()
 
 __all__ = [
     "ConfigError",
@@ -56,6 +52,12 @@ __all__ = [
     "Scenario",
     "simulate",
     "simulate_many",
+    # controllers (issue 4)
+    "AFGSISMC",
+    "ChannelConfig",
+    "ControllerConfig",
+    "ISMC",
+    "SMC",
     # fuzzy engine (issue 3)
     "FuzzySystem",
     "Gaussian",

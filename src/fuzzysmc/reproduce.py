@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from ._version import __version__
 from .analysis.claims import HOLDS, ClaimResult, evaluate_claims
 from .analysis.metrics import (
     CHANNEL_INPUT,

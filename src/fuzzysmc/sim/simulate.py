@@ -9,13 +9,11 @@ divergence. The loop releases the GIL, so :func:`simulate_many` runs flights in 
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -175,33 +173,6 @@ def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts
     return STATUS_OK, n, -1, 0.0
 
 
-def _stamp_with_sources(dispatcher: Any, *modules: str) -> None:
-    """Make numba's on-disk cache of *dispatcher* depend on the sources it compiles in.
-
-    numba validates a cached function against its own file only, yet the cached machine code
-    contains every jitted function it calls (plant, mixer, controller laws, fuzzy inference);
-    an edit there would silently run stale code. Adding a hash of those source files to the
-    cache stamp makes such an edit trigger one recompilation. numba internals: if they change,
-    this degrades to numba's own behaviour.
-    """
-    root = Path(__file__).resolve().parents[1]
-    digest = hashlib.sha256()
-    for name in modules:
-        target = root / name
-        for f in sorted(target.rglob("*.py")) if target.is_dir() else [target]:
-            digest.update(f.name.encode())
-            digest.update(f.read_bytes())
-    try:
-        cache_file = dispatcher._cache._cache_file
-        cache_file._source_stamp = (cache_file._source_stamp, digest.hexdigest())
-    except AttributeError:  # pragma: no cover - other numba versions
-        pass
-
-
-_stamp_with_sources(_simulate_kernel, "params.py", "model.py", "mixer.py", "control", "fuzzy",
-                    "sim")
-
-
 def _status_message(status: int, rows: int, index: int, value: float, sc: Scenario) -> str:
     t_bad = rows * sc.Ts  # the sample whose state failed the check
     if status == STATUS_OK:
@@ -296,7 +267,7 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
         params.to_array(), kc.kind, kc.cfg, kc.fis1_i, kc.fis1_f, kc.fis2_i, kc.fis2_f, state,
         np.array(sc.x0, dtype=np.float64), sc.Ts, sc.substeps, refs, table, noise,
         sc.max_rate, sc.max_speed, out_t, out_x, out_ucmd, out_u, out_w, out_sig)
-    from .. import __version__
+    from .._version import __version__
 
     # Views, not copies: copying would cost more than the flight itself.
     signals = {c: {name: out_sig[i, j, :rows] for j, name in enumerate(SIGNAL_NAMES)}

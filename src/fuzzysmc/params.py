@@ -118,7 +118,8 @@ class QuadrotorParams:
             require(not math.isnan(value), owner, name, value, "must not be NaN")
         for name in positive:
             value = getattr(self, name)
-            require(math.isfinite(value) and value > 0, owner, name, value, "must be finite and > 0")
+            require(math.isfinite(value) and value > 0, owner, name, value,
+                    "must be finite and > 0")
         for name in non_negative:
             value = getattr(self, name)
             require(math.isfinite(value) and value >= 0, owner, name, value,

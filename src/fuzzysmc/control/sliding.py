@@ -15,9 +15,10 @@ Conventions (docs/paper-notes.md, "Control laws")
   the accumulated value: ``s`` stays continuous when the fuzzy supervisor moves beta.
 * Equivalent control from ``ds/dt = 0`` on the nominal model ``x_dd = f(x) + g(x) u``:
   ``u_eq = (x_d_dd - f(x) - lambda de - lambda_rate e - beta e) / g(x)``, where
-  ``lambda_rate`` (AFGS-ISMC only) is the backward difference of the scheduled lambda, with ``f`` taken from the plant kernel
-  :func:`fuzzysmc.model.derivatives` evaluated with zero input (so the law cancels exactly the
-  drift terms the model contains) and ``g = cos(phi) cos(theta) / m, 1/Ix, 1/Iy, 1/Iz``.
+  ``lambda_rate`` (AFGS-ISMC only) is the backward difference of the scheduled lambda, with
+  ``f`` taken from the plant kernel :func:`fuzzysmc.model.rates` evaluated with zero input (so
+  the law cancels exactly the drift terms the model contains) and
+  ``g = cos(phi) cos(theta) / m, 1/Ix, 1/Iy, 1/Iz``.
 * Control ``u = u_eq - K sw(s)`` with ``sw = sgn`` (eq. 10-11) or ``sat(s / boundary_layer)``.
 * ``ds`` is a first-order low-pass filtered difference of ``s`` between samples (time constant
   ``ds_time_constant``): it measures the actual motion of ``s``, disturbances included, which a
@@ -32,8 +33,8 @@ import numpy as np
 from numba import njit
 
 from ..fuzzy.inference import infer
-from ..mixer import mix
-from ..model import C_B1, C_B2, C_B3, C_INV_M, derivatives_from_coefficients
+from ..mixer import mix_rotors
+from ..model import C_B1, C_B2, C_B3, C_INV_M, rates
 from ..params import N_PARAMS
 
 # Controller kinds handled here (same values as in laws.py).
@@ -53,7 +54,9 @@ G_WORK2_SIZE = 7         # scratch length of FLS2
 G_PARAMS = 8             # nominal QuadrotorParams.to_array() (ground contact off)
 G_COEFFS = G_PARAMS + N_PARAMS   # model_coefficients() of the nominal parameters
 N_COEFFS = 18
-CH_BASE = G_COEFFS + N_COEFFS
+G_MIXER = G_COEFFS + N_COEFFS     # mixer_coefficients() of the nominal parameters
+N_MIXER = 9
+CH_BASE = G_MIXER + N_MIXER
 
 # Per-channel block, channels in input order (z, phi, theta, psi).
 C_LAMBDA, C_BETA, C_K, C_BOUNDARY = 0, 1, 2, 3
@@ -69,11 +72,7 @@ S_OMEGA_R = 2            # residual rotor speed of the last command (nominal mix
 S_CH = 3                 # per channel: integral I, previous s, filtered ds, saturated flag,
 SC_INTEGRAL, SC_S_PREV, SC_DS, SC_SATURATED, SC_LAMBDA_PREV = 0, 1, 2, 3, 4   # previous lambda
 SC_SIZE = 5
-S_ZERO = S_CH + 4 * SC_SIZE   # 4 zeros: no input, no disturbance (never written)
-S_DX = S_ZERO + 4             # 12, drift f(x) from the model kernel
-S_W = S_DX + 12               # 4, rotor speeds of the nominal mixer
-S_U_APPLIED = S_W + 4         # 4, inputs the nominal mixer can produce
-S_FIN = S_U_APPLIED + 4       # 2, fuzzy inputs
+S_FIN = S_CH + 4 * SC_SIZE   # 2, fuzzy inputs
 S_FOUT = S_FIN + 2            # 2, fuzzy outputs
 S_WORK = S_FOUT + 2           # FLS1 scratch, then FLS2 scratch
 
@@ -109,16 +108,30 @@ def _sat(s, width):
     return r
 
 
+@njit(cache=True, inline="always")
+def _model_coefficients(cfg):
+    # The nominal model_coefficients() stored at build time, as the tuple rates() takes.
+    o = G_COEFFS
+    return (cfg[o], cfg[o + 1], cfg[o + 2], cfg[o + 3], cfg[o + 4], cfg[o + 5], cfg[o + 6],
+            cfg[o + 7], cfg[o + 8], cfg[o + 9], cfg[o + 10], cfg[o + 11], cfg[o + 12],
+            cfg[o + 13], cfg[o + 14], cfg[o + 15], cfg[o + 16], cfg[o + 17])
+
+
+@njit(cache=True, inline="always")
+def _mixer_coefficients(cfg):
+    # The nominal mixer_coefficients() stored at build time, as the tuple mix_rotors() takes.
+    o = G_MIXER
+    return (cfg[o], cfg[o + 1], cfg[o + 2], cfg[o + 3], cfg[o + 4], cfg[o + 5], cfg[o + 6],
+            cfg[o + 7], cfg[o + 8])
+
+
 @njit(cache=True, nogil=True)
 def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, ref, u_cmd,
                         signals):
     """One sample of SMC / ISMC / AFGS-ISMC on the four channels (arguments as
     :func:`fuzzysmc.control.laws.controller_update`)."""
-    p = cfg[G_PARAMS:G_PARAMS + N_PARAMS]
     started = state[S_STARTED] == 1.0
     dt = t - state[S_T_PREV] if started else 0.0
-    zero = state[S_ZERO:S_ZERO + 4]
-    f = state[S_DX:S_DX + 12]
     fin = state[S_FIN:S_FIN + 2]
     fout = state[S_FOUT:S_FOUT + 2]
     n1 = int(cfg[G_WORK1_SIZE])
@@ -126,10 +139,10 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, 
     work1 = state[S_WORK:S_WORK + n1]
     work2 = state[S_WORK + n1:S_WORK + n1 + n2]
 
-    # Drift terms f(x) of eq. (6), with the gyroscopic coupling of the last command, from the
-    # plant kernel itself (coefficients precomputed when the controller was built).
-    coeffs = cfg[G_COEFFS:G_COEFFS + N_COEFFS]
-    derivatives_from_coefficients(coeffs, x, zero, state[S_OMEGA_R], zero, f)
+    # Drift terms f(x) of eq. (6) from the plant kernel itself, at zero input and disturbance,
+    # with the gyroscopic coupling of the last command.
+    coeffs = _model_coefficients(cfg)
+    f = rates(coeffs, x, 0.0, 0.0, 0.0, 0.0, state[S_OMEGA_R], 0.0, 0.0, 0.0, 0.0)
     drift = (f[11], f[1], f[3], f[5])
     # Guard of eq. (18) against cos(phi) cos(theta) -> 0 (the mixer bounds the thrust).
     tilt = max(math.cos(x[0]) * math.cos(x[2]), cfg[G_COS_FLOOR])
@@ -151,8 +164,10 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, 
             fin[0] = sign * e / cfg[g + C_E_SCALE]
             fin[1] = sign * de / cfg[g + C_DE_SCALE]
             infer(fis1_i, fis1_f, work1, fin, fout)
-            lambda_ = cfg[g + C_LAMBDA_MIN] + (cfg[g + C_LAMBDA_MAX] - cfg[g + C_LAMBDA_MIN]) * fout[0]
-            beta = cfg[g + C_BETA_MIN] + (cfg[g + C_BETA_MAX] - cfg[g + C_BETA_MIN]) * fout[1]
+            lambda_min = cfg[g + C_LAMBDA_MIN]
+            beta_min = cfg[g + C_BETA_MIN]
+            lambda_ = lambda_min + (cfg[g + C_LAMBDA_MAX] - lambda_min) * fout[0]
+            beta = beta_min + (cfg[g + C_BETA_MAX] - beta_min) * fout[1]
         else:
             lambda_ = cfg[g + C_LAMBDA]
             beta = cfg[g + C_BETA] if kind != KIND_SMC else 0.0
@@ -211,11 +226,11 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, 
 
     # What the rotors of the nominal vehicle can realise: the gyroscopic coupling for the next
     # sample, and the saturation flags of the conditional-integration anti-windup.
-    w = state[S_W:S_W + 4]
-    u_applied = state[S_U_APPLIED:S_U_APPLIED + 4]
-    state[S_OMEGA_R] = mix(p, u_cmd, w, u_applied)
+    mixed = mix_rotors(_mixer_coefficients(cfg), u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3])
+    state[S_OMEGA_R] = mixed[8]
     for c in range(4):
-        gap = abs(u_applied[c] - u_cmd[c])
-        state[S_CH + c * SC_SIZE + SC_SATURATED] = 1.0 if gap > 1e-9 * (1.0 + abs(u_cmd[c])) else 0.0
+        gap = abs(mixed[4 + c] - u_cmd[c])
+        saturated = gap > 1e-9 * (1.0 + abs(u_cmd[c]))
+        state[S_CH + c * SC_SIZE + SC_SATURATED] = 1.0 if saturated else 0.0
     state[S_STARTED] = 1.0
     state[S_T_PREV] = t

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..fuzzy.paper import fls1
+from ..mixer import mixer_coefficients
 from ..model import model_coefficients
 from ..params import P_GROUND, QuadrotorParams
 from . import sliding as sl
@@ -99,6 +100,7 @@ class SlidingModeController(Controller):
         nominal[P_GROUND] = 0.0  # the law needs the pure drift f(x), no ground reaction
         cfg[sl.G_PARAMS:sl.G_PARAMS + nominal.size] = nominal
         cfg[sl.G_COEFFS:sl.G_COEFFS + sl.N_COEFFS] = model_coefficients(nominal)
+        cfg[sl.G_MIXER:sl.G_MIXER + sl.N_MIXER] = mixer_coefficients(nominal)
         fixed = self.gains()
         for i, name in enumerate(CHANNELS):
             ch = c.channel(name)

@@ -23,7 +23,7 @@ from fuzzysmc.control.laws import controller_update
 from fuzzysmc.timing import cores
 
 
-@njit(cache=True)
+@njit  # not cached: its cache could not see edits to the package kernels it inlines
 def _law_loop(kind, cfg, f1i, f1f, f2i, f2f, state, xs, ref, n):
     u = np.zeros(4)
     sig = np.zeros((4, 5))

@@ -27,7 +27,7 @@ from fuzzysmc.fuzzy import fls1, fls2, infer
 from fuzzysmc.fuzzy.fll import to_fll
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)  # not cached: its cache could not see edits to the kernels it inlines
 def _scalar_loop(fis_i, fis_f, work, xs, out):
     acc = 0.0
     x = np.empty(xs.shape[1])

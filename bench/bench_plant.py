@@ -50,7 +50,7 @@ def median_time(fn, runs: int) -> float:
     return float(np.median(times))
 
 
-@njit(cache=True)
+@njit  # not cached: its cache could not see edits to the package kernels it inlines
 def _controller_calls(kind, cfg, f1i, f1f, f2i, f2f, state, n):
     x = np.zeros(12)
     ref = np.zeros((3, 4))

@@ -151,7 +151,7 @@ def test_scalar_kernel_and_batch_are_identical():
     np.testing.assert_array_equal(f.evaluate(x), batch)
 
 
-@njit(cache=True)
+@njit  # not cached: its cache could not see edits to the package kernels it inlines
 def _loop_from_a_compiled_caller(fis_i, fis_f, work, xs, out):
     acc = 0.0
     o = np.empty(2)

@@ -48,14 +48,14 @@ OL_U0, OL_AMPLITUDE, OL_FREQUENCY, OL_PHASE = 0, 4, 8, 12
 OL_SIZE = 16
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _open_loop(cfg, t, u_cmd):
     for i in range(4):
         u_cmd[i] = cfg[OL_U0 + i] + cfg[OL_AMPLITUDE + i] * math.sin(
             2.0 * math.pi * cfg[OL_FREQUENCY + i] * t + cfg[OL_PHASE + i])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def controller_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, ref, u_cmd,
                       signals):
     """One controller sample: read the state and references, write ``u_cmd`` and ``signals``.

@@ -125,7 +125,7 @@ def _mixer_coefficients(cfg):
             cfg[o + 7], cfg[o + 8])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, ref, u_cmd,
                         signals):
     """One sample of SMC / ISMC / AFGS-ISMC on the four channels (arguments as

@@ -84,7 +84,9 @@ def skfuzzy_evaluator(system):
         for r in system.rules:
             a = [ants[n][t] for n, t in r.antecedent]
             rules.append(ctrl.Rule(a[0] & a[1], tuple(cons[n][t] for n, t in r.consequent)))
-        sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules))
+        # cache=False: the simulation otherwise memoises results per input vector, and the
+        # repeated timing passes over the same points would measure dictionary lookups.
+        sim = ctrl.ControlSystemSimulation(ctrl.ControlSystem(rules), cache=False)
 
         def run(x):
             for j, n in enumerate(system.input_names):

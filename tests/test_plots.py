@@ -93,6 +93,15 @@ def test_surface_and_files(tmp_path):
     assert ET.parse(svg).getroot().tag.endswith("svg")
 
 
+def test_files_are_identical_from_run_to_run(tmp_path, runs):
+    # No date and a fixed id salt in the SVG: a re-run produces byte-identical figures.
+    fig = plots.step_response_figure(runs, "z", 5.0)
+    a = plots.save_figure(fig, tmp_path / "a")
+    b = plots.save_figure(plots.step_response_figure(runs, "z", 5.0), tmp_path / "b")
+    for pa, pb in zip(a, b, strict=True):
+        assert pa.read_bytes() == pb.read_bytes()
+
+
 def test_rotor_and_path(runs):
     fig = plots.rotor_speeds_figure(runs, (0.0, 601.0))
     assert len(fig.axes) == 4

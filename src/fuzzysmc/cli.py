@@ -67,7 +67,8 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--progress", action="store_true",
                    help="draw the progress bar even when stderr is not a terminal")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="threads for the simulations (default: all cores)")
+                   help="threads for the simulations and processes for the figures and run files "
+                        "(default: all cores; 1: everything in this process)")
     p.set_defaults(func=_cmd_reproduce)
 
 

@@ -30,6 +30,7 @@ import numpy as np
 
 from ._version import __version__
 from .analysis.claims import HOLDS, ClaimResult, evaluate_claims
+from .analysis.jobs import run_jobs
 from .analysis.metrics import (
     CHANNEL_INPUT,
     CHANNELS,
@@ -167,6 +168,11 @@ def _prepare_dir(out_dir: str | Path) -> Path:
     return out
 
 
+def _save_run(result: Any, path: Path) -> Path:
+    result.save(path)
+    return path
+
+
 def _gain_units(channel: str) -> dict[str, str]:
     """Units of the scheduled gains (fuzzysmc.control.config): lambda 1/s, beta 1/s^2, K in the
     input's unit (N for z, N m for the angles)."""
@@ -183,26 +189,28 @@ def _surface_grid(system: Any, output: str, n: int = 41) -> tuple[np.ndarray, ..
     return X, Y, np.asarray(vals)[:, k].reshape(X.shape)
 
 
-def _surface_figures() -> dict[str, Any]:
+def _surface_makers() -> dict[str, Callable[[], Any]]:
+    """Figures 4-6: the surfaces are evaluated here (compiled fuzzy kernels, in this process);
+    the returned callables only draw them."""
     from .analysis import plots
     from .fuzzy import paper
 
     f1 = paper.fls1()
-    figs: dict[str, Any] = {}
+    makers: dict[str, Callable[[], Any]] = {}
     for fid, name, sym in (("fig04", "lambda", "\u03bb"), ("fig05", "beta", "\u03b2")):
         X, Y, Z = _surface_grid(f1, name)
-        figs[fid] = plots.surface_figure(
+        title = f"FLS1: fuzzy surface of {sym}_i (Table {'I' if name == 'lambda' else 'II'})"
+        makers[fid] = (lambda X=X, Y=Y, Z=Z, sym=sym, title=title: plots.surface_figure(
             X, Y, Z, xlabel="e (normalised)", ylabel="de (normalised)",
-            zlabel=f"{sym} (normalised)", title=f"FLS1: fuzzy surface of {sym}_i (Table "
-            f"{'I' if name == 'lambda' else 'II'})")
+            zlabel=f"{sym} (normalised)", title=title))
     grids = []
     for orientation in paper.ORIENTATIONS:
         X, Y, Z = _surface_grid(paper.fls2(orientation), "K")
         grids.append((orientation, X, Y, Z))
-    figs["fig06"] = plots.surfaces_side_by_side(
+    makers["fig06"] = lambda: plots.surfaces_side_by_side(
         grids, xlabel="|s| (normalised)", ylabel="|ds| (normalised)", zlabel="K (normalised)",
         title="FLS2: fuzzy surface of K_i (Table III)")
-    return figs
+    return makers
 
 
 def _scenario_markdown(scenario: Any, params: Any, quick: bool) -> str:
@@ -328,7 +336,9 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         Which run plays which role in the claims (default :data:`PAPER_LABELS`, restricted to
         the labels present).
     workers : int, optional
-        Threads for :func:`fuzzysmc.simulate_many` (default: all cores).
+        Threads for :func:`fuzzysmc.simulate_many`, and forked processes that draw the figures
+        and write the run files (Linux; elsewhere they run in this process). Default: all
+        cores; 1 does everything in this process, one job after the other.
     settings : MetricsSettings, optional
         Metric band, windows and cutoff.
     command : str, optional
@@ -388,10 +398,6 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         by_key = {(m.controller, m.channel): m for m in table}
         claims = evaluate_claims(by_key, roles, {r.label: r.status for r in results})
         files: dict[str, Path] = {}
-        for r in results:
-            p = out / "runs" / f"{_slug(r.label)}.csv"
-            r.save(p)
-            files[f"run:{r.label}"] = p
         files["metrics.csv"] = write_metrics_csv(out / "metrics.csv", table)
         (out / "metrics.md").write_text(
             "# Metrics\n\nDefinitions and units: docs/metrics.md. `never`: the band is not "
@@ -402,15 +408,12 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         timings["metrics"] = time.perf_counter() - t0
         bar.advance()
 
-        # 3. Figures.
+        # 3. Figures and run files: independent jobs, drawn and written in forked processes
+        # (matplotlib and the CSV writer hold the GIL) or one by one with workers = 1.
         t0 = time.perf_counter()
-        figures: dict[str, list[Path]] = {}
         by_label = {r.label: r for r in results}
         afgs = [by_label[roles[r]] for r in ("AFGS-text", "AFGS-paper") if r in roles]
-        makers: dict[str, Callable[[], Any]] = {}
-        surf = _surface_figures()
-        for fid, fig in surf.items():
-            makers[fid] = (lambda f=fig: f)
+        makers = _surface_makers()
         for i, ch in enumerate(CHANNELS):
             makers[f"fig{7 + i:02d}"] = (lambda ch=ch: plots.gains_figure(
                 afgs if afgs else results, ch, t_dist, units=_gain_units(ch)))
@@ -421,10 +424,17 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         limits = (params.w_min, params.w_max) if getattr(params, "rotor_limits", True) else None
         makers["rotors"] = lambda: plots.rotor_speeds_figure(results, limits)
         makers["path"] = lambda: plots.flight_path_figure(results)
-        for spec in FIGURES:
-            figures[spec.id] = plots.save_figure(makers[spec.id](), out / "figures" / spec.stem)
-            bar.advance()
-        timings["figures"] = time.perf_counter() - t0
+        run_files = {r.label: out / "runs" / f"{_slug(r.label)}.csv" for r in results}
+        jobs: list[tuple[str, Callable[[], Any]]] = [
+            (f"run:{r.label}", lambda r=r: _save_run(r, run_files[r.label])) for r in results]
+        jobs += [(f"figure:{spec.id}", lambda spec=spec: plots.save_figure(
+            makers[spec.id](), out / "figures" / spec.stem)) for spec in FIGURES]
+        done = run_jobs(jobs, workers=workers,
+                        on_done=lambda key: bar.advance() if key.startswith("figure:") else None)
+        for r in results:
+            files[f"run:{r.label}"] = done[f"run:{r.label}"]
+        figures: dict[str, list[Path]] = {spec.id: done[f"figure:{spec.id}"] for spec in FIGURES}
+        timings["figures and run files"] = time.perf_counter() - t0
 
         # 4. Report.
         t0 = time.perf_counter()

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -45,10 +46,12 @@ def save_figure(fig: Figure, base: str | Path) -> list[Path]:
     """Write ``fig`` to ``base.png`` and ``base.svg``; return both paths."""
     base = Path(base)
     out = []
-    for ext in (".png", ".svg"):
-        p = base.with_suffix(ext)
-        fig.savefig(p, dpi=DPI, metadata={"Date": None} if ext == ".svg" else None)
-        out.append(p)
+    # A fixed salt makes the SVG element ids, hence the files, identical from run to run.
+    with matplotlib.rc_context({"svg.hashsalt": "fuzzysmc"}):
+        for ext in (".png", ".svg"):
+            p = base.with_suffix(ext)
+            fig.savefig(p, dpi=DPI, metadata={"Date": None} if ext == ".svg" else None)
+            out.append(p)
     return out
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from numba import njit
 
+from brute_force import brute_evaluate
 from fuzzysmc.errors import ConfigError
 from fuzzysmc.fuzzy import (
     TABLE_BETA,
@@ -26,31 +27,6 @@ from fuzzysmc.fuzzy import (
     uniform_triangles,
 )
 from fuzzysmc.fuzzy.paper import POSITIVE_LEVELS, SIGNED_LEVELS, flip_axes, mirror_levels
-
-
-def trapezoid(f: np.ndarray, y: np.ndarray) -> float:
-    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(y)))
-
-
-def brute_centroid(system: FuzzySystem, x: np.ndarray, n: int = 1_000_001) -> np.ndarray:
-    """Independent numpy reference: max-min aggregation sampled on n points, trapezoid rule."""
-    mus = {}
-    for v, xv in zip(system.inputs, x, strict=True):
-        xc = min(max(xv, v.lo), v.hi)
-        for t in v.terms:
-            mus[(v.name, t.name)] = float(t.membership(xc))
-    out = []
-    for o in system.outputs:
-        y = np.linspace(o.lo, o.hi, n)
-        agg = np.zeros(n)
-        for r in system.rules:
-            cons = dict(r.consequent)
-            if o.name not in cons:
-                continue
-            s = min(mus[(v, t)] for v, t in r.antecedent) * r.weight
-            agg = np.maximum(agg, np.minimum(s, o.term(cons[o.name]).membership(y)))
-        out.append(trapezoid(agg * y, y) / trapezoid(agg, y))
-    return np.array(out)
 
 
 # --- the paper's tables ----------------------------------------------------------------------
@@ -132,7 +108,7 @@ def test_fls1_matches_brute_force_integration():
     f = fls1()
     rng = np.random.default_rng(7)
     for x in rng.uniform(-1, 1, (6, 2)):
-        np.testing.assert_allclose(f.evaluate(x), brute_centroid(f, x), atol=1e-9, rtol=0)
+        np.testing.assert_allclose(f.evaluate(x), brute_evaluate(f, x), atol=1e-9, rtol=0)
 
 
 # --- execution paths -------------------------------------------------------------------------

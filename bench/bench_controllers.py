@@ -66,7 +66,7 @@ def main() -> None:
     print(f"paper flight: {scenario.duration:g} s at Ts = {scenario.Ts * 1e3:g} ms "
           f"({scenario.n_samples} samples), medians of {args.repeats}")
     print(f"{'controller':22s} {'law ns/sample':>14s} {'ms/run':>9s} {'x real time':>12s} "
-          f"{'batch M steps/s':>16s}")
+          f"{'batch M steps/s':>16s} {'decimation=10':>16s}")
     for c in ctrls:
         r = fs.simulate(p, c, scenario)
         law = law_ns_per_sample(c, r) if not isinstance(c, fs.OpenLoop) else float("nan")
@@ -79,8 +79,11 @@ def main() -> None:
         t0 = time.perf_counter()
         fs.simulate_many([(p, c, scenario)] * args.batch)
         batch = args.batch * scenario.n_samples / (time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        fs.simulate_many([(p, c, scenario)] * args.batch, decimation=10)
+        thin = args.batch * scenario.n_samples / (time.perf_counter() - t0)
         print(f"{c.name:22s} {law:14.0f} {run * 1e3:9.2f} {scenario.duration / run:12.0f} "
-              f"{batch / 1e6:16.2f}")
+              f"{batch / 1e6:16.2f} {thin / 1e6:16.2f}")
 
 
 if __name__ == "__main__":

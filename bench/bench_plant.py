@@ -102,7 +102,7 @@ def main() -> int:
     def loop() -> None:
         SIM._simulate_kernel(pa, kc.kind, kc.cfg, kc.fis1_i, kc.fis1_f, kc.fis2_i, kc.fis2_f,
                              np.zeros(kc.state_size), x0, sc.Ts, sc.substeps, refs, table, noise,
-                             sc.max_rate, sc.max_speed, *bufs)
+                             sc.max_rate, sc.max_speed, 1, *bufs)
 
     loop()
     kernel = median_time(loop, args.runs)
@@ -119,6 +119,13 @@ def main() -> int:
     results = fs.simulate_many(cases, workers=args.workers)
     batch_wall = time.perf_counter() - t0
     assert all(res.ok for res in results)
+    del results
+    # The same flights recording every 10th sample: what a large batch keeps in memory.
+    t0 = time.perf_counter()
+    thin = fs.simulate_many(cases, workers=args.workers, decimation=10)
+    thin_wall = time.perf_counter() - t0
+    assert all(res.ok for res in thin)
+    del thin
     t0 = time.perf_counter()
     fs.simulate_many(cases[: max(2, args.batch // 4)], workers=1)
     seq_wall = (time.perf_counter() - t0) / max(2, args.batch // 4) * args.batch
@@ -138,6 +145,8 @@ def main() -> int:
          f"{total_steps / batch_wall / 1e6:.2f} M steps/s", ">= 5 M steps/s"),
         ("  one worker (same flights)", f"{total_steps / seq_wall / 1e6:.2f} M steps/s",
          f"speed-up {seq_wall / batch_wall:.2f}x"),
+        ("  same batch, decimation=10 (every 10th row kept)",
+         f"{total_steps / thin_wall / 1e6:.2f} M steps/s", ">= 5 M steps/s"),
     ]
     print(f"machine: {machine()}")
     print(f"command: python bench/bench_plant.py --runs {args.runs} --batch {args.batch}"

@@ -72,3 +72,17 @@ def test_bad_files_exit_2_with_one_line(tmp_path, capsys, text, needle):
 def test_missing_file_exit_2(tmp_path, capsys):
     assert main(["simulate", str(tmp_path / "nope.toml")]) == 2
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_simulate_command_decimation(tmp_path, capsys):
+    path = tmp_path / "flight.toml"
+    path.write_text(FLIGHT)
+    out = tmp_path / "thin.csv"
+    assert main(["simulate", str(path), "--out", str(out), "--decimation", "10"]) == 0
+    r = fs.Result.load(out)
+    plant, ctrl, scenario = load_run_config(path)
+    np.testing.assert_array_equal(r.x, fs.simulate(plant, ctrl, scenario).x[::10])
+    capsys.readouterr()
+    assert main(["simulate", str(path), "--decimation", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "decimation = 0" in err[0]

@@ -129,6 +129,9 @@ def _add_simulate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("config", metavar="CONFIG.toml", help="flight description")
     p.add_argument("--out", metavar="FILE.csv", default=None,
                    help="write the time series (CSV, GUIDE column names) and a JSON sidecar")
+    p.add_argument("--decimation", type=int, default=1, metavar="N",
+                   help="record every N-th controller sample; the flight still runs at every "
+                        "sample (default: %(default)s, every sample)")
     p.set_defaults(func=_cmd_simulate)
 
 
@@ -140,7 +143,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from .sim.simulate import simulate
 
     params, controller, scenario = load_run_config(args.config)
-    result = simulate(params, controller, scenario)
+    result = simulate(params, controller, scenario, decimation=args.decimation)
     print(f"{controller.name}: {result.status}, {result.t.size} samples, "
           f"t = 0 .. {result.t[-1]:.3f} s")
     units = {"z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}

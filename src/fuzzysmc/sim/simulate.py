@@ -92,14 +92,15 @@ def _rk4_combine(x, h6, k1, k2, k3, k4):
 
 @njit(cache=True, nogil=True)
 def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts, substeps,
-                     refs, table, noise, max_rate, max_speed,
+                     refs, table, noise, max_rate, max_speed, decimation,
                      out_t, out_x, out_ucmd, out_u, out_w, out_sig):
-    """Run one flight; returns (status, rows recorded, offending state index, its value).
+    """Run one flight of ``refs.shape[1]`` samples, recording every ``decimation``-th sample;
+    returns (status, samples run, offending state index, its value).
 
     The plant state and the RK4 stages live in tuples, not arrays: numba reference-counts
     arrays passed into the inlined helpers, which doubled the cost of a step.
     """
-    n = out_t.shape[0]
+    n = refs.shape[1]
     coef = model_coefficients(p)  # eq. (6) a_i, b_i once per flight
     mc = mixer_coefficients(p)  # eq. (5) constants once per flight
     x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8], x0[9], x0[10], x0[11])
@@ -113,10 +114,10 @@ def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts
     inset = _EDGE_INSET * h
     for k in range(n):
         t = k * ts
-        out_t[k] = t
+        row = k // decimation
+        record = k - row * decimation == 0
         for i in range(12):
             xa[i] = x[i]
-            out_x[k, i] = x[i]
         for a in range(3):
             for c in range(4):
                 ref[a, c] = refs[a, k, c]
@@ -124,21 +125,25 @@ def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts
                           sig)
         w1, w2, w3, w4, u1, u2, u3, u4, omega_r = mix_rotors(mc, u_cmd[0], u_cmd[1],
                                                              u_cmd[2], u_cmd[3])
-        out_u[k, 0] = u1
-        out_u[k, 1] = u2
-        out_u[k, 2] = u3
-        out_u[k, 3] = u4
-        out_w[k, 0] = w1
-        out_w[k, 1] = w2
-        out_w[k, 2] = w3
-        out_w[k, 3] = w4
+        if record:
+            out_t[row] = t
+            for i in range(12):
+                out_x[row, i] = x[i]
+            out_u[row, 0] = u1
+            out_u[row, 1] = u2
+            out_u[row, 2] = u3
+            out_u[row, 3] = u4
+            out_w[row, 0] = w1
+            out_w[row, 1] = w2
+            out_w[row, 2] = w3
+            out_w[row, 3] = w4
+            for i in range(4):
+                out_ucmd[row, i] = u_cmd[i]
+                for j in range(N_SIGNALS):
+                    out_sig[i, j, row] = sig[i, j]
         finite = (math.isfinite(u1) and math.isfinite(u2) and math.isfinite(u3)
-                  and math.isfinite(u4))
-        for i in range(4):
-            out_ucmd[k, i] = u_cmd[i]
-            finite = finite and math.isfinite(u_cmd[i])
-            for j in range(N_SIGNALS):
-                out_sig[i, j, k] = sig[i, j]
+                  and math.isfinite(u4) and math.isfinite(u_cmd[0]) and math.isfinite(u_cmd[1])
+                  and math.isfinite(u_cmd[2]) and math.isfinite(u_cmd[3]))
         if not finite:
             return STATUS_NONFINITE_INPUT, k + 1, -1, np.nan
         if k == n - 1:
@@ -173,8 +178,8 @@ def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts
     return STATUS_OK, n, -1, 0.0
 
 
-def _status_message(status: int, rows: int, index: int, value: float, sc: Scenario) -> str:
-    t_bad = rows * sc.Ts  # the sample whose state failed the check
+def _status_message(status: int, samples: int, index: int, value: float, sc: Scenario) -> str:
+    t_bad = samples * sc.Ts  # the sample whose state failed the check
     if status == STATUS_OK:
         return "ok"
     if status == STATUS_NONFINITE_STATE:
@@ -185,7 +190,7 @@ def _status_message(status: int, rows: int, index: int, value: float, sc: Scenar
     if status == STATUS_SPEED:
         return (f"diverged: |{STATE_NAMES[index]}| = {abs(value):.6g} m/s > max_speed = "
                 f"{sc.max_speed:g} m/s at t = {t_bad:.6g} s")
-    return f"diverged: non-finite control input at t = {(rows - 1) * sc.Ts:.6g} s"
+    return f"diverged: non-finite control input at t = {(samples - 1) * sc.Ts:.6g} s"
 
 
 @dataclass(frozen=True)
@@ -214,8 +219,16 @@ def _check_inputs(params: Any, controller: Any, scenario: Any) -> Scenario:
     return scenario
 
 
+def _check_decimation(decimation: Any) -> int:
+    if isinstance(decimation, bool) or not isinstance(decimation, (int, np.integer)) \
+            or decimation < 1:
+        raise ConfigError(f"decimation = {decimation!r}: must be an integer >= 1 (record every "
+                          "decimation-th controller sample)")
+    return int(decimation)
+
+
 def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario | None = None,
-             *, label: str | None = None) -> Result:
+             *, label: str | None = None, decimation: int = 1) -> Result:
     """Fly one scenario with one controller.
 
     Parameters
@@ -229,11 +242,18 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
         The flight; default :meth:`Scenario.paper`.
     label : str, optional
         Name of the run (default: the controller's name).
+    decimation : int, optional
+        Record every ``decimation``-th controller sample (Simulink's "Decimation"): rows
+        ``t = j decimation Ts``. The flight itself (controller, plant, divergence checks) runs
+        at every sample and is the same whatever the decimation; only the record is thinner,
+        for batch runs that would not fit in memory at full rate (~8 MB per 20 s flight).
+        Default 1: every sample.
 
     Returns
     -------
     Result
-        Samples ``t_k = k Ts`` for k = 0..N-1 (fewer if the run diverged; see ``status``).
+        Samples ``t_k = k Ts`` for k = 0, d, 2d, ... < N with d = ``decimation`` (only those up
+        to the divergence if the run diverged; see ``status``).
 
     Examples
     --------
@@ -245,10 +265,11 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     ('ok', 1001, 1.0)
     """
     sc = _check_inputs(params, controller, scenario)
+    decimation = _check_decimation(decimation)
     kc = controller.kernel()
     t = sc.times()
-    n = len(t)
     refs = sc.reference_rows(t)  # (3, N, 4): value, rate, acceleration rows
+    n = (len(t) - 1) // decimation + 1  # rows recorded
     table = sc.disturbance_table()
     has_noise = any(d.kind == "noise" for d in sc.disturbances)
     noise = sc.noise_samples() if has_noise else np.zeros((1, 4))
@@ -263,21 +284,25 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
                                      for i in range(1, 5))
     out_sig = block[offsets[5]:].reshape(4, N_SIGNALS, n)
     state = np.zeros(kc.state_size)
-    status, rows, index, value = _simulate_kernel(
+    status, samples, index, value = _simulate_kernel(
         params.to_array(), kc.kind, kc.cfg, kc.fis1_i, kc.fis1_f, kc.fis2_i, kc.fis2_f, state,
         np.array(sc.x0, dtype=np.float64), sc.Ts, sc.substeps, refs, table, noise,
-        sc.max_rate, sc.max_speed, out_t, out_x, out_ucmd, out_u, out_w, out_sig)
+        sc.max_rate, sc.max_speed, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_sig)
+    rows = (samples - 1) // decimation + 1
+    if decimation > 1:
+        refs = np.ascontiguousarray(refs[:, ::decimation])  # do not keep the full table alive
     from .._version import __version__
 
     # Views, not copies: copying would cost more than the flight itself.
     signals = {c: {name: out_sig[i, j, :rows] for j, name in enumerate(SIGNAL_NAMES)}
                for i, c in enumerate(CHANNELS)}
     config = {"params": params.to_dict(), "controller": controller.to_dict(),
-              "scenario": sc.to_dict(), "fuzzysmc_version": __version__}
+              "scenario": sc.to_dict(), "decimation": decimation,
+              "fuzzysmc_version": __version__}
     return Result(t=out_t[:rows], x=out_x[:rows], ref=refs[0, :rows], ref_rate=refs[1, :rows],
                   ref_accel=refs[2, :rows], u_cmd=out_ucmd[:rows], u=out_u[:rows],
                   rotor_speeds=out_w[:rows], signals=signals,
-                  status=_status_message(status, rows, index, value, sc),
+                  status=_status_message(status, samples, index, value, sc),
                   label=label if label is not None else controller.name, config=config)
 
 
@@ -292,7 +317,8 @@ def _as_case(item: Any, i: int) -> Case:
 
 def simulate_many(cases: Iterable[tuple[QuadrotorParams, Controller, Scenario]] | Iterable[Case],
                   *, workers: int | None = None,
-                  progress: Callable[[int, int], None] | None = None) -> list[Result]:
+                  progress: Callable[[int, int], None] | None = None,
+                  decimation: int = 1) -> list[Result]:
     """Fly many cases in parallel threads (the compiled loop releases the GIL).
 
     Parameters
@@ -303,6 +329,9 @@ def simulate_many(cases: Iterable[tuple[QuadrotorParams, Controller, Scenario]] 
         Number of threads (default: all cores, ``os.cpu_count()``).
     progress : callable, optional
         Called as ``progress(done, total)`` after each finished flight (in the caller's thread).
+    decimation : int, optional
+        Record every ``decimation``-th sample of every flight (see :func:`simulate`); for large
+        batches, where full-rate records (~8 MB per 20 s flight) would not fit in memory.
 
     Returns
     -------
@@ -319,19 +348,21 @@ def simulate_many(cases: Iterable[tuple[QuadrotorParams, Controller, Scenario]] 
         workers = os.cpu_count() or 1
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers = {workers!r}: must be an integer >= 1")
+    decimation = _check_decimation(decimation)
     total = len(items)
     results: list[Result | None] = [None] * total
     if total == 0:
         return []
     if workers == 1 or total == 1:
         for i, c in enumerate(items):
-            results[i] = simulate(c.params, c.controller, c.scenario, label=c.label)
+            results[i] = simulate(c.params, c.controller, c.scenario, label=c.label,
+                                  decimation=decimation)
             if progress is not None:
                 progress(i + 1, total)
         return results  # type: ignore[return-value]
     with ThreadPoolExecutor(max_workers=min(workers, total)) as pool:
-        futures = {pool.submit(simulate, c.params, c.controller, c.scenario, label=c.label): i
-                   for i, c in enumerate(items)}
+        futures = {pool.submit(simulate, c.params, c.controller, c.scenario, label=c.label,
+                               decimation=decimation): i for i, c in enumerate(items)}
         done = 0
         for fut in as_completed(futures):
             results[futures[fut]] = fut.result()

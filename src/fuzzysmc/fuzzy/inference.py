@@ -27,11 +27,13 @@ numbers. Terms are numbered globally, input variables' terms first, then the out
 * input variable ``v``: ints ``[n_terms, first_term]`` at ``fis_i[H_OFF_IN + 2 v]``;
   floats ``[lo, hi]`` at ``fis_f[2 v]``.
 * output variable ``o``: ints ``[n_terms, first_term, piecewise_linear, n_static, f_static,
-  i_cover]`` at ``fis_i[H_OFF_OUT + 6 o]``; floats ``[lo, hi, default]`` at
+  i_cover, f_lines]`` at ``fis_i[H_OFF_OUT + OUT_STRIDE o]``; floats ``[lo, hi, default]`` at
   ``fis_f[F_OFF_OUT + 3 o]``. For a piecewise-linear output, ``fis_f[f_static:+n_static]`` are
   the sorted range ends and term vertices inside the range, and ``fis_i[i_cover + k]`` ..
   ``fis_i[i_cover + k + 1]`` delimit the list (in ``fis_i``) of the global indices of the terms
-  that are non-zero on static interval ``k``.
+  that are non-zero on static interval ``k``; entry ``j`` of that list (counted over all
+  intervals) is the term there as a line, ``fis_f[f_lines + 3 j : + 3]`` = (value at the
+  interval's start, slope, 1 / slope or 0 for a flat line).
 * term ``g``: type ``fis_i[H_OFF_TERMS + g]`` (``TERM_*``), parameters
   ``fis_f[F_OFF_TERMS + 4 g : + 4]``.
 * rule ``r`` (stride ``1 + n_in + n_out``): connective (``CONN_AND`` / ``CONN_OR``), then per
@@ -298,28 +300,29 @@ def infer(fis_i, fis_f, work, inputs, outputs):
             n_static = fis_i[base_o + 3]
             f_breaks = fis_i[base_o + 4]
             i_cover = fis_i[base_o + 5]
-            f_lines = fis_i[base_o + 6] - 2 * (i_cover + n_static)  # slot of list entry q
+            f_lines = fis_i[base_o + 6] - 3 * (i_cover + n_static)  # slot of list entry q
             for k in range(n_static - 1):
                 x0 = fis_f[f_breaks + k]
                 x1 = fis_f[f_breaks + k + 1]
                 # Active terms here as lines: value at x0, slope, clip level (the first two
                 # also in registers for the common case of a partition).
                 n_lines = 0
-                v0a = sa = ca = v0b = sb = cb = 0.0
+                v0a = sa = ca = ia = v0b = sb = cb = ib = 0.0
                 for q in range(fis_i[i_cover + k], fis_i[i_cover + k + 1]):
                     alpha = work[fis_i[q]]
                     if alpha <= 0.0:
                         continue
-                    v0 = fis_f[f_lines + 2 * q]
-                    s = fis_f[f_lines + 2 * q + 1]
+                    v0 = fis_f[f_lines + 3 * q]
+                    s = fis_f[f_lines + 3 * q + 1]
+                    inv_s = fis_f[f_lines + 3 * q + 2]  # no division at run time
                     if not clip:
                         v0 *= alpha
                         s *= alpha
                         alpha = np.inf
                     if n_lines == 0:
-                        v0a, sa, ca = v0, s, alpha
+                        v0a, sa, ca, ia = v0, s, alpha, inv_s
                     elif n_lines == 1:
-                        v0b, sb, cb = v0, s, alpha
+                        v0b, sb, cb, ib = v0, s, alpha, inv_s
                     ln = wl + 3 * n_lines
                     work[ln] = v0
                     work[ln + 1] = s
@@ -330,14 +333,15 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                 if n_lines <= 2:
                     # Sub-intervals split at the (at most two) clip points; on each, one or
                     # two lines, so at most one crossing.
+                    # Clip points only with min implication (a scaled line has no plateau).
                     p1 = x1
                     p2 = x1
-                    if sa != 0.0:
-                        xc = x0 + (ca - v0a) / sa
+                    if clip and sa != 0.0:
+                        xc = x0 + (ca - v0a) * ia
                         if xc > x0 and xc < x1:
                             p1 = xc
-                    if n_lines == 2 and sb != 0.0:
-                        xc = x0 + (cb - v0b) / sb
+                    if clip and n_lines == 2 and sb != 0.0:
+                        xc = x0 + (cb - v0b) * ib
                         if xc > x0 and xc < x1:
                             if xc < p1:
                                 p2 = p1

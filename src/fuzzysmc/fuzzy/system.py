@@ -503,10 +503,12 @@ class FuzzySystem:
                 for j, t in enumerate(v.terms if pl else ()):
                     mu = inf.membership(t.code, *t.encoded(), xm)
                     if mu > 0.0:
-                        # The term is linear on (x0, x1): store its value at x0 and its slope.
+                        # The term is linear on (x0, x1): store its value at x0, its slope
+                        # and the slope's inverse (for the clip points).
                         slope = inf.membership_slope(t.code, *t.encoded(), xm)
                         ints_l.append(first + j)
-                        lines.extend((mu - slope * (xm - x0), slope))
+                        lines.extend((mu - slope * (xm - x0), slope,
+                                      1.0 / slope if slope != 0.0 else 0.0))
                         n_cover += 1
                 max_cover = max(max_cover, n_cover)
                 # Sub-intervals (<= 1 + one clip point per line) times envelope pieces.

@@ -52,6 +52,19 @@ def test_step_response_curves_and_inset(runs):
     assert lo < 0.8 < 0.9 < hi
 
 
+def test_inset_scale_ignores_a_run_that_departs_far_and_names_it(runs):
+    lost = fake_run("lost", 2.0)
+    lost.x[:, 0] -= 3.0 * np.where(lost.t >= 5.0, 1.0, 0.0)   # falls 3 rad and stays there
+    fig = plots.step_response_figure([*runs, fake_run("C", 2.0), lost], "phi", 5.0)
+    inset = fig.axes[0].child_axes[0]
+    lo, hi = inset.get_ylim()
+    assert lo < 0.8 < 0.9 < hi and lo > -1.0                   # scaled to the dips of A, B, C
+    assert "off scale: lost" in inset.get_title()
+    assert len(inset.get_lines()) == 6     # 4 runs (the lost one still drawn), reference, marker
+    fig = plots.step_response_figure([*runs, fake_run("C", 2.0)], "phi", 5.0)
+    assert "off scale" not in fig.axes[0].child_axes[0].get_title()
+
+
 def test_control_law_panels_share_a_readable_axis(runs):
     fig = plots.control_law_figure(runs, "z", 5.0)
     assert len(fig.axes) == 4                          # (full flight, zoom) per run

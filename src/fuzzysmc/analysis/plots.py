@@ -7,6 +7,7 @@ SVG. Every function returns the figure; :func:`save_figure` writes it as PNG and
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -69,6 +70,26 @@ def _zoom_limits(series: Sequence[tuple[np.ndarray, np.ndarray]], t0: float, t1:
     return lo - pad * span, hi + pad * span
 
 
+def _zoom_runs(results: Sequence[Any], outputs: Sequence[np.ndarray], channel: str, t0: float,
+               t1: float, factor: float = 5.0) -> tuple[list[int], list[int]]:
+    """Which runs set the inset's scale: those whose largest deviation from the reference on
+    ``[t0, t1]`` is at most ``factor`` times the median of the runs' deviations. A run that
+    departs far more (a controller that fails to recover) would otherwise flatten every other
+    curve into the reference line; it is still drawn, and named as off scale."""
+    dev = []
+    for r, y in zip(results, outputs, strict=True):
+        m = (r.t >= t0) & (r.t <= t1)
+        e = np.abs(y[m] - np.asarray(r.reference(channel))[m])
+        e = e[np.isfinite(e)]
+        dev.append(float(e.max()) if e.size else math.inf)
+    finite = [d for d in dev if math.isfinite(d)]
+    if len(finite) < 3:  # no meaningful median: show everything
+        return list(range(len(results))), []
+    limit = factor * max(float(np.median(finite)), 1e-12)
+    shown = [i for i, d in enumerate(dev) if d <= limit]
+    return shown, [i for i in range(len(results)) if i not in shown]
+
+
 def _mark_disturbance(ax: Any, t_dist: float | None) -> None:
     if t_dist is not None:
         ax.axvline(t_dist, color="0.5", lw=0.8, ls=":", zorder=0)
@@ -97,7 +118,7 @@ def step_response_figure(results: Sequence[Any], channel: str, t_dist: float | N
     ax.legend(loc="lower right", fontsize=8)
     if t_dist is not None:
         t0, t1 = t_dist + zoom[0], t_dist + zoom[1]
-        ins = ax.inset_axes((0.45, 0.30, 0.34, 0.36))
+        ins = ax.inset_axes((0.40, 0.30, 0.34, 0.36))
         for i, r in enumerate(results):
             m = (r.t >= t0) & (r.t <= t1)
             ins.plot(r.t[m], outputs[i][m], color=_colour(i), lw=1.0)
@@ -105,10 +126,13 @@ def step_response_figure(results: Sequence[Any], channel: str, t_dist: float | N
         ins.plot(ref.t[m], np.asarray(ref.reference(channel))[m], color="k", lw=0.9, ls="--")
         ins.axvline(t_dist, color="0.5", lw=0.8, ls=":")
         ins.set_xlim(t0, t1)
-        ins.set_ylim(*_zoom_limits([(r.t, y) for r, y in zip(results, outputs, strict=True)],
-                                    t0, t1))
+        shown, off_scale = _zoom_runs(results, outputs, channel, t0, t1)
+        ins.set_ylim(*_zoom_limits([(results[i].t, outputs[i]) for i in shown], t0, t1))
         ins.tick_params(labelsize=7)
-        ins.set_title(f"zoom around the disturbance (t = {t_dist:g} s)", fontsize=7)
+        title = f"zoom around the disturbance (t = {t_dist:g} s)"
+        if off_scale:
+            title += "\noff scale: " + ", ".join(results[i].label for i in off_scale)
+        ins.set_title(title, fontsize=7)
         ins.grid(True, alpha=0.3)
         ax.indicate_inset_zoom(ins, edgecolor="0.4")
     return fig

@@ -223,47 +223,61 @@ def infer(fis_i, fis_f, work, inputs, outputs):
     stride = 1 + n_in + n_out
     off_r = fis_i[H_OFF_RULES]
     off_w = fis_i[H_F_OFF_RULES]
-    # Rules are grouped by the term of the first input they require (compile time), so only
-    # the groups of that input's non-zero terms are visited; the last group holds the rest.
+    # Rules are grouped (compile time) by the terms (t0, t1) they require of inputs 0 and 1,
+    # so only the cells of non-zero pairs are visited; the last cell holds the other rules.
     off_gr = fis_i[H_OFF_GROUPS]
     n0 = fis_i[off_in]
     first0 = fis_i[off_in + 1]
+    n1 = fis_i[off_in + 2] if n_in >= 2 else 0
+    first1 = fis_i[off_in + 3] if n_in >= 2 else 0
     for t in range(n0 + 1):
-        if t < n0 and not work[first0 + t] > 0.0:
+        a0 = work[first0 + t] if t < n0 else 0.0
+        if t < n0 and not a0 > 0.0:
             continue
-        for r in range(fis_i[off_gr + 2 * t], fis_i[off_gr + 2 * t + 1]):
-            base = off_r + r * stride
-            conj = fis_i[base] == CONN_AND
-            strength = 1.0 if conj else 0.0
-            for v in range(n_in):
-                code = fis_i[base + 1 + v]
-                if code == 0:
-                    continue
-                if code > 0:
-                    m = work[code - 1]
-                else:
-                    m = 1.0 - work[-code - 1]
-                if conj:
-                    if m <= 0.0:
-                        strength = 0.0
-                        break  # most rules of a grid do not fire: stop at the first zero
-                    if and_m == AND_MIN:
-                        if m < strength:
+        n_u = n1 + 1 if t < n0 else 1
+        for u in range(n_u):
+            # In a cell (t, u < n1) both premises are known non-zero "and" premises: start
+            # from their conjunction and evaluate only the inputs after them.
+            paired = t < n0 and u < n1
+            a1 = work[first1 + u] if paired else 0.0
+            if paired and not a1 > 0.0:
+                continue
+            pair = (min(a0, a1) if and_m == AND_MIN else a0 * a1) if paired else 1.0
+            v_first = 2 if paired else 0
+            cell = 2 * (t * (n1 + 1) + u)
+            for r in range(fis_i[off_gr + cell], fis_i[off_gr + cell + 1]):
+                base = off_r + r * stride
+                conj = fis_i[base] == CONN_AND
+                strength = pair if conj else 0.0
+                for v in range(v_first, n_in):
+                    code = fis_i[base + 1 + v]
+                    if code == 0:
+                        continue
+                    if code > 0:
+                        m = work[code - 1]
+                    else:
+                        m = 1.0 - work[-code - 1]
+                    if conj:
+                        if m <= 0.0:
+                            strength = 0.0
+                            break  # stop at the first zero premise
+                        if and_m == AND_MIN:
+                            if m < strength:
+                                strength = m
+                        else:
+                            strength *= m
+                    elif or_m == OR_MAX:
+                        if m > strength:
                             strength = m
                     else:
-                        strength *= m
-                elif or_m == OR_MAX:
-                    if m > strength:
-                        strength = m
-                else:
-                    strength = strength + m - strength * m
-            strength *= fis_f[off_w + r]
-            if strength <= 0.0:
-                continue
-            for o in range(n_out):
-                code = fis_i[base + 1 + n_in + o]
-                if code > 0 and strength > work[code - 1]:
-                    work[code - 1] = strength
+                        strength = strength + m - strength * m
+                strength *= fis_f[off_w + r]
+                if strength <= 0.0:
+                    continue
+                for o in range(n_out):
+                    code = fis_i[base + 1 + n_in + o]
+                    if code > 0 and strength > work[code - 1]:
+                        work[code - 1] = strength
 
     # Defuzzification, one output at a time.
     method = fis_i[H_DEFUZZ]

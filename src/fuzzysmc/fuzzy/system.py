@@ -451,19 +451,27 @@ class FuzzySystem:
                 ints_l[off_terms + g] = t.code
                 floats_l[f_off_terms + 4 * g: f_off_terms + 4 * g + 4] = t.encoded()
                 g += 1
-        # Group the rules by the term of the first input that they require ("and" rules with a
-        # positive premise on input 0), the rest last; max aggregation makes order irrelevant.
+        # Group the "and" rules with a positive premise on input 0 by the terms (t0, t1) they
+        # require of inputs 0 and 1 (t1 = n1: no positive premise on input 1), all other rules
+        # last; max aggregation makes the order irrelevant. At run time only the cells of
+        # non-zero (t0, t1) pairs are visited: 4 of the 25 rules of a 5 x 5 grid.
         n0 = len(self.inputs[0].terms)
+        n1 = len(self.inputs[1].terms) if n_in >= 2 else 0
+        n_cells = n0 * (n1 + 1) + 1
 
         def group(rule: tuple) -> int:
             ante, _, conn, _ = rule
-            return ante[0] - 1 if conn == "and" and ante[0] > 0 else n0
+            if conn != "and" or ante[0] <= 0:
+                return n_cells - 1
+            t1 = ante[1] - 1 if n_in >= 2 and ante[1] > 0 else n1
+            return (ante[0] - 1) * (n1 + 1) + t1
 
         ordered = sorted(self._encoded_rules, key=group)
-        groups = [0] * (2 * (n0 + 1))
-        for t in range(n0 + 1):
-            members = [i for i, rule in enumerate(ordered) if group(rule) == t]
-            groups[2 * t: 2 * t + 2] = ((members[0], members[-1] + 1) if members else (0, 0))
+        groups = [0] * (2 * n_cells)
+        for cell in range(n_cells):
+            members = [i for i, rule in enumerate(ordered) if group(rule) == cell]
+            groups[2 * cell: 2 * cell + 2] = ((members[0], members[-1] + 1) if members
+                                              else (0, 0))
         off_groups = len(ints_l)
         ints_l.extend(groups)
         for r, (ante, cons, conn, weight) in enumerate(ordered):

@@ -92,6 +92,26 @@ def test_claim_smoother_needs_a_real_margin():
         assert by_id(cl.evaluate_claims(t, ROLES), "C6")[0].holds is ok, share
 
 
+def test_claim_precision_and_fastness_needs_both_majorities():
+    # Lower steady-state error on every channel, faster settling on only half of them.
+    t = table(afgs=dict(sse_hold=5e-5, settling_time=0.8))
+    for ch in ("psi", "theta"):
+        t[("afgs", ch)] = replace(t[("afgs", ch)], settling_time=1.2)
+    c9 = by_id(cl.evaluate_claims(t, ROLES), "C9")
+    assert len(c9) == 1 and not c9[0].holds
+    assert "sse_hold: AFGS-ISMC lower in 8 of 8" in c9[0].numbers
+    assert "settling_time: AFGS-ISMC lower in 4 of 8" in c9[0].numbers
+    t[("afgs", "theta")] = replace(t[("afgs", "theta")], settling_time=0.9)
+    assert by_id(cl.evaluate_claims(t, ROLES), "C9")[0].holds      # 6 of 8 and 8 of 8
+    t = table(afgs=dict(settling_time=0.8))                          # equal errors: no wins
+    assert not by_id(cl.evaluate_claims(t, ROLES), "C9")[0].holds
+    # Errors at numerical zero are equal, however small one of them is.
+    t = table(afgs=dict(sse_hold=1e-13, settling_time=0.8), sgn=dict(sse_hold=5e-12),
+              sat=dict(sse_hold=5e-12))
+    c9 = by_id(cl.evaluate_claims(t, ROLES), "C9")[0]
+    assert not c9.holds and "sse_hold: AFGS-ISMC lower in 0 of 8" in c9.numbers
+
+
 def test_claim_overshoot_thresholds():
     for os_, ok in ((0.05, False), (0.5, True), (10.0, True), (12.0, False)):
         t = table(afgs=dict(overshoot=os_))
@@ -214,7 +234,7 @@ def test_end_to_end_outputs_complete_and_consistent(quick_run):
     claims = _read_csv(out / "claims.csv")
     ids = [c["id"] for c in claims]
     assert ids == ["C1"] + ["C2"] * 2 + ["C3"] * 2 + ["C4"] * 2 + ["C5"] * 2 + ["C6"] * 2 \
-        + ["C7"] * 2 + ["C8"] * 2
+        + ["C7"] * 2 + ["C8"] * 2 + ["C9"] * 2
     md = (out / "report.md").read_text(encoding="utf-8")
     claim_section = md.split("\n## Claims\n", 1)[1].split("\n## ", 1)[0]
     md_claims = [ln for ln in claim_section.splitlines() if re.match(r"^\| C\d ", ln)]

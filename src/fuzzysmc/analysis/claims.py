@@ -28,6 +28,8 @@ __all__ = [
     "OUTPERFORM_METRICS",
     "OVERSHOOT_MIN",
     "OVERSHOOT_SLIGHT_MAX",
+    "PRECISION_FASTNESS_METRICS",
+    "SSE_RESOLUTION",
     "evaluate_claims",
 ]
 
@@ -44,6 +46,12 @@ OVERSHOOT_SLIGHT_MAX = 10.0
 HF_SHARE_MARGIN = 1.0
 # "outperforms": lower is better on each of these, per channel; a strict majority of wins.
 OUTPERFORM_METRICS = ("iae", "settling_time", "recovery_time", "peak_deviation", "tv_rate")
+# "steady-state precision and fastness ... more improved": these two aspects, each against both
+# ISMC variants on every channel, each won in a strict majority of its comparisons.
+PRECISION_FASTNESS_METRICS = ("sse_hold", "settling_time")
+# Steady-state errors below this (m for z, rad for the angles) are numerically zero: two such
+# errors are equal, whatever their ratio (integral action drives them to ~1e-12).
+SSE_RESOLUTION = 1e-6
 
 FIG_STEPS = ("fig11", "fig12", "fig13", "fig14")
 FIG_CONTROLS = ("fig15", "fig16", "fig17", "fig18")
@@ -119,6 +127,13 @@ CLAIMS: dict[str, Claim] = {c.id: c for c in (
           "ISMC techniques with sign and saturation-based sliding functions",
           "Section V (conclusion)",
           "as C7, against ISMC (sgn)"),
+    Claim("C9", "The steady-state precision and fastness of the AFGS-based controlled UAV "
+          "dynamics are more improved related to the standard ISMC approach",
+          "Section IV, on Figs 11-14",
+          "AFGS-ISMC has the lower steady-state error before the disturbance (sse_hold) in a "
+          "strict majority of the 8 comparisons (4 channels x ISMC (sgn), ISMC (sat)), and the "
+          "lower settling time of the initial step in a strict majority of its 8; ties are "
+          f"not wins, and errors below {SSE_RESOLUTION:g} (m or rad) are equal"),
 )}
 
 
@@ -246,6 +261,27 @@ def _outperform(cid: str, table: Table, labels: Mapping[str, str], afgs: str,
                    FIG_STEPS + FIG_CONTROLS)
 
 
+def _precision_fastness(table: Table, labels: Mapping[str, str], afgs: str) -> ClaimResult:
+    ok, parts = True, []
+    for name in PRECISION_FASTNESS_METRICS:
+        wins, total, lost = 0, 0, []
+        for ch in CHANNELS:
+            va = getattr(table[(labels[afgs], ch)], name)
+            for other in ("ISMC-sgn", "ISMC-sat"):
+                vo = getattr(table[(labels[other], ch)], name)
+                total += 1
+                tie = name == "sse_hold" and va < SSE_RESOLUTION and vo < SSE_RESOLUTION
+                if not tie and _lt(va, vo):
+                    wins += 1
+                else:
+                    lost.append(f"{ch} vs {other.split('-')[1]} {fmt(va)} vs {fmt(vo)}")
+        ok &= 2 * wins > total
+        parts.append(f"{name}: AFGS-ISMC lower in {wins} of {total}"
+                     + (" (not lower: " + ", ".join(lost) + ")" if lost else ""))
+    return _result("C9", ROLE_NAMES[afgs] + " vs ISMC (sgn), ISMC (sat)", ok, "; ".join(parts),
+                   FIG_STEPS)
+
+
 def evaluate_claims(table: Table, labels: Mapping[str, str],
                     status: Mapping[str, str] | None = None) -> list[ClaimResult]:
     """Check every claim of :data:`CLAIMS` against a metric table.
@@ -264,7 +300,7 @@ def evaluate_claims(table: Table, labels: Mapping[str, str],
     -------
     list of ClaimResult
         In the order C1, C2 (per AFGS orientation), C3 (per orientation), C4 (per ISMC variant),
-        C5, C6, C7, C8 (per orientation).
+        C5, C6, C7, C8, C9 (per orientation).
     """
     status = status or {}
     afgs_roles = [r for r in ("AFGS-text", "AFGS-paper") if r in labels]
@@ -281,4 +317,6 @@ def evaluate_claims(table: Table, labels: Mapping[str, str],
         out += [_outperform("C7", table, labels, r, "ISMC-sat") for r in afgs_roles]
     if "ISMC-sgn" in labels:
         out += [_outperform("C8", table, labels, r, "ISMC-sgn") for r in afgs_roles]
+    if ismc_ok:
+        out += [_precision_fastness(table, labels, r) for r in afgs_roles]
     return out

@@ -429,6 +429,11 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
             (f"run:{r.label}", lambda r=r: _save_run(r, run_files[r.label])) for r in results]
         jobs += [(f"figure:{spec.id}", lambda spec=spec: plots.save_figure(
             makers[spec.id](), out / "figures" / spec.stem)) for spec in FIGURES]
+        # Load (or, on a fresh installation, build) matplotlib's font cache here, once, rather
+        # than in every forked worker.
+        from matplotlib import font_manager
+
+        font_manager.findfont("DejaVu Sans")
         done = run_jobs(jobs, workers=workers,
                         on_done=lambda key: bar.advance() if key.startswith("figure:") else None)
         for r in results:

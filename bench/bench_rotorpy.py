@@ -100,14 +100,9 @@ def main() -> None:
     if rotorpy is None:
         print("RotorPy is not installed here: pip install rotorpy (see this script's docstring)")
     else:
-        import rotorpy as rp
+        from importlib.metadata import version
 
-        version = getattr(rp, "__version__", None)
-        if version is None:
-            from importlib.metadata import version as dist_version
-
-            version = dist_version("rotorpy")
-        rows.append((f"RotorPy {version} SE3Control", rotorpy[0]))
+        rows.append((f"RotorPy {version('rotorpy')} SE3Control", rotorpy[0]))
         print(f"RotorPy final altitude {rotorpy[1]:.3f} m (target 4 m)")
     reference = rows[-1][1] if rotorpy is not None else None
     print(f"{'simulator and controller':34s} {'s/flight':>10s} {'x real time':>12s} "

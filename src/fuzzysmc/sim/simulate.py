@@ -115,7 +115,7 @@ def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts
     for k in range(n):
         t = k * ts
         row = k // decimation
-        record = k - row * decimation == 0
+        record = k % decimation == 0
         for i in range(12):
             xa[i] = x[i]
         for a in range(3):

@@ -4,7 +4,7 @@ outputs, and the scalar kernel equals the batch path on random systems."""
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from fuzzysmc.fuzzy import (
@@ -47,6 +47,8 @@ def grid_case(draw):
     m = draw(st.integers(2, 7))
     table = draw(st.lists(st.lists(st.integers(-1, m - 1), min_size=n, max_size=n),
                           min_size=n, max_size=n))
+    # A system needs at least one rule (an all-empty table is not a fuzzy system).
+    assume(any(v >= 0 for row in table for v in row))
     # Dyadic ranges and points: the mirror lo + hi - x is then exact in floating point.
     lo = float(draw(st.integers(-4, 0)))
     hi = lo + float(draw(st.sampled_from([0.5, 1, 2, 4])))

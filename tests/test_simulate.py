@@ -196,15 +196,19 @@ def test_rate_bound_stops_the_run_and_keeps_the_data():
 def test_non_finite_state_stops_the_run():
     # The printed friction -kappa dphi^2 accelerates a negative spin: finite-time blow-up at
     # t* = Ix / (kappa4 |dphi0|) = 0.0898 s for dphi0 = -100 rad/s.
-    p = QuadrotorParams(ground=False).unlimited()
+    p = QuadrotorParams(ground=False, friction="paper").unlimited()
     x0 = [0.0] * 12
     x0[1], x0[10] = -100.0, 5.0
     sc = Scenario(duration=1.0, Ts=1e-4, x0=x0, max_rate=math.inf, max_speed=math.inf)
     r = simulate(p, OpenLoop.hover(p), sc)
     assert r.status.startswith("diverged: non-finite state")
     assert np.all(np.isfinite(r.x)) and r.t[-1] < p.Ix / (p.kappa4 * 100.0) + 0.002
+    # The physical friction (the default) decays the same spin: dphi' = -(kappa4/Ix) dphi |dphi|
+    # has the solution dphi(t) = dphi0 / (1 + |dphi0| kappa4 t / Ix).
     physical = simulate(p.replace(friction="physical"), OpenLoop.hover(p), sc)
-    assert physical.ok and abs(physical.x[-1, 1]) < 100.0
+    assert physical.ok
+    analytic = -100.0 / (1.0 + 100.0 * p.kappa4 * physical.t / p.Ix)
+    np.testing.assert_allclose(physical.x[:, 1], analytic, rtol=1e-9)
 
 
 # ----------------------------------------------------------------------------------- scenarios

@@ -23,10 +23,12 @@ P_ROTOR_LIMITS = 17  # 1.0: clip rotor speeds to [w_min, w_max]; 0.0: ideal, unl
 P_GYRO_PITCH_SIGN = 18  # +1.0 physical (+Jr/Iy), -1.0 as printed in the paper (a6 = -Jr/Iy)
 P_FRICTION_ABS = 19  # 0.0: kappa * rate**2 as printed; 1.0: kappa * rate * |rate| (physical)
 P_GROUND = 20  # 1.0: ground contact at z = 0 is modelled
-N_PARAMS = 21
+P_ALLOCATION = 21  # 0.0: per-rotor clipping; 1.0: priority allocation (mixer.py)
+N_PARAMS = 22
 
 GYRO_PITCH_CHOICES = ("physical", "paper")
-FRICTION_CHOICES = ("paper", "physical")
+FRICTION_CHOICES = ("physical", "paper")
+ALLOCATION_CHOICES = ("priority", "clip")
 
 
 def hover_rotor_speed_for(m: float, g: float, b: float) -> float:
@@ -69,9 +71,16 @@ class QuadrotorParams:
     gyro_pitch : {"physical", "paper"}
         Sign of the rotor gyroscopic term in pitch. ``"physical"``: ``+Jr/Iy * Omega_r * dphi``
         (rigid-body mechanics); ``"paper"``: ``a6 = -Jr/Iy`` as printed in eq. (6).
-    friction : {"paper", "physical"}
-        Aerodynamic friction torque. ``"paper"``: ``-kappa * rate**2`` as printed in eq. (4);
-        ``"physical"``: ``-kappa * rate * |rate|``, which always opposes the motion.
+    friction : {"physical", "paper"}
+        Aerodynamic friction torque. ``"physical"`` (default): ``-kappa * rate * |rate|``, which
+        always opposes the motion; ``"paper"``: ``-kappa * rate**2`` as printed in eq. (4), which
+        accelerates a negative rate (from -100 rad/s it blows up in 0.09 s).
+    allocation : {"priority", "clip"}
+        What the rotor mixer does when the rotors cannot realise a command (with
+        ``rotor_limits``). ``"priority"`` (default): thrust and roll/pitch first, yaw gets what is
+        left; roll/pitch before thrust (see :mod:`fuzzysmc.mixer`). ``"clip"``: each rotor's
+        squared speed is clipped on its own (no priority; an unrealisable yaw command can then
+        double the thrust).
     ground : bool
         Model the ground at ``z = 0``: the vehicle rests on it and cannot sink below it.
 
@@ -104,8 +113,9 @@ class QuadrotorParams:
     w_max: float = math.sqrt(1.1 * 9.81 / 2.984e-5)
     rotor_limits: bool = True
     gyro_pitch: str = "physical"
-    friction: str = "paper"
+    friction: str = "physical"
     ground: bool = True
+    allocation: str = "priority"
 
     def __post_init__(self) -> None:
         owner = "QuadrotorParams"
@@ -134,6 +144,8 @@ class QuadrotorParams:
                 f"must be one of {GYRO_PITCH_CHOICES}")
         require(self.friction in FRICTION_CHOICES, owner, "friction", self.friction,
                 f"must be one of {FRICTION_CHOICES}")
+        require(self.allocation in ALLOCATION_CHOICES, owner, "allocation", self.allocation,
+                f"must be one of {ALLOCATION_CHOICES}")
         if self.rotor_limits:
             max_thrust = 4.0 * self.b * self.w_max**2
             require(max_thrust > self.m * self.g, owner, "w_max", self.w_max,
@@ -198,4 +210,5 @@ class QuadrotorParams:
         a[P_GYRO_PITCH_SIGN] = 1.0 if self.gyro_pitch == "physical" else -1.0
         a[P_FRICTION_ABS] = 1.0 if self.friction == "physical" else 0.0
         a[P_GROUND] = 1.0 if self.ground else 0.0
+        a[P_ALLOCATION] = 1.0 if self.allocation == "priority" else 0.0
         return a

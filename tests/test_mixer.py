@@ -8,9 +8,17 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.optimize import linprog
 
 from fuzzysmc import QuadrotorParams
-from fuzzysmc.mixer import allocation_matrix, inverse_allocation, mix, mix_inputs
+from fuzzysmc.mixer import (
+    allocation_matrix,
+    inverse_allocation,
+    mix,
+    mix_inputs,
+    mixer_coefficients,
+    yaw_limits,
+)
 
 
 def test_allocation_matrix_is_eq5():
@@ -50,8 +58,8 @@ def test_hover_speeds_and_zero_residual():
 @settings(max_examples=100, deadline=None)
 @given(u=st.tuples(st.floats(-5.0, 60.0), st.floats(-8.0, 8.0), st.floats(-8.0, 8.0),
                    st.floats(-0.5, 0.5)))
-def test_saturation_applies_what_clipped_rotors_produce(u):
-    params = QuadrotorParams(w_min=50.0)
+def test_clip_allocation_applies_what_clipped_rotors_produce(u):
+    params = QuadrotorParams(w_min=50.0, allocation="clip")
     w, u_applied, omega_r = mix_inputs(params, u)
     assert np.all(w >= params.w_min - 1e-9) and np.all(w <= params.w_max + 1e-9)
     a = allocation_matrix(params.b, params.d, params.l)
@@ -73,7 +81,7 @@ def test_saturation_limits_thrust():
 def test_residual_speed_from_actual_speeds_under_saturation():
     # A yaw command that drives rotors 2 and 4 below zero: they stop at w_min = 0, so the
     # residual speed is w1 + w3 of the actual speeds, not of the command.
-    p = QuadrotorParams()
+    p = QuadrotorParams(allocation="clip")
     w, u_applied, omega_r = mix_inputs(p, [2.0, 0, 0, 0.5])
     assert w[1] == 0.0 and w[3] == 0.0
     assert omega_r == pytest.approx(w[0] + w[2])
@@ -97,3 +105,113 @@ def test_kernel_writes_outputs_in_place():
     u = np.full(4, np.nan)
     r = mix(p, np.array([10.0, 0.0, 0.0, 0.0]), w, u)
     assert np.all(np.isfinite(w)) and np.all(np.isfinite(u)) and math.isfinite(r)
+
+
+# --- priority allocation (the default): roll/pitch, then thrust, then yaw --------------------
+
+def _lp_oracle_thrust(params, u):
+    """Independent oracle of step 1: with roll and pitch exact and no yaw torque, the realisable
+    thrust closest to the command (scipy linprog over the squared speeds in their box). Yaw is
+    held at zero here because the allocation never uses yaw to help thrust (that would put an
+    uncommanded yaw torque on the vehicle). Returns None when roll/pitch cannot be realised at
+    any thrust."""
+    a = allocation_matrix(params.b, params.d, params.l)
+    bounds = [(params.w_min**2, params.w_max**2)] * 4 + [(0, None)]
+    # Variables: w^2 (4) and the slack z >= |u1(w^2) - u1_cmd|; minimise z.
+    c = np.array([0, 0, 0, 0, 1.0])
+    a_ub = np.array([list(a[0]) + [-1.0], list(-a[0]) + [-1.0]])
+    b_ub = np.array([u[0], -u[0]])
+    a_eq = np.array([list(a[1]) + [0.0], list(a[2]) + [0.0], list(a[3]) + [0.0]])
+    res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=np.array([u[1], u[2], 0.0]),
+                  bounds=bounds, method="highs")
+    return None if res.status != 0 else a[0] @ res.x[:4]
+
+
+def _lp_oracle_yaw_range(params, u123):
+    """The yaw torques realisable together with exactly (u1, u2, u3) (linprog, both ways)."""
+    a = allocation_matrix(params.b, params.d, params.l)
+    bounds = [(params.w_min**2, params.w_max**2)] * 4
+    out = []
+    for sign in (1.0, -1.0):
+        res = linprog(sign * a[3], A_eq=a[:3], b_eq=np.array(u123), bounds=bounds,
+                      method="highs")
+        assert res.status == 0
+        out.append(a[3] @ res.x)
+    return out[0], out[1]
+
+
+@settings(max_examples=150, deadline=None)
+@given(u=st.tuples(st.floats(-5.0, 60.0), st.floats(-8.0, 8.0), st.floats(-8.0, 8.0),
+                   st.floats(-0.5, 0.5)),
+       w_min=st.sampled_from([0.0, 50.0]))
+def test_priority_allocation_against_lp_oracles(u, w_min):
+    params = QuadrotorParams(w_min=w_min)
+    w, applied, omega_r = mix_inputs(params, u)
+    a = allocation_matrix(params.b, params.d, params.l)
+    # Applied = what realisable rotor speeds produce.
+    assert np.all(w >= params.w_min - 1e-9) and np.all(w <= params.w_max + 1e-9)
+    np.testing.assert_allclose(applied, a @ w**2, rtol=1e-9, atol=1e-12)
+    assert omega_r == w[0] - w[1] + w[2] - w[3]
+    thrust = _lp_oracle_thrust(params, u)
+    scale_rp = 1e-9 * (1.0 + abs(u[1]) + abs(u[2]))
+    if thrust is not None:
+        # Roll and pitch exact, thrust the closest realisable one.
+        np.testing.assert_allclose(applied[1:3], u[1:3], rtol=0, atol=scale_rp)
+        assert applied[0] == pytest.approx(thrust, rel=1e-9, abs=1e-9)
+    else:
+        # Roll/pitch beyond the rotors at any thrust: same direction, scaled down.
+        assert abs(applied[1]) < abs(u[1]) + scale_rp and abs(applied[2]) < abs(u[2]) + scale_rp
+        k = max(abs(applied[1]) / max(abs(u[1]), 1e-300), abs(applied[2]) / max(abs(u[2]), 1e-300))
+        np.testing.assert_allclose(applied[1:3], k * np.array(u[1:3]), rtol=1e-9, atol=1e-12)
+        assert applied[0] == pytest.approx(2 * params.b * (params.w_min**2 + params.w_max**2),
+                                           rel=1e-12)
+    # Yaw gets what is left with thrust, roll and pitch as applied: the command clipped to the
+    # realisable interval (it never changes the other three).
+    y_lo, y_hi = _lp_oracle_yaw_range(params, applied[:3])
+    assert y_lo <= 1e-12 and y_hi >= -1e-12
+    assert applied[3] == pytest.approx(min(max(u[3], y_lo), y_hi), rel=1e-7, abs=1e-10)
+    # The kernel's own yaw limits are the same interval.
+    lo, hi = yaw_limits(mixer_coefficients(params.to_array()), *u[:3])
+    assert (lo, hi) == pytest.approx((y_lo, y_hi), rel=1e-7, abs=1e-10)
+
+
+def test_priority_gives_up_yaw_first():
+    # The issue's failure: an unrealisable yaw command. Clipping each rotor puts one diagonal pair
+    # at w_max and the other at 0 -- twice the hover thrust whatever u1 asks; the priority
+    # allocation keeps the thrust and gives the yaw what is left.
+    p = QuadrotorParams()
+    hover = p.m * p.g
+    u = [hover, 0.0, 0.0, -1.2]
+    _, clipped, _ = mix_inputs(p.replace(allocation="clip"), u)
+    _, applied, _ = mix_inputs(p, u)
+    assert clipped[0] == pytest.approx(2 * hover, rel=1e-12)
+    assert applied[0] == pytest.approx(hover, rel=1e-12)
+    assert applied[1:3] == pytest.approx([0.0, 0.0], abs=1e-15)
+    # At hover each rotor sits at a quarter of the weight: yaw can take the slow pair to 0.
+    assert applied[3] == pytest.approx(-p.d * hover / p.b, rel=1e-12)
+
+
+def test_priority_trades_thrust_for_roll_at_full_throttle():
+    p = QuadrotorParams()
+    max_thrust = 4 * p.b * p.w_max**2
+    roll = 0.3  # N m
+    _, applied, _ = mix_inputs(p, [max_thrust, roll, 0.0, 0.0])
+    assert applied[1] == pytest.approx(roll, rel=1e-12)
+    # Rotors 2 and 4 at t -+ r with t + r = w_max^2: thrust reduced by exactly 4 b r.
+    r = roll / (2 * p.l * p.b)
+    assert applied[0] == pytest.approx(max_thrust - 4 * p.b * r, rel=1e-12)
+
+
+def test_priority_equals_the_plain_inverse_when_realisable():
+    p = QuadrotorParams()
+    u = [p.m * p.g * 1.3, 0.05, -0.08, 0.01]
+    w_prio, a_prio, r_prio = mix_inputs(p, u)
+    w_clip, a_clip, r_clip = mix_inputs(p.replace(allocation="clip"), u)
+    np.testing.assert_array_equal(w_prio, w_clip)
+    np.testing.assert_array_equal(a_prio, a_clip)
+    assert r_prio == r_clip
+
+
+def test_yaw_limits_without_rotor_limits_are_infinite():
+    lo, hi = yaw_limits(mixer_coefficients(QuadrotorParams().unlimited().to_array()), 10, 0, 0)
+    assert lo == -math.inf and hi == math.inf

@@ -10,9 +10,34 @@
         [  d   -d    d   -d  ]
 
 The inverse is written in closed form (no ``np.linalg`` in the hot path). With rotor limits the
-squared speeds are clipped to ``[w_min^2, w_max^2]`` and the plant receives the inputs the clipped
-rotors really produce; the residual speed ``Omega_r = w1 - w2 + w3 - w4`` comes from those actual
-speeds.
+squared speeds must lie in ``[w_min^2, w_max^2]`` and the plant receives the inputs the rotors
+really produce; the residual speed ``Omega_r = w1 - w2 + w3 - w4`` comes from those actual speeds.
+
+Saturation-aware allocation (``QuadrotorParams.allocation = "priority"``, the default)
+--------------------------------------------------------------------------------------
+Write the inverse of eq. (5) in squared-speed units: collective ``t = u1/(4b)``, roll and pitch
+differentials ``r = u2/(2lb)``, ``p = u3/(2lb)``, yaw differential ``y = u4/(4d)``, so that
+
+    w1^2 = t - p + y,   w2^2 = t - r - y,   w3^2 = t + p + y,   w4^2 = t + r - y.
+
+When these do not fit in ``[lo, hi] = [w_min^2, w_max^2]``, the command is changed in a fixed
+order of priority, each step exactly and without iteration (the order of PX4's sequential
+desaturation and of Betaflight's mixer: yaw is given up first):
+
+1. Roll and pitch before thrust. The rotors of each arm pair sit at ``t -+ r`` and ``t -+ p``;
+   with ``a = max(|r|, |p|)`` they fit iff ``lo + a <= t <= hi - a``. The collective is moved
+   by the least amount that makes them fit (``t -> clip(t, lo + a, hi - a)``: thrust is traded
+   for attitude, down at full throttle and up at idle, PX4's "air mode" for roll and pitch). If
+   the differential alone is wider than the speed range (``2 a > hi - lo``), ``r`` and ``p`` are
+   scaled by the same factor (the torque keeps its direction) to ``a = (hi - lo)/2`` and the
+   collective is the middle of the range.
+2. Yaw gets what is left: rotors 1 and 3 take ``+y``, 2 and 4 ``-y``, so ``y`` is clipped to
+   the interval in which all four stay in range. That interval always contains 0 after step 1,
+   so thrust, roll and pitch are never changed for yaw.
+
+``allocation = "clip"`` clips each squared speed on its own instead (no priority): a saturated
+rotor can then change all four applied inputs; an unrealisable yaw command puts one diagonal
+pair at ``w_max`` and the other at ``w_min``, i.e. twice the hover thrust whatever ``u1`` asks.
 """
 
 from __future__ import annotations
@@ -22,7 +47,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .params import P_B, P_D, P_L, P_ROTOR_LIMITS, P_W_MAX, P_W_MIN
+from .params import P_ALLOCATION, P_B, P_D, P_L, P_ROTOR_LIMITS, P_W_MAX, P_W_MIN
 
 
 def allocation_matrix(b: float, d: float, l: float) -> np.ndarray:
@@ -47,12 +72,13 @@ def allocation_matrix(b: float, d: float, l: float) -> np.ndarray:
 @njit(cache=True, nogil=True)
 def mixer_coefficients(p):
     """The constants of :func:`mix_rotors` from the parameter array: ``(1/(4b), 1/(2lb),
-    1/(4d), b, lb, d, w_min^2, w_max^2, rotor_limits)`` (computed once per flight)."""
+    1/(4d), b, lb, d, w_min^2, w_max^2, rotor_limits, priority allocation)`` (computed once per
+    flight)."""
     b = p[P_B]
     d = p[P_D]
     lb = p[P_L] * b
     return (0.25 / b, 0.5 / lb, 0.25 / d, b, lb, d, p[P_W_MIN] * p[P_W_MIN],
-            p[P_W_MAX] * p[P_W_MAX], p[P_ROTOR_LIMITS])
+            p[P_W_MAX] * p[P_W_MAX], p[P_ROTOR_LIMITS], p[P_ALLOCATION])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -96,6 +122,47 @@ def _signed_sqrt(v):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _fit_roll_pitch(lo, hi, t, r, p):
+    """Step 1 of the priority allocation (module docstring): the collective ``t`` and the
+    roll/pitch differentials ``r``, ``p`` (rad^2/s^2) moved so that ``t -+ r`` and ``t -+ p``
+    lie in ``[lo, hi]``."""
+    a = max(abs(r), abs(p))
+    half_span = 0.5 * (hi - lo)
+    if a > half_span:
+        scale = half_span / a
+        return 0.5 * (lo + hi), r * scale, p * scale
+    return min(max(t, lo + a), hi - a), r, p
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _yaw_interval(lo, hi, t, r, p):
+    """Step 2: the yaw differentials ``y`` (rad^2/s^2) that keep all four rotors in ``[lo,
+    hi]`` for a collective and roll/pitch that already fit; the interval contains 0."""
+    ap = abs(p)
+    ar = abs(r)
+    # Rotors 1, 3 are t -+ p + y; rotors 2, 4 are t -+ r - y.
+    y_hi = min(hi - t - ap, t - ar - lo)
+    y_lo = -min(t - ap - lo, hi - t - ar)
+    return y_lo, y_hi
+
+
+@njit(cache=True, nogil=True, inline="always")
+def yaw_limits(mc, u1, u2, u3):
+    """The yaw torques ``(u4_min, u4_max)`` in N m the rotors can add to the command ``(u1, u2,
+    u3)`` under the priority allocation (``(-inf, inf)`` without rotor limits). A controller that
+    keeps its yaw command inside them never asks for more yaw torque than the rotors can give in
+    that state."""
+    if mc[8] != 1.0:
+        return -math.inf, math.inf
+    lo = mc[6]
+    hi = mc[7]
+    t, r, p = _fit_roll_pitch(lo, hi, u1 * mc[0], u2 * mc[1], u3 * mc[1])
+    y_lo, y_hi = _yaw_interval(lo, hi, t, r, p)
+    # y = u4 / (4 d), so u4 = 4 d y = mc[5] * 4 y.
+    return 4.0 * mc[5] * y_lo, 4.0 * mc[5] * y_hi
+
+
+@njit(cache=True, nogil=True, inline="always")
 def mix_rotors(mc, u1, u2, u3, u4):
     """Eq. (5) mixing on scalars (the one implementation; :func:`mix` wraps it for arrays).
 
@@ -111,22 +178,34 @@ def mix_rotors(mc, u1, u2, u3, u4):
     tuple of 9 floats
         Rotor speeds ``w1..w4`` (rad/s), applied inputs ``u1..u4`` and ``Omega_r``.
     """
-    s1, s2, s3, s4 = squared_speeds(mc, u1, u2, u3, u4)
     if mc[8] == 1.0:
         lo = mc[6]
         hi = mc[7]
-        s1 = min(max(s1, lo), hi)
-        s2 = min(max(s2, lo), hi)
-        s3 = min(max(s3, lo), hi)
-        s4 = min(max(s4, lo), hi)
+        if mc[9] == 1.0:
+            # Priority allocation (module docstring): roll/pitch, then thrust, then yaw.
+            t, r, p = _fit_roll_pitch(lo, hi, u1 * mc[0], u2 * mc[1], u3 * mc[1])
+            y_lo, y_hi = _yaw_interval(lo, hi, t, r, p)
+            y = min(max(u4 * mc[2], y_lo), y_hi)
+            # Clipping only guards against rounding: the four values are in range already.
+            s1 = min(max(t - p + y, lo), hi)
+            s2 = min(max(t - r - y, lo), hi)
+            s3 = min(max(t + p + y, lo), hi)
+            s4 = min(max(t + r - y, lo), hi)
+        else:
+            s1, s2, s3, s4 = squared_speeds(mc, u1, u2, u3, u4)
+            s1 = min(max(s1, lo), hi)
+            s2 = min(max(s2, lo), hi)
+            s3 = min(max(s3, lo), hi)
+            s4 = min(max(s4, lo), hi)
         w1 = math.sqrt(s1)
         w2 = math.sqrt(s2)
         w3 = math.sqrt(s3)
         w4 = math.sqrt(s4)
-        # What the clipped rotors really produce, eq. (5).
+        # What the rotors really produce, eq. (5).
         a1, a2, a3, a4 = inputs_from_squared_speeds(mc, s1, s2, s3, s4)
     else:
         # Ideal actuator: the command is applied exactly; unrealisable speeds keep their sign.
+        s1, s2, s3, s4 = squared_speeds(mc, u1, u2, u3, u4)
         w1 = _signed_sqrt(s1)
         w2 = _signed_sqrt(s2)
         w3 = _signed_sqrt(s3)

@@ -9,6 +9,7 @@ import pytest
 
 import fuzzysmc as fs
 from fuzzysmc.control.laws import CHANNELS
+from fuzzysmc.mixer import mixer_coefficients, yaw_limits
 from fuzzysmc.sim.scenario import Scenario, Sinusoid, Step
 
 P = fs.QuadrotorParams()
@@ -78,33 +79,68 @@ def test_afgs_gains_stay_in_their_ranges(paper_runs, orientation):
             assert np.ptp(v) > 0.0, f"{c} {name} is not scheduled at all"
 
 
+def _reaching_violations(controller, cfg):
+    """Fly the paper's steps with the integral started at zero (so every channel has a reaching
+    phase, s(0) = lambda e(0)) and count, per channel, the samples outside the boundary layer
+    where s ds >= 0 although the rotors could realise the command (eq. 14 asks s ds < 0)."""
+    scenario = Scenario.paper().replace(disturbances=(), duration=6.0)
+    r = fs.simulate(P, controller, scenario)
+    assert r.ok
+    # ds is a filtered difference: judge a sample only when the command has been realisable
+    # for the last five filter time constants, and not in the first ones. Not realisable: a
+    # rotor at a limit (applied != commanded), or a yaw command the controller had to limit to
+    # what the rotors can add (it then sits at one end of the yaw interval).
+    mc = mixer_coefficients(P.to_array())
+    limits = np.array([yaw_limits(mc, *row[:3]) for row in r.u_cmd])
+    yaw_limited = np.any(np.abs(r.u_cmd[:, 3:4] - limits) <= 1e-12, axis=1)
+    saturated = ~np.all(np.isclose(r.u, r.u_cmd, rtol=1e-9, atol=1e-12), axis=1) | yaw_limited
+    window = int(round(5 * cfg.ds_time_constant / scenario.Ts))
+    realisable = np.convolve(saturated, np.ones(window), mode="full")[:saturated.size] == 0
+    settled_filter = r.t > 5 * cfg.ds_time_constant
+    checked, violations = 0, {}
+    for c in CHANNELS:
+        s = r.signals[c]["s"]
+        ds = r.signals[c]["ds"]
+        check = (np.abs(s) > cfg.channel(c).boundary_layer) & realisable & settled_filter
+        checked += int(check.sum())
+        violations[c] = int(np.sum(s[check] * ds[check] >= 0.0))
+    return checked, violations
+
+
 @pytest.mark.parametrize("make", [
     lambda p, cfg: fs.ISMC(p, switching="sgn", config=cfg),
     lambda p, cfg: fs.ISMC(p, switching="sat", config=cfg),
     lambda p, cfg: fs.AFGSISMC(p, config=cfg),
 ], ids=["ISMC-sgn", "ISMC-sat", "AFGS-ISMC"])
 def test_reaching_condition_outside_boundary_layer(make):
-    # Integral started at zero, so every channel has a reaching phase (s(0) = lambda e(0)).
     # Outside the boundary layer, while the rotors can realise the command, s ds < 0 (eq. 14).
     cfg = fs.ControllerConfig(integral_init="zero")
-    scenario = Scenario.paper().replace(disturbances=(), duration=6.0)
-    r = fs.simulate(P, make(P, cfg), scenario)
-    assert r.ok
-    # ds is a filtered difference: judge a sample only when the command has been realisable
-    # (no rotor at a limit) for the last five filter time constants, and not in the first ones.
-    window = int(round(5 * cfg.ds_time_constant / scenario.Ts))
-    saturated = ~np.all(np.isclose(r.u, r.u_cmd, rtol=1e-9, atol=1e-12), axis=1)
-    realisable = np.convolve(saturated, np.ones(window), mode="full")[:saturated.size] == 0
-    settled_filter = r.t > 5 * cfg.ds_time_constant
-    checked = 0
-    for c in CHANNELS:
-        s = r.signals[c]["s"]
-        ds = r.signals[c]["ds"]
-        outside = np.abs(s) > cfg.channel(c).boundary_layer
-        check = outside & realisable & settled_filter
-        checked += check.sum()
-        assert np.all(s[check] * ds[check] < 0.0), f"{c}: reaching condition violated"
+    checked, violations = _reaching_violations(make(P, cfg), cfg)
     assert checked > 100, "no reaching phase to check"
+    assert all(v == 0 for v in violations.values()), violations
+
+
+def test_printed_surface_violates_the_reaching_condition():
+    # surface_form = "printed" is eq. (7) as printed, s = de + lambda e + I: with a scheduled
+    # lambda its derivative has a (dlambda/dt) e that eq. (8) and the equivalent control leave
+    # out, and s ds >= 0 during the climb (paper-notes C5). The default form keeps lambda inside
+    # the integral, for which eq. (8) is exact (the test above).
+    cfg = fs.ControllerConfig(integral_init="zero", surface_form="printed")
+    _, violations = _reaching_violations(fs.AFGSISMC(P, config=cfg), cfg)
+    assert violations["z"] > 100, violations
+
+
+def test_both_surface_forms_agree_for_a_constant_lambda():
+    # With lambda_range collapsed to one value, L = integral(lambda de) is lambda e exactly
+    # (it sums the error increments): the two forms fly the same flight to rounding.
+    fixed = {c: {"lambda_range": (5.0, 5.0)} for c in CHANNELS}
+    sc = Scenario.paper().replace(duration=12.0)
+    runs = [fs.simulate(P, fs.AFGSISMC(P, config=fs.ControllerConfig().replace(
+        surface_form=form, **fixed)), sc) for form in ("integral", "printed")]
+    for c in CHANNELS:
+        np.testing.assert_allclose(runs[0].signals[c]["s"], runs[1].signals[c]["s"], rtol=0,
+                                   atol=1e-9)
+        np.testing.assert_allclose(runs[0].output(c), runs[1].output(c), rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("mass,inertia", [(0.8, 0.8), (1.2, 1.2), (0.8, 1.2), (1.2, 0.8)])

@@ -21,6 +21,7 @@ from .laws import CHANNELS
 INTEGRAL_INITS = ("zero", "no-reaching")
 FLS1_ERRORS = ("x - x_d", "x_d - x")
 SWITCHINGS = ("sgn", "sat")
+SURFACE_FORMS = ("integral", "printed")
 
 
 def _pair(owner: str, name: str, value: Any) -> tuple[float, float]:
@@ -122,8 +123,17 @@ class ControllerConfig:
         Per-channel gains and scaling.
     ds_time_constant : float
         Time constant of the low-pass filter on the sample-to-sample difference of s, s.
+    surface_form : {"integral", "printed"}
+        How AFGS-ISMC's scheduled lambda enters the sliding surface. ``"integral"`` (default):
+        inside the integral, ``s = de + integral(lambda de + beta e)``, for which eq. (8) is
+        exact with time-varying gains and the scheduled gains cannot feed back into themselves
+        within a sample (docs/paper-notes.md C5). ``"printed"``: eq. (7) as printed,
+        ``s = de + lambda e + integral(beta e)``, whose derivative has a ``(dlambda/dt) e`` that
+        eq. (8) leaves out. SMC and ISMC have a constant lambda: both forms are the same surface.
     cos_floor : float
-        Floor on ``cos(phi) cos(theta)`` in the altitude law (eq. 18), in (0, 1].
+        Floor on ``cos(phi) cos(theta)`` in the altitude law (eq. 18), in (0, 1]. The default
+        is the reciprocal of the default thrust-to-weight ratio: below it no thrust the rotors
+        can make holds the altitude.
     anti_windup : bool
         Hold a channel's integral while the nominal rotors cannot realise its command
         (conditional integration).
@@ -142,7 +152,8 @@ class ControllerConfig:
         default_factory=lambda: _default_channels()["theta"])
     psi: ChannelConfig = dataclasses.field(default_factory=lambda: _default_channels()["psi"])
     ds_time_constant: float = 0.01
-    cos_floor: float = 0.5
+    surface_form: str = "integral"
+    cos_floor: float = 0.25
     anti_windup: bool = True
     integral_init: str = "no-reaching"
     fls1_error: str = "x - x_d"
@@ -154,6 +165,8 @@ class ControllerConfig:
             require(isinstance(v, ChannelConfig), owner, c, v, "must be a ChannelConfig")
         require(math.isfinite(self.ds_time_constant) and self.ds_time_constant >= 0, owner,
                 "ds_time_constant", self.ds_time_constant, "must be finite and >= 0 s")
+        require(self.surface_form in SURFACE_FORMS, owner, "surface_form", self.surface_form,
+                f"must be one of {SURFACE_FORMS}")
         require(0 < self.cos_floor <= 1, owner, "cos_floor", self.cos_floor,
                 "must be in (0, 1]")
         require(isinstance(self.anti_windup, bool), owner, "anti_windup", self.anti_windup,

@@ -13,13 +13,23 @@ Conventions (docs/paper-notes.md, "Control laws")
 * Sliding surface ``s = de + lambda e + I`` with ``I = integral of beta e dt`` (eq. 7, 17). The
   gain sits inside the integral so that a scheduled beta changes the rate of integration, not
   the accumulated value: ``s`` stays continuous when the fuzzy supervisor moves beta.
+* Scheduled lambda (AFGS-ISMC). With ``surface_form = "integral"`` (default) both scheduled
+  gains sit inside the integral: ``s = de + L + I`` with ``L = integral(lambda de dt)``
+  (started at ``lambda(0) e(0)``, accumulated over the error increments, so that ``L = lambda e``
+  exactly when lambda is constant). Then ``ds/dt = e'' + lambda e' + beta e`` exactly as eq. (8)
+  prints it, with time-varying gains: the equivalent control needs no derivative of a gain, and
+  the scheduled gains cannot feed back into themselves within a sample (docs/paper-notes.md C5
+  derives it). ``surface_form = "printed"`` is eq. (7) as printed, ``s = de + lambda e + I``:
+  its derivative has an extra ``(dlambda/dt) e`` that eq. (8) omits.
 * Equivalent control from ``ds/dt = 0`` on the nominal model ``x_dd = f(x) + g(x) u``:
-  ``u_eq = (x_d_dd - f(x) - lambda de - lambda_rate e - beta e) / g(x)``, where
-  ``lambda_rate`` (AFGS-ISMC only) is the backward difference of the scheduled lambda, with
-  ``f`` taken from the plant kernel :func:`fuzzysmc.model.rates` evaluated with zero input (so
-  the law cancels exactly the drift terms the model contains) and
+  ``u_eq = (x_d_dd - f(x) - lambda de - beta e) / g(x)``, with ``f`` taken
+  from the plant kernel :func:`fuzzysmc.model.rates` evaluated with zero input (so the law
+  cancels exactly the drift terms the model contains) and
   ``g = cos(phi) cos(theta) / m, 1/Ix, 1/Iy, 1/Iz``.
-* Control ``u = u_eq - K sw(s)`` with ``sw = sgn`` (eq. 10-11) or ``sat(s / boundary_layer)``.
+* Control ``u = u_eq - K sw(s)`` with ``sw = sgn`` (eq. 10-11) or ``sat(s / boundary_layer)``;
+  the yaw command is then limited to the yaw torque the nominal rotors can add to the thrust,
+  roll and pitch commands (:func:`fuzzysmc.mixer.yaw_limits`), so it never asks for torque the
+  rotors cannot give.
 * ``ds`` is a first-order low-pass filtered difference of ``s`` between samples (time constant
   ``ds_time_constant``): it measures the actual motion of ``s``, disturbances included, which a
   model-based derivative cannot, and it needs nothing beyond the measured state.
@@ -33,7 +43,7 @@ import numpy as np
 from numba import njit
 
 from ..fuzzy.inference import infer
-from ..mixer import mix_rotors
+from ..mixer import mix_rotors, yaw_limits
 from ..model import C_B1, C_B2, C_B3, C_INV_M, rates
 from ..params import N_PARAMS
 
@@ -51,11 +61,12 @@ G_COS_FLOOR = 4          # floor on cos(phi) cos(theta) in the altitude law
 G_FLS1_ERROR_SIGN = 5    # +1: FLS1 sees e = x - x_d; -1: it sees x_d - x (eq. 7's sign)
 G_WORK1_SIZE = 6         # scratch length of FLS1
 G_WORK2_SIZE = 7         # scratch length of FLS2
-G_PARAMS = 8             # nominal QuadrotorParams.to_array() (ground contact off)
+G_SURFACE_INTEGRAL = 8   # 1: AFGS-ISMC's lambda inside the integral (L term); 0: eq. (7)
+G_PARAMS = 9             # nominal QuadrotorParams.to_array() (ground contact off)
 G_COEFFS = G_PARAMS + N_PARAMS   # model_coefficients() of the nominal parameters
 N_COEFFS = 18
 G_MIXER = G_COEFFS + N_COEFFS     # mixer_coefficients() of the nominal parameters
-N_MIXER = 9
+N_MIXER = 10
 CH_BASE = G_MIXER + N_MIXER
 
 # Per-channel block, channels in input order (z, phi, theta, psi).
@@ -70,8 +81,10 @@ S_STARTED = 0            # 1 after the first sample
 S_T_PREV = 1             # time of the previous sample, s
 S_OMEGA_R = 2            # residual rotor speed of the last command (nominal mixer), rad/s
 S_CH = 3                 # per channel: integral I, previous s, filtered ds, saturated flag,
-SC_INTEGRAL, SC_S_PREV, SC_DS, SC_SATURATED, SC_LAMBDA_PREV = 0, 1, 2, 3, 4   # previous lambda
-SC_SIZE = 5
+SC_INTEGRAL, SC_S_PREV, SC_DS, SC_SATURATED = 0, 1, 2, 3
+SC_LAMBDA_TERM = 4       # L = integral(lambda de), the lambda term of the surface
+SC_E_PREV = 5            # error of the previous sample (its increment drives L)
+SC_SIZE = 6
 S_FIN = S_CH + 4 * SC_SIZE   # 2, fuzzy inputs
 S_FOUT = S_FIN + 2            # 2, fuzzy outputs
 S_WORK = S_FOUT + 2           # FLS1 scratch, then FLS2 scratch
@@ -122,7 +135,7 @@ def _mixer_coefficients(cfg):
     # The nominal mixer_coefficients() stored at build time, as the tuple mix_rotors() takes.
     o = G_MIXER
     return (cfg[o], cfg[o + 1], cfg[o + 2], cfg[o + 3], cfg[o + 4], cfg[o + 5], cfg[o + 6],
-            cfg[o + 7], cfg[o + 8])
+            cfg[o + 7], cfg[o + 8], cfg[o + 9])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -149,6 +162,7 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, 
     input_gain = (tilt * coeffs[C_INV_M], coeffs[C_B1], coeffs[C_B2], coeffs[C_B3])
     switching_sat = cfg[G_SWITCHING] == 1.0
     ds_alpha = dt / (cfg[G_DS_TIME_CONSTANT] + dt) if dt > 0.0 else 0.0
+    lambda_inside = kind == KIND_AFGS and cfg[G_SURFACE_INTEGRAL] == 1.0
 
     for c in range(4):
         g = CH_BASE + c * CH_SIZE
@@ -172,18 +186,29 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, 
             lambda_ = cfg[g + C_LAMBDA]
             beta = cfg[g + C_BETA] if kind != KIND_SMC else 0.0
 
+        # The lambda term of the surface: lambda e (eq. 7), or for a scheduled lambda inside the
+        # integral L = integral(lambda de), summed over the error increments (module docstring).
+        if not lambda_inside:
+            lambda_term = lambda_ * e
+        elif started:
+            lambda_term = state[sc + SC_LAMBDA_TERM] + lambda_ * (e - state[sc + SC_E_PREV])
+        else:
+            lambda_term = lambda_ * e
+        state[sc + SC_LAMBDA_TERM] = lambda_term
+        state[sc + SC_E_PREV] = e
+
         # Integral term of eq. (7)/(17), I = integral of beta e dt (backward Euler).
         if kind == KIND_SMC:
             integral = 0.0
         elif not started:
-            integral = -(de + lambda_ * e) if cfg[G_INTEGRAL_INIT] == 1.0 else 0.0
+            integral = -(de + lambda_term) if cfg[G_INTEGRAL_INIT] == 1.0 else 0.0
         elif cfg[G_ANTI_WINDUP] == 1.0 and state[sc + SC_SATURATED] == 1.0:
             integral = state[sc + SC_INTEGRAL]  # conditional integration: hold while saturated
         else:
             integral = state[sc + SC_INTEGRAL] + beta * e * dt
         state[sc + SC_INTEGRAL] = integral
 
-        sliding_surface = de + lambda_ * e + integral       # eq. (7), (17)
+        sliding_surface = de + lambda_term + integral       # eq. (7), (17)
         if started and dt > 0.0:
             raw = (sliding_surface - state[sc + SC_S_PREV]) / dt
             ds = state[sc + SC_DS] + ds_alpha * (raw - state[sc + SC_DS])
@@ -201,17 +226,9 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, 
         else:
             K = cfg[g + C_K]
 
-        # A scheduled lambda adds d(lambda)/dt e to ds/dt (eq. 8 assumes constant gains); its
-        # backward difference keeps the equivalent control exact for AFGS-ISMC.
-        lambda_rate = 0.0
-        if kind == KIND_AFGS and started and dt > 0.0:
-            lambda_rate = (lambda_ - state[sc + SC_LAMBDA_PREV]) / dt
-        state[sc + SC_LAMBDA_PREV] = lambda_
-
         # Equivalent control from ds/dt = 0 (eq. 8-9, corrected eq. 18-21), then switching
         # control u_D = -K sw(s) (eq. 10).
-        equivalent_control = (ref[2, j] - drift[c] - lambda_ * de - lambda_rate * e
-                              - beta * e) / input_gain[c]
+        equivalent_control = (ref[2, j] - drift[c] - lambda_ * de - beta * e) / input_gain[c]
         if switching_sat:
             switching = _sat(sliding_surface, cfg[g + C_BOUNDARY])
         else:
@@ -224,13 +241,21 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, 
         signals[c, 3] = beta if kind != KIND_SMC else np.nan
         signals[c, 4] = K
 
-    # What the rotors of the nominal vehicle can realise: the gyroscopic coupling for the next
-    # sample, and the saturation flags of the conditional-integration anti-windup.
-    mixed = mix_rotors(_mixer_coefficients(cfg), u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3])
+    # Yaw is what the allocation gives up first: never command more yaw torque than the nominal
+    # rotors can add to this thrust, roll and pitch.
+    mc = _mixer_coefficients(cfg)
+    yaw_law = u_cmd[3]
+    yaw_min, yaw_max = yaw_limits(mc, u_cmd[0], u_cmd[1], u_cmd[2])
+    u_cmd[3] = min(max(yaw_law, yaw_min), yaw_max)
+    # What the rotors of the nominal vehicle realise (the same allocation as the plant's): the
+    # gyroscopic coupling for the next sample, and the saturation flags of the
+    # conditional-integration anti-windup, judged against what each law asked for.
+    mixed = mix_rotors(mc, u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3])
     state[S_OMEGA_R] = mixed[8]
     for c in range(4):
-        gap = abs(mixed[4 + c] - u_cmd[c])
-        saturated = gap > 1e-9 * (1.0 + abs(u_cmd[c]))
+        wanted = yaw_law if c == 3 else u_cmd[c]
+        gap = abs(mixed[4 + c] - wanted)
+        saturated = gap > 1e-9 * (1.0 + abs(wanted))
         state[S_CH + c * SC_SIZE + SC_SATURATED] = 1.0 if saturated else 0.0
     state[S_STARTED] = 1.0
     state[S_T_PREV] = t

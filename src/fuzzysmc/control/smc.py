@@ -96,6 +96,7 @@ class SlidingModeController(Controller):
         cfg[sl.G_FLS1_ERROR_SIGN] = 1.0 if c.fls1_error == "x - x_d" else -1.0
         cfg[sl.G_WORK1_SIZE] = n1
         cfg[sl.G_WORK2_SIZE] = n2
+        cfg[sl.G_SURFACE_INTEGRAL] = 1.0 if c.surface_form == "integral" else 0.0
         nominal = self.params.to_array()
         nominal[P_GROUND] = 0.0  # the law needs the pure drift f(x), no ground reaction
         cfg[sl.G_PARAMS:sl.G_PARAMS + nominal.size] = nominal

@@ -16,6 +16,7 @@ from .errors import FuzzysmcError
 EPILOG_MAIN = """examples:
   fuzzysmc reproduce --out paper-results      reproduce the paper's figures, metrics and report
   fuzzysmc simulate flight.toml --out run.csv  fly one configured scenario
+  fuzzysmc envelope --out envelope            every controller on 200 random set-points
   fuzzysmc surfaces --out surfaces            plot the lambda, beta and K fuzzy surfaces
   fuzzysmc fuzzy export paper-fls1 --format fis --out fls1.fis
   fuzzysmc bench                              time the compiled simulator on this machine
@@ -33,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     # --- subcommands: each _add_* registers one and sets args.func ---
     _add_reproduce(sub)
     _add_simulate(sub)
+    _add_envelope(sub)
     _add_bench(sub)
     _add_surfaces(sub)
     _add_fuzzy(sub)
@@ -186,6 +188,76 @@ def _cmd_bench(args: argparse.Namespace) -> int:
               f"{tm.batch_steps_per_s / 1e6:6.2f} M steps/s in batch")
     return 0
 # --- end simulate and bench ------------------------------------------------------------------
+
+
+# --- envelope (issue 8) ----------------------------------------------------------------------
+EPILOG_ENVELOPE = """examples:
+  fuzzysmc envelope --out envelope                       200 set-points, SMC, ISMC-sgn, ISMC-sat
+                                                         and AFGS-ISMC (800 flights, ~1 min)
+  fuzzysmc envelope --out env --cases 1000 --seed 7
+  fuzzysmc envelope --out env --controllers AFGS-ISMC,AFGS-ISMC-paper --cases 50
+
+Set-points are drawn uniformly from phi, theta in [-0.9, 0.9] rad, psi in [-1.5, 1.5] rad and
+z in [0.5, 8] m; every flight starts at rest on the ground and lasts 14 s; every other one gets
+the paper's disturbance pulses at t = 7 s. A flight settles when every channel ends inside
+max(2 % of its step, 0.005 rad / 0.01 m) over its last second (docs/controllers.md).
+
+writes into DIR: flights.csv (one row per flight: case, controller, set-point, disturbed,
+status, settled, settling time, final errors), summary.md (success rates with 95 % Wilson
+intervals, the flights that did not settle), success_rate, map_psi_z, map_phi_theta and
+settling_time_distribution (.png and .svg), and envelope-complete.json last (a folder without
+it is incomplete).
+"""
+
+
+def _add_envelope(sub: argparse._SubParsersAction) -> None:
+    from .envelope import CONTROLLER_CHOICES
+
+    p = sub.add_parser("envelope", help="fly every controller to random set-points across the "
+                                        "operating envelope",
+                       description="The operating-envelope study: random set-points over the "
+                                   "envelope, flown by each controller from rest on the ground, "
+                                   "with and without disturbances; success rates, failure and "
+                                   "settling-time maps, a CSV with one row per flight.",
+                       epilog=EPILOG_ENVELOPE,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", metavar="DIR", default="envelope",
+                   help="output folder, created if needed (default: %(default)s)")
+    p.add_argument("--cases", type=int, default=200, metavar="N",
+                   help="number of set-points (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="seed of the set-point draw (default: %(default)s)")
+    p.add_argument("--controllers", default="SMC,ISMC-sgn,ISMC-sat,AFGS-ISMC",
+                   metavar="NAMES", help="comma-separated, from "
+                                         f"{', '.join(CONTROLLER_CHOICES)} (default: %(default)s)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="threads for the flights (default: all cores)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--no-progress", action="store_true", help="never draw the progress bar")
+    g.add_argument("--progress", action="store_true",
+                   help="draw the progress bar even when stderr is not a terminal")
+    p.set_defaults(func=_cmd_envelope)
+
+
+def _cmd_envelope(args: argparse.Namespace) -> int:
+    from .envelope import EnvelopeStudy, run_envelope
+    from .errors import ConfigError
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
+    names = tuple(n.strip() for n in args.controllers.split(",") if n.strip())
+    study = EnvelopeStudy(n_cases=args.cases, seed=args.seed, controllers=names)
+    progress = False if args.no_progress else (True if args.progress else None)
+    rep = run_envelope(study, args.out, workers=args.workers, progress=progress)
+    for s in rep.summaries:
+        print(f"  {s.controller:16s} settled {s.settled:5d} of {s.flights:5d} "
+              f"({100 * s.rate:5.1f} %, 95 % CI {100 * s.rate_low:.1f}-{100 * s.rate_high:.1f} "
+              f"%)  settling {s.settling_median:.2f} s (p95 {s.settling_p95:.2f} s), "
+              f"recovery {s.recovery_median:.2f} s (p95 {s.recovery_p95:.2f} s)")
+    print(f"fuzzysmc envelope: wrote {rep.out_dir / 'flights.csv'}, summary.md and "
+          f"{len(rep.files) - 2} figure files")
+    return 0
+# --- end envelope ----------------------------------------------------------------------------
 
 
 # --- surfaces and fuzzy (issue 3) -----------------------------------------------------------

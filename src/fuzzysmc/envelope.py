@@ -1,0 +1,525 @@
+"""The operating-envelope study: every controller flown to random set-points across the envelope.
+
+A study is a validated description (:class:`EnvelopeStudy`): the box of set-points, how many are
+drawn and from which seed, the flight (duration, start at rest on the ground), which share of the
+flights gets the disturbance pulses, and the controllers. :meth:`EnvelopeStudy.cases` turns it
+into flights, :func:`flight_outcome` judges one finished flight (settled or not, settling time,
+final errors), and :func:`run_envelope` flies them all and writes the CSV, the figures and a
+summary (``fuzzysmc envelope``). The sampling and the judgement are plain functions of the
+description, so the campaign engine can carry the same study as one of its presets.
+
+Judgement (docs/controllers.md, "Operating envelope")
+-----------------------------------------------------
+A channel *ends inside its band* when every sample of the last second is within
+``band = max(0.02 |step|, floor)`` of the set-point, where ``step`` is the set-point minus the
+output at t = 0 and the floor (0.005 rad for the angles, 0.01 m for z) keeps the band meaningful
+for set-points next to the start. A flight *settles* when it ran to the end and every channel
+ends inside its band. Its settling time is the latest channel settling time of the initial step
+(``fuzzysmc.analysis.metrics.settling_time``): over the whole flight when it is not disturbed,
+before the disturbance when it is (NaN if a channel has not settled by then). A disturbed
+flight's recovery time is the latest channel recovery time after the pulses start
+(``fuzzysmc.analysis.metrics.recovery_time``, same band).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError, require
+from .params import QuadrotorParams
+from .sim.result import Result
+from .sim.scenario import PAPER_DISTURBANCE_DURATION, PAPER_DISTURBANCES, Disturbance, Scenario
+
+#: The set-point channels, in the order of the CSV columns and of ``EnvelopeStudy`` ranges.
+SETPOINT_CHANNELS = ("phi", "theta", "psi", "z")
+#: Absolute floor of the 2 % band for set-points close to the start (rad, rad, rad, m).
+BAND_FLOOR = {"phi": 0.005, "theta": 0.005, "psi": 0.005, "z": 0.01}
+BAND_FRACTION = 0.02
+#: Controllers a study can fly, by the names the CLI takes.
+CONTROLLER_CHOICES = ("SMC", "ISMC-sgn", "ISMC-sat", "AFGS-ISMC", "AFGS-ISMC-paper")
+
+_MAX_CASES = 1_000_000
+
+
+def make_controller(name: str, params: QuadrotorParams) -> Any:
+    """The controller called ``name`` (one of :data:`CONTROLLER_CHOICES`) with its defaults."""
+    from .control.afgs import AFGSISMC
+    from .control.smc import ISMC, SMC
+
+    makers: dict[str, Callable[[], Any]] = {
+        "SMC": lambda: SMC(params),
+        "ISMC-sgn": lambda: ISMC(params, switching="sgn"),
+        "ISMC-sat": lambda: ISMC(params, switching="sat"),
+        "AFGS-ISMC": lambda: AFGSISMC(params, orientation="text"),
+        "AFGS-ISMC-paper": lambda: AFGSISMC(params, orientation="paper"),
+    }
+    if name not in makers:
+        raise ConfigError(f"controller = {name!r}: must be one of {CONTROLLER_CHOICES}")
+    return makers[name]()
+
+
+def _span(owner: str, name: str, value: Any) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{owner}.{name} = {value!r}: expected [min, max]") from None
+    require(math.isfinite(lo) and math.isfinite(hi) and lo <= hi, owner, name, value,
+            "expected [min, max] with min <= max, both finite")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class EnvelopeCase:
+    """One set-point of a study: its number, the set-point (rad, rad, rad, m) and whether the
+    flight gets the disturbance pulses."""
+
+    case_id: int
+    setpoint: tuple[float, float, float, float]
+    disturbed: bool
+
+
+@dataclass(frozen=True)
+class EnvelopeStudy:
+    """Random set-points over the operating envelope, flown by several controllers.
+
+    Parameters
+    ----------
+    n_cases : int
+        Number of set-points (every controller flies every one: paired comparisons).
+    seed : int
+        Seed of the set-point draw (numpy's default generator): same seed, same flights.
+    phi, theta, psi : (float, float)
+        Ranges of the roll, pitch and yaw set-points, rad (uniform).
+    z : (float, float)
+        Range of the altitude set-point, m (uniform).
+    duration : float
+        Flight time, s. Every flight starts at rest on the ground and steps to its set-point
+        at t = 0.
+    disturbed_share : float
+        Share of the set-points (every other one for 0.5) flown with the paper-scenario
+        disturbance pulses (``PAPER_DISTURBANCES``, 0.3 s on every channel) at
+        ``disturbance_time``.
+    disturbance_time : float
+        Start of the pulses, s (default: half-way through the flight).
+    controllers : sequence of str
+        Names from :data:`CONTROLLER_CHOICES`.
+
+    Examples
+    --------
+    >>> study = EnvelopeStudy(n_cases=4, seed=1)
+    >>> [c.disturbed for c in study.cases()]
+    [False, True, False, True]
+    """
+
+    n_cases: int = 200
+    seed: int = 0
+    phi: tuple[float, float] = (-0.9, 0.9)
+    theta: tuple[float, float] = (-0.9, 0.9)
+    psi: tuple[float, float] = (-1.5, 1.5)
+    z: tuple[float, float] = (0.5, 8.0)
+    duration: float = 14.0
+    disturbed_share: float = 0.5
+    disturbance_time: float | None = None
+    controllers: tuple[str, ...] = ("SMC", "ISMC-sgn", "ISMC-sat", "AFGS-ISMC")
+
+    def __post_init__(self) -> None:
+        o = "EnvelopeStudy"
+        require(isinstance(self.n_cases, (int, np.integer)) and not isinstance(self.n_cases, bool)
+                and 1 <= self.n_cases <= _MAX_CASES, o, "n_cases", self.n_cases,
+                f"must be an integer in [1, {_MAX_CASES}]")
+        require(isinstance(self.seed, (int, np.integer)) and not isinstance(self.seed, bool)
+                and self.seed >= 0, o, "seed", self.seed, "must be an integer >= 0")
+        for name in SETPOINT_CHANNELS:
+            object.__setattr__(self, name, _span(o, name, getattr(self, name)))
+        require(self.z[0] >= 0.0, o, "z", self.z, "altitude set-points must be >= 0 m")
+        require(isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
+                and self.duration >= 2.0, o, "duration", self.duration,
+                "must be finite and >= 2 s (the judgement uses the last second)")
+        require(isinstance(self.disturbed_share, (int, float))
+                and 0.0 <= self.disturbed_share <= 1.0, o, "disturbed_share",
+                self.disturbed_share, "must be in [0, 1]")
+        t_d = 0.5 * self.duration if self.disturbance_time is None else self.disturbance_time
+        require(isinstance(t_d, (int, float)) and math.isfinite(t_d)
+                and 0.0 < t_d <= self.duration - 1.0 - PAPER_DISTURBANCE_DURATION, o,
+                "disturbance_time", self.disturbance_time,
+                "the pulses must start after t = 0 and end at least 1 s before the end")
+        names = tuple(self.controllers)
+        require(len(names) > 0, o, "controllers", self.controllers, "needs at least one")
+        for n in names:
+            require(n in CONTROLLER_CHOICES, o, "controllers", n,
+                    f"must be one of {CONTROLLER_CHOICES}")
+        require(len(set(names)) == len(names), o, "controllers", self.controllers,
+                "names a controller twice")
+        object.__setattr__(self, "controllers", names)
+        object.__setattr__(self, "disturbance_time", float(t_d))
+
+    @property
+    def t_disturbance(self) -> float:
+        """Start of the disturbance pulses, s."""
+        assert self.disturbance_time is not None  # resolved in __post_init__
+        return float(self.disturbance_time)
+
+    def cases(self) -> list[EnvelopeCase]:
+        """The set-points: uniform draws from the ranges, in the order phi, theta, psi, z per
+        case; case k is disturbed when ``floor((k + 1) s) > floor(k s)`` for the share ``s``
+        (every other case for 0.5)."""
+        n = int(self.n_cases)
+        rng = np.random.default_rng(self.seed)
+        lo = np.array([getattr(self, c)[0] for c in SETPOINT_CHANNELS])
+        hi = np.array([getattr(self, c)[1] for c in SETPOINT_CHANNELS])
+        draws = lo + (hi - lo) * rng.random((n, 4))
+        share = self.disturbed_share
+        return [EnvelopeCase(k, tuple(float(v) for v in draws[k]),  # type: ignore[arg-type]
+                             math.floor((k + 1) * share) > math.floor(k * share))
+                for k in range(n)]
+
+    def scenario(self, case: EnvelopeCase) -> Scenario:
+        """The flight of one case: at rest on the ground, constant references from t = 0."""
+        refs = dict(zip(SETPOINT_CHANNELS, case.setpoint, strict=True))
+        dist: tuple[Disturbance, ...] = ()
+        if case.disturbed:
+            dist = tuple(Disturbance.pulse(c, v, self.t_disturbance, PAPER_DISTURBANCE_DURATION)
+                         for c, v in PAPER_DISTURBANCES.items())
+        return Scenario(duration=float(self.duration), references=refs, disturbances=dist,
+                        name=f"envelope-{case.case_id}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The description as plain values."""
+        return {"n_cases": int(self.n_cases), "seed": int(self.seed),
+                **{c: list(getattr(self, c)) for c in SETPOINT_CHANNELS},
+                "duration": float(self.duration), "disturbed_share": float(self.disturbed_share),
+                "disturbance_time": self.t_disturbance, "controllers": list(self.controllers)}
+
+
+# ----------------------------------------------------------------------------- judgement
+@dataclass(frozen=True)
+class FlightOutcome:
+    """How one flight of a study ended (one CSV row)."""
+
+    case_id: int
+    controller: str
+    setpoint: tuple[float, float, float, float]
+    disturbed: bool
+    status: str
+    settled: bool
+    settling_time: float
+    recovery_time: float
+    final_error: tuple[float, float, float, float]
+    max_error_last_second: tuple[float, float, float, float]
+
+    def row(self) -> dict[str, Any]:
+        """The CSV row (column names: :func:`csv_columns`)."""
+        out: dict[str, Any] = {"case_id": self.case_id, "controller": self.controller}
+        for c, v in zip(SETPOINT_CHANNELS, self.setpoint, strict=True):
+            out[f"{c}_ref"] = v
+        out.update(disturbed=int(self.disturbed), status=self.status,
+                   settled=int(self.settled), settling_time=self.settling_time,
+                   recovery_time=self.recovery_time)
+        for c, v in zip(SETPOINT_CHANNELS, self.final_error, strict=True):
+            out[f"{c}_final_error"] = v
+        for c, v in zip(SETPOINT_CHANNELS, self.max_error_last_second, strict=True):
+            out[f"{c}_max_error_last_s"] = v
+        return out
+
+
+def csv_columns() -> list[str]:
+    """Columns of ``flights.csv``, in file order."""
+    return (["case_id", "controller"] + [f"{c}_ref" for c in SETPOINT_CHANNELS]
+            + ["disturbed", "status", "settled", "settling_time", "recovery_time"]
+            + [f"{c}_final_error" for c in SETPOINT_CHANNELS]
+            + [f"{c}_max_error_last_s" for c in SETPOINT_CHANNELS])
+
+
+def band(channel: str, step: float) -> float:
+    """The band a channel must end in: ``max(0.02 |step|, BAND_FLOOR[channel])`` (rad or m)."""
+    return max(BAND_FRACTION * abs(step), BAND_FLOOR[channel])
+
+
+def flight_outcome(result: Result, case: EnvelopeCase, controller: str,
+                   t_disturbance: float | None) -> FlightOutcome:
+    """Judge one finished flight of a study (module docstring: band, settled, settling time).
+
+    Parameters
+    ----------
+    result : Result
+        The flight (any decimation).
+    case : EnvelopeCase
+        Its set-point.
+    controller : str
+        The controller's name in the study.
+    t_disturbance : float or None
+        Start of its disturbance pulses, s (None: undisturbed).
+    """
+    from .analysis.metrics import recovery_time, settling_time
+
+    t = result.t
+    final_error = []
+    last_second = []
+    settle = []
+    recover = []
+    inside = result.ok and t.size > 1
+    end = t[-1] if t.size else 0.0
+    last = t >= end - 1.0 if t.size else np.zeros(0, dtype=bool)
+    before = t < t_disturbance if t_disturbance is not None else np.ones(t.size, dtype=bool)
+    for c, target in zip(SETPOINT_CHANNELS, case.setpoint, strict=True):
+        y = result.output(c)
+        err = y - target
+        b = band(c, target - (y[0] if y.size else 0.0))
+        final_error.append(float(err[-1]) if err.size else math.nan)
+        worst = float(np.max(np.abs(err[last]))) if err.size else math.nan
+        last_second.append(worst)
+        inside = inside and worst <= b
+        settle.append(settling_time(t[before], y[before], target, b) if before.any()
+                      else math.nan)
+        if t_disturbance is not None and result.ok:
+            recover.append(recovery_time(t, err, t_disturbance, b))
+    settled = bool(inside)
+    settling = max(settle) if not any(math.isnan(v) for v in settle) else math.nan
+    recovery = (max(recover) if recover and not any(math.isnan(v) for v in recover)
+                else math.nan)
+    return FlightOutcome(case.case_id, controller, case.setpoint, case.disturbed,
+                         result.status, settled, settling, recovery,
+                         tuple(final_error), tuple(last_second))  # type: ignore[arg-type]
+
+
+# ----------------------------------------------------------------------------- running
+def fly_study(study: EnvelopeStudy, params: QuadrotorParams | None = None, *,
+              workers: int | None = None, chunk: int = 64,
+              progress: Callable[[int, int], None] | None = None) -> list[FlightOutcome]:
+    """Fly every case of ``study`` with every controller; memory stays flat in the number of
+    flights (each flight is judged and dropped; records are kept at every 10th sample).
+
+    Parameters
+    ----------
+    study : EnvelopeStudy
+        What to fly.
+    params : QuadrotorParams, optional
+        The vehicle (plant and the controllers' nominal model); default Table IV.
+    workers : int, optional
+        Threads (default: all cores).
+    chunk : int
+        Flights handed to :func:`fuzzysmc.simulate_many` at a time.
+    progress : callable, optional
+        ``progress(done, total)`` after each chunk.
+
+    Returns
+    -------
+    list of FlightOutcome
+        Case-major, controllers in the study's order.
+    """
+    from .sim.simulate import simulate_many
+
+    params = QuadrotorParams() if params is None else params
+    controllers = {n: make_controller(n, params) for n in study.controllers}
+    flights = [(case, name) for case in study.cases() for name in study.controllers]
+    total = len(flights)
+    out: list[FlightOutcome] = []
+    for start in range(0, total, chunk):
+        part = flights[start:start + chunk]
+        results = simulate_many([(params, controllers[name], study.scenario(case))
+                                 for case, name in part], workers=workers, decimation=10)
+        for (case, name), r in zip(part, results, strict=True):
+            t_d = study.t_disturbance if case.disturbed else None
+            out.append(flight_outcome(r, case, name, t_d))
+        if progress is not None:
+            progress(len(out), total)
+    return out
+
+
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a success rate (scipy.stats), as fractions."""
+    from scipy.stats import binomtest
+
+    if n == 0:
+        return math.nan, math.nan
+    ci = binomtest(successes, n).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+@dataclass(frozen=True)
+class ControllerSummary:
+    """Success rate, settling- and recovery-time statistics of one controller over a study
+    (times in s, over the undisturbed flights that settled and the disturbed ones that
+    recovered)."""
+
+    controller: str
+    flights: int
+    settled: int
+    rate_low: float
+    rate_high: float
+    settling_median: float
+    settling_p95: float
+    recovery_median: float
+    recovery_p95: float
+
+    @property
+    def rate(self) -> float:
+        return self.settled / self.flights if self.flights else math.nan
+
+
+def summarise(outcomes: Sequence[FlightOutcome], controllers: Sequence[str]
+              ) -> list[ControllerSummary]:
+    """Per controller: flights, how many settled (95 % Wilson interval), median and 95th
+    percentile of the settling time of the undisturbed flights that settled and of the
+    recovery time of the disturbed ones that recovered (s)."""
+
+    def stats(values: list[float]) -> tuple[float, float]:
+        v = np.array([x for x in values if not math.isnan(x)], dtype=float)
+        if not v.size:
+            return math.nan, math.nan
+        return float(np.median(v)), float(np.percentile(v, 95))
+
+    out = []
+    for name in controllers:
+        rows = [o for o in outcomes if o.controller == name]
+        ok = [o for o in rows if o.settled]
+        lo, hi = wilson_interval(len(ok), len(rows))
+        settle = stats([o.settling_time for o in ok if not o.disturbed])
+        recover = stats([o.recovery_time for o in ok if o.disturbed])
+        out.append(ControllerSummary(name, len(rows), len(ok), lo, hi, *settle, *recover))
+    return out
+
+
+def _write_csv_atomic(path: Path, outcomes: Sequence[FlightOutcome]) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=csv_columns(), lineterminator="\n")
+        w.writeheader()
+        for o in outcomes:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in o.row().items()})
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def summary_markdown(study: EnvelopeStudy, summaries: Sequence[ControllerSummary],
+                     outcomes: Sequence[FlightOutcome]) -> str:
+    """The study's summary as Markdown: the description, one row per controller, the failures."""
+    lines = ["# Operating-envelope study", "",
+             f"{study.n_cases} set-points (seed {study.seed}): phi in {list(study.phi)} rad, "
+             f"theta in {list(study.theta)} rad, psi in {list(study.psi)} rad, z in "
+             f"{list(study.z)} m; {study.duration:g} s flights from rest on the ground; "
+             f"{study.disturbed_share:.0%} of them with the paper's disturbance pulses at "
+             f"t = {study.t_disturbance:g} s. A flight settles when every channel ends inside "
+             "max(2 % of its step, floor) over the last second (docs/controllers.md).", "",
+             "Settling times are over the undisturbed flights, recovery times (from the start of "
+             "the pulses) over the disturbed ones.", "",
+             "| controller | flights | settled | success rate (95 % CI) | settling time median "
+             "| p95 | recovery time median | p95 |", "|---|---|---|---|---|---|---|---|"]
+    for s in summaries:
+        lines.append(f"| {s.controller} | {s.flights} | {s.settled} | {100 * s.rate:.1f} % "
+                     f"({100 * s.rate_low:.1f}-{100 * s.rate_high:.1f} %) | "
+                     f"{s.settling_median:.2f} s | {s.settling_p95:.2f} s | "
+                     f"{s.recovery_median:.2f} s | {s.recovery_p95:.2f} s |")
+    failed = [o for o in outcomes if not o.settled]
+    lines += ["", f"## Flights that did not settle ({len(failed)})", ""]
+    if failed:
+        lines += ["| case | controller | phi_d | theta_d | psi_d | z_d | disturbed | status | "
+                  "worst error in the last second |", "|---|---|---|---|---|---|---|---|---|"]
+        for o in failed[:200]:
+            worst = max(range(4), key=lambda i: abs(o.max_error_last_second[i])
+                        if not math.isnan(o.max_error_last_second[i]) else math.inf)
+            sp = ", ".join(f"{v:.3f}" for v in o.setpoint).split(", ")
+            lines.append(f"| {o.case_id} | {o.controller} | {' | '.join(sp)} | "
+                         f"{'yes' if o.disturbed else 'no'} | {o.status} | "
+                         f"{SETPOINT_CHANNELS[worst]} {o.max_error_last_second[worst]:.3g} |")
+        if len(failed) > 200:
+            lines.append(f"| ... {len(failed) - 200} more in flights.csv | | | | | | | | |")
+    else:
+        lines.append("None: every controller settled on every set-point.")
+    return "\n".join(lines) + "\n"
+
+
+@dataclass
+class EnvelopeReport:
+    """What :func:`run_envelope` flew and wrote."""
+
+    out_dir: Path
+    study: EnvelopeStudy
+    outcomes: list[FlightOutcome]
+    summaries: list[ControllerSummary]
+    files: list[Path]
+
+
+COMPLETE_MARKER = "envelope-complete.json"
+
+
+def run_envelope(study: EnvelopeStudy, out_dir: str | Path, *,
+                 params: QuadrotorParams | None = None, workers: int | None = None,
+                 progress: bool | None = None, figures: bool = True) -> EnvelopeReport:
+    """Fly a study and write ``flights.csv`` (one row per flight), ``summary.md``, the figures
+    (success rates, failure and settling-time maps over (psi_d, z_d) and (phi_d, theta_d),
+    settling-time distributions; PNG and SVG) and, last, the completion marker
+    ``envelope-complete.json``. Files are written atomically; a folder without the marker is
+    incomplete.
+
+    Parameters
+    ----------
+    study : EnvelopeStudy
+        What to fly.
+    out_dir : str or Path
+        Output folder (created).
+    params : QuadrotorParams, optional
+        The vehicle; default Table IV.
+    workers : int, optional
+        Threads for the flights (default: all cores).
+    progress : bool, optional
+        Draw a progress bar on stderr (default: when it is a terminal).
+    figures : bool
+        Draw the figures (matplotlib).
+    """
+    import json
+
+    from ._version import __version__
+    from .progress import ProgressBar
+
+    out = Path(out_dir)
+    if str(out_dir) in ("", "-"):
+        raise ConfigError(f"--out {str(out_dir)!r}: expected a folder name")
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {str(out)!r}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / COMPLETE_MARKER).unlink(missing_ok=True)
+        probe = out / ".fuzzysmc-write-test"
+        probe.write_text("ok")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"--out {str(out)!r}: cannot write there ({exc.strerror or exc})"
+                          ) from None
+    total = study.n_cases * len(study.controllers)
+    bar = ProgressBar(total, "envelope flights", enabled=progress is not False,
+                      force=bool(progress))
+    with bar:
+        outcomes = fly_study(study, params, workers=workers, progress=bar.update)
+    summaries = summarise(outcomes, study.controllers)
+    files = [out / "flights.csv", out / "summary.md"]
+    _write_csv_atomic(files[0], outcomes)
+    _write_text_atomic(files[1], summary_markdown(study, summaries, outcomes))
+    if figures:
+        from .analysis.envelope_plots import envelope_figures
+
+        files += envelope_figures(outcomes, study, out)
+    marker = {"kind": "fuzzysmc-envelope", "fuzzysmc_version": __version__,
+              "study": study.to_dict(), "files": [f.name for f in files],
+              "summary": [{"controller": s.controller, "flights": s.flights,
+                           "settled": s.settled} for s in summaries]}
+    _write_text_atomic(out / COMPLETE_MARKER, json.dumps(marker, indent=2) + "\n")
+    return EnvelopeReport(out, study, outcomes, summaries, files)

@@ -242,6 +242,14 @@ def _scenario_markdown(scenario: Any, params: Any, quick: bool) -> str:
     pd = params.to_dict() if hasattr(params, "to_dict") else {}
     if pd:
         lines.append("- Vehicle: " + ", ".join(f"{k} = {v}" for k, v in pd.items()))
+    if pd.get("friction") == "physical":
+        lines.append("- Friction: `-kappa rate |rate|`, which always opposes the motion, instead "
+                     "of the printed `-kappa rate^2` (which accelerates a negative rate); what "
+                     "the change of default moves on the paper's flight is measured in paper "
+                     "notes M6 (`friction = \"paper\"` flies the printed form).")
+    if pd.get("allocation") == "priority":
+        lines.append("- Rotor allocation: saturation-aware (roll and pitch before thrust, yaw "
+                     "last; paper notes X2); `allocation = \"clip\"` clips each rotor alone.")
     return "\n".join(lines) + "\n"
 
 

@@ -24,13 +24,12 @@ from fuzzysmc.timing import cores
 
 
 @njit  # not cached: its cache could not see edits to the package kernels it inlines
-def _law_loop(kind, cfg, f1i, f1f, f2i, f2f, state, xs, ref, n):
+def _law_loop(kernel, state, xs, ref, n):
     u = np.zeros(4)
     sig = np.zeros((4, 5))
     acc = 0.0
     for k in range(n):
-        controller_update(kind, cfg, f1i, f1f, f2i, f2f, state, k * 1e-3, xs[k % xs.shape[0]],
-                          ref, u, sig)
+        controller_update(kernel, state, k * 1e-3, xs[k % xs.shape[0]], ref, u, sig)
         acc += u[0]
     return acc
 
@@ -41,13 +40,12 @@ def law_ns_per_sample(ctrl: fs.Controller, result: fs.Result, n: int = 200_000) 
     ref = np.zeros((3, 4))
     ref[0] = (0.9, 0.5, 0.5, 4.0)
     xs = np.ascontiguousarray(result.x)
-    state = np.zeros(k.state_size)
-    _law_loop(k.kind, k.cfg, k.fis1_i, k.fis1_f, k.fis2_i, k.fis2_f, state, xs, ref, 10)
+    _law_loop(k, ctrl.new_state(), xs, ref, 10)
     times = []
     for _ in range(5):
-        state[:] = 0.0
+        state = ctrl.new_state()
         t0 = time.perf_counter()
-        _law_loop(k.kind, k.cfg, k.fis1_i, k.fis1_f, k.fis2_i, k.fis2_f, state, xs, ref, n)
+        _law_loop(k, state, xs, ref, n)
         times.append(time.perf_counter() - t0)
     return statistics.median(times) / n * 1e9
 

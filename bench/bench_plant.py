@@ -26,7 +26,10 @@ import numpy as np
 from numba import njit
 
 import fuzzysmc as fs
-from fuzzysmc.control.laws import N_SIGNALS, controller_update
+from fuzzysmc.channels import N_SIGNALS
+from fuzzysmc.control.laws import controller_update
+from fuzzysmc.mixer import mixer_coefficients
+from fuzzysmc.model import model_coefficients
 
 SIM = sys.modules["fuzzysmc.sim.simulate"]
 
@@ -51,14 +54,14 @@ def median_time(fn, runs: int) -> float:
 
 
 @njit  # not cached: its cache could not see edits to the package kernels it inlines
-def _controller_calls(kind, cfg, f1i, f1f, f2i, f2f, state, n):
+def _controller_calls(kernel, state, n):
     x = np.zeros(12)
     ref = np.zeros((3, 4))
     u = np.zeros(4)
     sig = np.zeros((4, N_SIGNALS))
     acc = 0.0
     for k in range(n):
-        controller_update(kind, cfg, f1i, f1f, f2i, f2f, state, k * 1e-3, x, ref, u, sig)
+        controller_update(kernel, state, k * 1e-3, x, ref, u, sig)
         acc += u[0]
     return acc
 
@@ -97,19 +100,17 @@ def main() -> int:
     refs, table, noise = sc.reference_rows(t), sc.disturbance_table(), sc.noise_samples()
     bufs = (np.empty(n), np.empty((n, 12)), np.empty((n, 4)), np.empty((n, 4)),
             np.empty((n, 4)), np.empty((4, N_SIGNALS, n)))
-    pa, x0 = p.to_array(), np.array(sc.x0)
+    coef, mc, x0 = model_coefficients(p), mixer_coefficients(p), np.array(sc.x0)
 
     def loop() -> None:
-        SIM._simulate_kernel(pa, kc.kind, kc.cfg, kc.fis1_i, kc.fis1_f, kc.fis2_i, kc.fis2_f,
-                             np.zeros(kc.state_size), x0, sc.Ts, sc.substeps, refs, table, noise,
-                             sc.max_rate, sc.max_speed, 1, *bufs)
+        SIM._simulate_kernel(coef, mc, kc, ol.new_state(), x0, sc.Ts, sc.substeps, refs, table,
+                             noise, sc.max_rate, sc.max_speed, 1, *bufs)
 
     loop()
     kernel = median_time(loop, args.runs)
 
     # What one controller_update call costs inside compiled code (part of the loop above).
-    cargs = (kc.kind, kc.cfg, kc.fis1_i, kc.fis1_f, kc.fis2_i, kc.fis2_f,
-             np.zeros(kc.state_size), steps + 1)
+    cargs = (kc, ol.new_state(), steps + 1)
     _controller_calls(*cargs)
     ctrl = median_time(lambda: _controller_calls(*cargs), args.runs)
 

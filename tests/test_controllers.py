@@ -90,7 +90,7 @@ def _reaching_violations(controller, cfg):
     # for the last five filter time constants, and not in the first ones. Not realisable: a
     # rotor at a limit (applied != commanded), or a yaw command the controller had to limit to
     # what the rotors can add (it then sits at one end of the yaw interval).
-    mc = mixer_coefficients(P.to_array())
+    mc = mixer_coefficients(P)
     limits = np.array([yaw_limits(mc, *row[:3]) for row in r.u_cmd])
     yaw_limited = np.any(np.abs(r.u_cmd[:, 3:4] - limits) <= 1e-12, axis=1)
     saturated = ~np.all(np.isclose(r.u, r.u_cmd, rtol=1e-9, atol=1e-12), axis=1) | yaw_limited

@@ -30,11 +30,10 @@ def test_allocation_matrix_is_eq5():
 @given(w=st.lists(st.floats(0.0, 800.0), min_size=4, max_size=4))
 def test_inverse_allocation_round_trip(w):
     params = QuadrotorParams()
-    p = params.to_array()
     w2 = np.array(w) ** 2
     u = allocation_matrix(params.b, params.d, params.l) @ w2
     back = np.zeros(4)
-    inverse_allocation(p, u, back)
+    inverse_allocation(mixer_coefficients(params), u, back)
     np.testing.assert_allclose(back, w2, rtol=1e-9, atol=1e-7 * max(1.0, w2.max()))
 
 
@@ -43,7 +42,7 @@ def test_inverse_matches_linalg():
     a = allocation_matrix(params.b, params.d, params.l)
     u = np.array([12.0, 0.3, -0.2, 0.04])
     back = np.zeros(4)
-    inverse_allocation(params.to_array(), u, back)
+    inverse_allocation(mixer_coefficients(params), u, back)
     np.testing.assert_allclose(back, np.linalg.solve(a, u), rtol=1e-13)
 
 
@@ -100,10 +99,10 @@ def test_unlimited_actuator_is_ideal():
 
 
 def test_kernel_writes_outputs_in_place():
-    p = QuadrotorParams().to_array()
+    mc = mixer_coefficients(QuadrotorParams())
     w = np.full(4, np.nan)
     u = np.full(4, np.nan)
-    r = mix(p, np.array([10.0, 0.0, 0.0, 0.0]), w, u)
+    r = mix(mc, np.array([10.0, 0.0, 0.0, 0.0]), w, u)
     assert np.all(np.isfinite(w)) and np.all(np.isfinite(u)) and math.isfinite(r)
 
 
@@ -171,7 +170,7 @@ def test_priority_allocation_against_lp_oracles(u, w_min):
     assert y_lo <= 1e-12 and y_hi >= -1e-12
     assert applied[3] == pytest.approx(min(max(u[3], y_lo), y_hi), rel=1e-7, abs=1e-10)
     # The kernel's own yaw limits are the same interval.
-    lo, hi = yaw_limits(mixer_coefficients(params.to_array()), *u[:3])
+    lo, hi = yaw_limits(mixer_coefficients(params), *u[:3])
     assert (lo, hi) == pytest.approx((y_lo, y_hi), rel=1e-7, abs=1e-10)
 
 
@@ -213,5 +212,5 @@ def test_priority_equals_the_plain_inverse_when_realisable():
 
 
 def test_yaw_limits_without_rotor_limits_are_infinite():
-    lo, hi = yaw_limits(mixer_coefficients(QuadrotorParams().unlimited().to_array()), 10, 0, 0)
+    lo, hi = yaw_limits(mixer_coefficients(QuadrotorParams().unlimited()), 10, 0, 0)
     assert lo == -math.inf and hi == math.inf

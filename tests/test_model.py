@@ -11,8 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzysmc import QuadrotorParams
-from fuzzysmc.model import derivatives, state_derivative
-from fuzzysmc.params import P_GROUND
+from fuzzysmc.model import derivatives, model_coefficients, state_derivative
 
 
 def rigid_body_oracle(params: QuadrotorParams, x, u, omega_r, dist):
@@ -57,9 +56,14 @@ finite = st.floats(-3.0, 3.0, allow_nan=False)
        omega_r=st.floats(-300.0, 300.0),
        dist=st.lists(st.floats(-2.0, 2.0), min_size=4, max_size=4),
        gyro=st.sampled_from(["physical", "paper"]),
-       friction=st.sampled_from(["paper", "physical"]))
-def test_derivatives_match_rigid_body_oracle(x, u, omega_r, dist, gyro, friction):
-    params = QuadrotorParams(gyro_pitch=gyro, friction=friction, ground=False)
+       friction=st.sampled_from(["paper", "physical"]),
+       inertia=st.tuples(st.floats(0.002, 0.02), st.floats(0.002, 0.02), st.floats(0.002, 0.02)))
+def test_derivatives_match_rigid_body_oracle(x, u, omega_r, dist, gyro, friction, inertia):
+    # Three different inertias: with Ix = Iy (Table IV) the yaw coupling (Ix - Iy)/Iz vanishes
+    # and a wrong coupling term in it would go unseen.
+    ix, iy, iz = inertia
+    params = QuadrotorParams(gyro_pitch=gyro, friction=friction, ground=False, Ix=ix, Iy=iy,
+                             Iz=iz)
     got = state_derivative(params, x, u, omega_r, dist)
     want = rigid_body_oracle(params, np.array(x), u, omega_r, dist)
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9)
@@ -138,8 +142,7 @@ class TestGroundContact:
 
     def test_ground_off_gives_the_pure_model(self):
         # The controllers rely on ground = 0 meaning "nothing hidden": drift + gain * u.
-        p = QuadrotorParams().to_array()
-        p[P_GROUND] = 0.0
+        c = model_coefficients(QuadrotorParams(), ground=False)
         dx = np.zeros(12)
-        derivatives(p, np.zeros(12), np.zeros(4), 0.0, np.zeros(4), dx)
+        derivatives(c, np.zeros(12), np.zeros(4), 0.0, np.zeros(4), dx)
         assert dx[11] == -9.81

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 
 from fuzzysmc import ConfigError, QuadrotorParams
-from fuzzysmc.params import N_PARAMS, P_GROUND, P_GYRO_PITCH_SIGN, P_IZ, P_M, P_W_MAX
+from fuzzysmc.mixer import mixer_coefficients
+from fuzzysmc.model import model_coefficients
 
 
 def test_table_iv_defaults_and_derived_values():
@@ -20,13 +20,16 @@ def test_table_iv_defaults_and_derived_values():
     assert p.w_max == pytest.approx(601.4, abs=0.1)
 
 
-def test_to_array_layout():
-    p = QuadrotorParams(m=1.3, gyro_pitch="paper", ground=False)
-    a = p.to_array()
-    assert a.shape == (N_PARAMS,) and a.dtype == np.float64
-    assert a[P_M] == 1.3 and a[P_IZ] == 0.010
-    assert a[P_GYRO_PITCH_SIGN] == -1.0 and a[P_GROUND] == 0.0
-    assert math.isinf(QuadrotorParams().unlimited().to_array()[P_W_MAX])
+def test_kernel_coefficients_by_name():
+    p = QuadrotorParams(m=1.3, gyro_pitch="paper", ground=False, Ix=0.004)
+    c = model_coefficients(p)
+    assert c.inv_m == 1.0 / 1.3 and c.b3 == 1.0 / 0.010 and c.b1 == 1.0 / 0.004
+    assert c.a6 == -p.Jr / p.Iy and not c.ground and c.physical_friction
+    assert c.a1 == (p.Iy - p.Iz) / p.Ix and c.a7 == (p.Ix - p.Iy) / p.Iz
+    assert model_coefficients(p, ground=True).ground
+    mc = mixer_coefficients(QuadrotorParams().unlimited())
+    assert math.isinf(mc.s_max) and not mc.rotor_limits and mc.priority
+    assert not mixer_coefficients(QuadrotorParams(allocation="clip")).priority
 
 
 def test_dict_round_trip_including_inf():

@@ -43,11 +43,14 @@ pair at ``w_max`` and the other at ``w_min``, i.e. twice the hover thrust whatev
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
-from .params import P_ALLOCATION, P_B, P_D, P_L, P_ROTOR_LIMITS, P_W_MAX, P_W_MIN
+if TYPE_CHECKING:
+    from .params import QuadrotorParams
 
 
 def allocation_matrix(b: float, d: float, l: float) -> np.ndarray:
@@ -69,48 +72,70 @@ def allocation_matrix(b: float, d: float, l: float) -> np.ndarray:
                      [d, -d, d, -d]])
 
 
-@njit(cache=True, nogil=True)
-def mixer_coefficients(p):
-    """The constants of :func:`mix_rotors` from the parameter array: ``(1/(4b), 1/(2lb),
-    1/(4d), b, lb, d, w_min^2, w_max^2, rotor_limits, priority allocation)`` (computed once per
-    flight)."""
-    b = p[P_B]
-    d = p[P_D]
-    lb = p[P_L] * b
-    return (0.25 / b, 0.5 / lb, 0.25 / d, b, lb, d, p[P_W_MIN] * p[P_W_MIN],
-            p[P_W_MAX] * p[P_W_MAX], p[P_ROTOR_LIMITS], p[P_ALLOCATION])
+class MixerCoefficients(NamedTuple):
+    """The constants of the compiled mixer (computed once per flight).
+
+    ``inv_4b = 1/(4b)``, ``inv_2lb = 1/(2lb)``, ``inv_4d = 1/(4d)`` turn thrust and torques into
+    squared-speed units (rad^2/s^2); ``b``, ``lb``, ``d`` turn them back (eq. 5); ``s_min``,
+    ``s_max`` are ``w_min^2``, ``w_max^2``; ``rotor_limits`` and ``priority`` select the
+    saturation and its allocation (module docstring).
+    """
+
+    inv_4b: float
+    inv_2lb: float
+    inv_4d: float
+    b: float
+    lb: float
+    d: float
+    s_min: float
+    s_max: float
+    rotor_limits: bool
+    priority: bool
+
+
+def mixer_coefficients(params: QuadrotorParams) -> MixerCoefficients:
+    """The :class:`MixerCoefficients` of a vehicle."""
+    b = float(params.b)
+    lb = float(params.l) * b
+    return MixerCoefficients(inv_4b=0.25 / b, inv_2lb=0.5 / lb, inv_4d=0.25 / params.d, b=b,
+                             lb=lb, d=float(params.d), s_min=float(params.w_min) ** 2,
+                             s_max=float(params.w_max) ** 2,
+                             rotor_limits=bool(params.rotor_limits),
+                             priority=params.allocation == "priority")
 
 
 @njit(cache=True, nogil=True, inline="always")
 def squared_speeds(mc, u1, u2, u3, u4):
     """Inverse of eq. (5) in closed form: squared rotor speeds (rad^2/s^2) that produce the
     inputs ``u1..u4``; may be negative (an unrealisable command)."""
-    thrust = u1 * mc[0]
-    roll = u2 * mc[1]
-    pitch = u3 * mc[1]
-    yaw = u4 * mc[2]
+    thrust = u1 * mc.inv_4b
+    roll = u2 * mc.inv_2lb
+    pitch = u3 * mc.inv_2lb
+    yaw = u4 * mc.inv_4d
     return thrust - pitch + yaw, thrust - roll - yaw, thrust + pitch + yaw, thrust + roll - yaw
 
 
 @njit(cache=True, nogil=True, inline="always")
 def inputs_from_squared_speeds(mc, s1, s2, s3, s4):
     """Eq. (5): thrust N and torques N m produced by squared rotor speeds ``s1..s4``."""
-    return (mc[3] * (s1 + s2 + s3 + s4), mc[4] * (s4 - s2), mc[4] * (s3 - s1),
-            mc[5] * (s1 - s2 + s3 - s4))
+    return (mc.b * (s1 + s2 + s3 + s4), mc.lb * (s4 - s2), mc.lb * (s3 - s1),
+            mc.d * (s1 - s2 + s3 - s4))
 
 
 @njit(cache=True, nogil=True)
-def inverse_allocation(p, u, w2):
-    """Array form of :func:`squared_speeds`: ``w2 = A^-1 u``."""
-    r = squared_speeds(mixer_coefficients(p), u[0], u[1], u[2], u[3])
+def inverse_allocation(mc, u, w2):
+    """Array form of :func:`squared_speeds` (``mc``: :class:`MixerCoefficients`):
+    ``w2 = A^-1 u``."""
+    r = squared_speeds(mc, u[0], u[1], u[2], u[3])
     for i in range(4):
         w2[i] = r[i]
 
 
 @njit(cache=True, nogil=True)
-def allocate(p, w2, u):
-    """Array form of :func:`inputs_from_squared_speeds`: ``u = A w2``."""
-    r = inputs_from_squared_speeds(mixer_coefficients(p), w2[0], w2[1], w2[2], w2[3])
+def allocate(mc, w2, u):
+    """Array form of :func:`inputs_from_squared_speeds` (``mc``: :class:`MixerCoefficients`):
+    ``u = A w2``."""
+    r = inputs_from_squared_speeds(mc, w2[0], w2[1], w2[2], w2[3])
     for i in range(4):
         u[i] = r[i]
 
@@ -152,14 +177,14 @@ def yaw_limits(mc, u1, u2, u3):
     u3)`` under the priority allocation (``(-inf, inf)`` without rotor limits). A controller that
     keeps its yaw command inside them never asks for more yaw torque than the rotors can give in
     that state."""
-    if mc[8] != 1.0:
+    if not mc.rotor_limits:
         return -math.inf, math.inf
-    lo = mc[6]
-    hi = mc[7]
-    t, r, p = _fit_roll_pitch(lo, hi, u1 * mc[0], u2 * mc[1], u3 * mc[1])
+    lo = mc.s_min
+    hi = mc.s_max
+    t, r, p = _fit_roll_pitch(lo, hi, u1 * mc.inv_4b, u2 * mc.inv_2lb, u3 * mc.inv_2lb)
     y_lo, y_hi = _yaw_interval(lo, hi, t, r, p)
-    # y = u4 / (4 d), so u4 = 4 d y = mc[5] * 4 y.
-    return 4.0 * mc[5] * y_lo, 4.0 * mc[5] * y_hi
+    # y = u4 / (4 d), so u4 = 4 d y.
+    return 4.0 * mc.d * y_lo, 4.0 * mc.d * y_hi
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -168,7 +193,7 @@ def mix_rotors(mc, u1, u2, u3, u4):
 
     Parameters
     ----------
-    mc : tuple
+    mc : MixerCoefficients
         :func:`mixer_coefficients`.
     u1, u2, u3, u4 : float
         Commanded thrust N and torques N m.
@@ -178,14 +203,14 @@ def mix_rotors(mc, u1, u2, u3, u4):
     tuple of 9 floats
         Rotor speeds ``w1..w4`` (rad/s), applied inputs ``u1..u4`` and ``Omega_r``.
     """
-    if mc[8] == 1.0:
-        lo = mc[6]
-        hi = mc[7]
-        if mc[9] == 1.0:
+    if mc.rotor_limits:
+        lo = mc.s_min
+        hi = mc.s_max
+        if mc.priority:
             # Priority allocation (module docstring): roll/pitch, then thrust, then yaw.
-            t, r, p = _fit_roll_pitch(lo, hi, u1 * mc[0], u2 * mc[1], u3 * mc[1])
+            t, r, p = _fit_roll_pitch(lo, hi, u1 * mc.inv_4b, u2 * mc.inv_2lb, u3 * mc.inv_2lb)
             y_lo, y_hi = _yaw_interval(lo, hi, t, r, p)
-            y = min(max(u4 * mc[2], y_lo), y_hi)
+            y = min(max(u4 * mc.inv_4d, y_lo), y_hi)
             # Clipping only guards against rounding: the four values are in range already.
             s1 = min(max(t - p + y, lo), hi)
             s2 = min(max(t - r - y, lo), hi)
@@ -218,13 +243,13 @@ def mix_rotors(mc, u1, u2, u3, u4):
 
 
 @njit(cache=True, nogil=True)
-def mix(p, u_cmd, w, u_applied):
+def mix(mc, u_cmd, w, u_applied):
     """Turn commanded inputs into rotor speeds and the inputs the rotors really produce.
 
     Parameters
     ----------
-    p : float64[N_PARAMS]
-        ``QuadrotorParams.to_array()``.
+    mc : MixerCoefficients
+        :func:`mixer_coefficients` of the vehicle.
     u_cmd : float64[4]
         Commanded inputs: u1 N, u2..u4 N m.
     w : float64[4]
@@ -239,14 +264,15 @@ def mix(p, u_cmd, w, u_applied):
     float
         Residual rotor speed ``Omega_r = w1 - w2 + w3 - w4`` of the reported speeds, rad/s.
     """
-    r = mix_rotors(mixer_coefficients(p), u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3])
+    r = mix_rotors(mc, u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3])
     for i in range(4):
         w[i] = r[i]
         u_applied[i] = r[4 + i]
     return r[8]
 
 
-def mix_inputs(params, u_cmd) -> tuple[np.ndarray, np.ndarray, float]:
+def mix_inputs(params: QuadrotorParams, u_cmd: npt.ArrayLike
+               ) -> tuple[np.ndarray, np.ndarray, float]:
     """Python convenience wrapper of :func:`mix` for one command.
 
     Parameters
@@ -281,5 +307,5 @@ def mix_inputs(params, u_cmd) -> tuple[np.ndarray, np.ndarray, float]:
         raise ConfigError(f"u_cmd has shape {u.shape}: expected (4,) = (u1, u2, u3, u4)")
     w = np.zeros(4)
     u_applied = np.zeros(4)
-    omega_r = mix(params.to_array(), u, w, u_applied)
+    omega_r = mix(mixer_coefficients(params), u, w, u_applied)
     return w, u_applied, float(omega_r)

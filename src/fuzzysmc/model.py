@@ -6,41 +6,37 @@ N m (SI torques: eq. (5) already contains the arm length ``l``, so the input gai
 ``b1 = 1/Ix``, ``b2 = 1/Iy``, ``b3 = 1/Iz``). Each correction of the printed equations is listed
 in docs/paper-notes.md ("Model and parameters").
 
-With ``p[P_GROUND] == 0`` the kernel is exactly ``f(x) + g(x) u`` (drift plus input gain times
-input); the controllers evaluate it with ``u = 0`` and zero disturbance to obtain the drift terms
-of their equivalent control.
+Without ground contact the kernel is exactly ``f(x) + g(x) u`` (drift plus input gain times
+input); the controllers evaluate it with ``u = 0`` and zero disturbance, on coefficients built
+with ``ground=False``, to obtain the drift terms of their equivalent control.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
-from .params import (
-    P_FRICTION_ABS,
-    P_G,
-    P_GROUND,
-    P_GYRO_PITCH_SIGN,
-    P_IX,
-    P_IY,
-    P_IZ,
-    P_JR,
-    P_KAPPA1,
-    P_KAPPA2,
-    P_KAPPA3,
-    P_KAPPA4,
-    P_KAPPA5,
-    P_KAPPA6,
-    P_M,
+from .channels import (  # noqa: F401  (STATE_NAMES re-exported)
+    N_STATES,
+    STATE_NAMES,
+    X_DPHI,
+    X_DPSI,
+    X_DTHETA,
+    X_DX,
+    X_DY,
+    X_DZ,
+    X_PHI,
+    X_PSI,
+    X_THETA,
+    X_Z,
 )
 
-# Indices of the state vector (paper order).
-X_PHI, X_DPHI, X_THETA, X_DTHETA, X_PSI, X_DPSI = range(6)
-X_X, X_DX, X_Y, X_DY, X_Z, X_DZ = range(6, 12)
-N_STATES = 12
-STATE_NAMES = ("phi", "dphi", "theta", "dtheta", "psi", "dpsi", "x", "dx", "y", "dy", "z", "dz")
+if TYPE_CHECKING:
+    from .params import QuadrotorParams
 
 
 @njit(cache=True, inline="always")
@@ -51,34 +47,50 @@ def _friction(rate, physical):
     return rate * rate
 
 
-# Layout of the coefficient tuple returned by model_coefficients (the a_i, b_i of eq. (6)).
-C_A1, C_A2, C_A3, C_A4, C_A5, C_A6, C_A7, C_A8, C_A9, C_A10, C_A11 = range(11)
-C_B1, C_B2, C_B3, C_INV_M, C_G, C_FRICTION_ABS, C_GROUND = range(11, 18)
+class ModelCoefficients(NamedTuple):
+    """The coefficients of eq. (6) as the compiled model reads them (computed once per flight).
 
-
-@njit(cache=True, nogil=True)
-def model_coefficients(p):
-    """The coefficients of eq. (6) from the parameter array, as a tuple of 18 floats.
-
-    ``a1 = (Iy - Iz)/Ix, a2 = -kappa4/Ix, a3 = -Jr/Ix, a4 = (Iz - Ix)/Iy, a5 = -kappa5/Iy,
-    a6 = +-Jr/Iy`` (sign from ``p[P_GYRO_PITCH_SIGN]``; the paper prints ``-``), ``a7 = (Ix -
-    Iy)/Iz, a8 = -kappa6/Iz, a9..a11 = -kappa1..3/m``, ``b1 = 1/Ix, b2 = 1/Iy, b3 = 1/Iz``
-    (the paper prints ``l/Ix, l/Iy, 1/I``), then ``1/m``, ``g`` and the friction and ground
-    flags. Computing them once per flight keeps divisions out of the integration loop.
+    ``a1 = (Iy - Iz)/Ix``, ``a2 = -kappa4/Ix``, ``a3 = -Jr/Ix``, ``a4 = (Iz - Ix)/Iy``,
+    ``a5 = -kappa5/Iy``, ``a6 = +-Jr/Iy`` (the paper prints ``-``; docs/paper-notes.md M5),
+    ``a7 = (Ix - Iy)/Iz``, ``a8 = -kappa6/Iz``, ``a9..a11 = -kappa1..3/m``, input gains
+    ``b1 = 1/Ix``, ``b2 = 1/Iy``, ``b3 = 1/Iz`` (the paper prints ``l/Ix, l/Iy, 1/I``; M3, M4),
+    then ``1/m`` (1/kg), ``g`` (m/s^2) and the friction and ground switches.
     """
-    ix = p[P_IX]
-    iy = p[P_IY]
-    iz = p[P_IZ]
-    m = p[P_M]
-    jr = p[P_JR]
-    return (
-        (iy - iz) / ix, -p[P_KAPPA4] / ix, -jr / ix,
-        (iz - ix) / iy, -p[P_KAPPA5] / iy, p[P_GYRO_PITCH_SIGN] * jr / iy,
-        (ix - iy) / iz, -p[P_KAPPA6] / iz,
-        -p[P_KAPPA1] / m, -p[P_KAPPA2] / m, -p[P_KAPPA3] / m,
-        1.0 / ix, 1.0 / iy, 1.0 / iz, 1.0 / m, p[P_G],
-        p[P_FRICTION_ABS], p[P_GROUND],
-    )
+
+    a1: float
+    a2: float
+    a3: float
+    a4: float
+    a5: float
+    a6: float
+    a7: float
+    a8: float
+    a9: float
+    a10: float
+    a11: float
+    b1: float
+    b2: float
+    b3: float
+    inv_m: float
+    g: float
+    physical_friction: bool
+    ground: bool
+
+
+def model_coefficients(params: QuadrotorParams, ground: bool | None = None
+                       ) -> ModelCoefficients:
+    """The :class:`ModelCoefficients` of a vehicle; ``ground`` overrides its ground contact (the
+    controllers evaluate the drift without it)."""
+    p = params
+    return ModelCoefficients(
+        a1=(p.Iy - p.Iz) / p.Ix, a2=-p.kappa4 / p.Ix, a3=-p.Jr / p.Ix,
+        a4=(p.Iz - p.Ix) / p.Iy, a5=-p.kappa5 / p.Iy,
+        a6=(1.0 if p.gyro_pitch == "physical" else -1.0) * p.Jr / p.Iy,
+        a7=(p.Ix - p.Iy) / p.Iz, a8=-p.kappa6 / p.Iz,
+        a9=-p.kappa1 / p.m, a10=-p.kappa2 / p.m, a11=-p.kappa3 / p.m,
+        b1=1.0 / p.Ix, b2=1.0 / p.Iy, b3=1.0 / p.Iz, inv_m=1.0 / p.m, g=float(p.g),
+        physical_friction=p.friction == "physical",
+        ground=bool(p.ground if ground is None else ground))
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -92,7 +104,7 @@ def rates(c, x, u1, u2, u3, u4, omega_r, d_z, d_phi, d_theta, d_psi):
 
     Parameters
     ----------
-    c : tuple
+    c : ModelCoefficients
         :func:`model_coefficients` of the vehicle.
     x : tuple or array of 12 floats
         State, paper order.
@@ -103,7 +115,7 @@ def rates(c, x, u1, u2, u3, u4, omega_r, d_z, d_phi, d_theta, d_psi):
     d_z, d_phi, d_theta, d_psi : float
         Disturbance: earth-frame vertical force N, body torques N m.
     """
-    physical_friction = c[C_FRICTION_ABS] == 1.0
+    physical_friction = c.physical_friction
     phi = x[X_PHI]
     dphi = x[X_DPHI]
     theta = x[X_THETA]
@@ -121,50 +133,42 @@ def rates(c, x, u1, u2, u3, u4, omega_r, d_z, d_phi, d_theta, d_psi):
 
     # Rotational dynamics, eq. (6) rows 2, 4, 6. Eq. (4) prints dphi*dpsi in roll; the
     # rigid-body term, and eq. (6), is dtheta*dpsi. Disturbance torques add to the inputs.
-    ddphi = (c[C_A1] * dtheta * dpsi                        # a1 x4 x6
-             + c[C_A3] * omega_r * dtheta                   # a3 Omega_r x4
-             + c[C_A2] * _friction(dphi, physical_friction)  # a2 x2^2
-             + c[C_B1] * (u2 + d_phi))                      # b1 u2
-    ddtheta = (c[C_A4] * dphi * dpsi                        # a4 x2 x6
-               + c[C_A6] * omega_r * dphi                   # a6 Omega_r x2
-               + c[C_A5] * _friction(dtheta, physical_friction)  # a5 x4^2
-               + c[C_B2] * (u3 + d_theta))                  # b2 u3
-    ddpsi = (c[C_A7] * dphi * dtheta                        # a7 x2 x4
-             + c[C_A8] * _friction(dpsi, physical_friction)  # a8 x6^2
-             + c[C_B3] * (u4 + d_psi))                      # b3 u4
+    ddphi = (c.a1 * dtheta * dpsi                        # a1 x4 x6
+             + c.a3 * omega_r * dtheta                   # a3 Omega_r x4
+             + c.a2 * _friction(dphi, physical_friction)  # a2 x2^2
+             + c.b1 * (u2 + d_phi))                      # b1 u2
+    ddtheta = (c.a4 * dphi * dpsi                        # a4 x2 x6
+               + c.a6 * omega_r * dphi                   # a6 Omega_r x2
+               + c.a5 * _friction(dtheta, physical_friction)  # a5 x4^2
+               + c.b2 * (u3 + d_theta))                  # b2 u3
+    ddpsi = (c.a7 * dphi * dtheta                        # a7 x2 x4
+             + c.a8 * _friction(dpsi, physical_friction)  # a8 x6^2
+             + c.b3 * (u4 + d_psi))                      # b3 u4
 
     # Translational dynamics, eq. (3) / eq. (6) rows 8, 10, 12; the vertical disturbance is an
     # earth-frame force.
-    thrust = u1 * c[C_INV_M]
+    thrust = u1 * c.inv_m
     vx = x[X_DX]
     vy = x[X_DY]
     vz = x[X_DZ]
-    ddx = c[C_A9] * vx + (cphi * cpsi * sth + sphi * spsi) * thrust
-    ddy = c[C_A10] * vy + (cphi * spsi * sth - sphi * cpsi) * thrust
-    ddz = c[C_A11] * vz + cphi * cth * thrust - c[C_G] + d_z * c[C_INV_M]
-    if c[C_GROUND] == 1.0 and x[X_Z] <= 0.0 and vz <= 0.0 and ddz < 0.0:
+    ddx = c.a9 * vx + (cphi * cpsi * sth + sphi * spsi) * thrust
+    ddy = c.a10 * vy + (cphi * spsi * sth - sphi * cpsi) * thrust
+    ddz = c.a11 * vz + cphi * cth * thrust - c.g + d_z * c.inv_m
+    if c.ground and x[X_Z] <= 0.0 and vz <= 0.0 and ddz < 0.0:
         # Normal force of the ground: it pushes, never pulls.
         ddz = 0.0
     return (dphi, ddphi, dtheta, ddtheta, dpsi, ddpsi, vx, ddx, vy, ddy, vz, ddz)
 
 
-@njit(cache=True, nogil=True, inline="always")
-def derivatives_from_coefficients(c, x, u, omega_r, dist, dx):
-    """:func:`derivatives` with the coefficients of :func:`model_coefficients` precomputed;
-    same arguments otherwise."""
-    r = rates(c, x, u[0], u[1], u[2], u[3], omega_r, dist[0], dist[1], dist[2], dist[3])
-    for i in range(N_STATES):
-        dx[i] = r[i]
-
-
 @njit(cache=True, nogil=True)
-def derivatives(p, x, u, omega_r, dist, dx):
-    """Time derivative of the 12-state, eq. (6) with the corrections of docs/paper-notes.md.
+def derivatives(c, x, u, omega_r, dist, dx):
+    """Time derivative of the 12-state, eq. (6) with the corrections of docs/paper-notes.md:
+    the array form of :func:`rates`.
 
     Parameters
     ----------
-    p : float64[N_PARAMS]
-        ``QuadrotorParams.to_array()``.
+    c : ModelCoefficients
+        :func:`model_coefficients` of the vehicle.
     x : float64[12]
         State, paper order (rad, rad/s, m, m/s).
     u : float64[4]
@@ -179,14 +183,16 @@ def derivatives(p, x, u, omega_r, dist, dx):
 
     Notes
     -----
-    With ``p[P_GROUND] == 0`` this is exactly drift ``f(x)`` plus input gain times ``u``.
-    Ground contact (``p[P_GROUND] == 1``): while ``z <= 0`` and ``dz <= 0`` a downward net
-    vertical acceleration is cancelled by the normal force, so a vehicle at rest stays at rest
-    until the upward force exceeds its weight. The simulator also projects the state after each
-    integration step (``z < 0 -> z = 0``, ``dz -> max(dz, 0)``). There is no ground friction on
-    x and y and no ground reaction torque.
+    Without ground contact (``c.ground`` false) this is exactly drift ``f(x)`` plus input gain
+    times ``u``. With it, while ``z <= 0`` and ``dz <= 0`` a downward net vertical acceleration
+    is cancelled by the normal force, so a vehicle at rest stays at rest until the upward force
+    exceeds its weight. The simulator also projects the state after each integration step
+    (``z < 0 -> z = 0``, ``dz -> max(dz, 0)``). There is no ground friction on x and y and no
+    ground reaction torque.
     """
-    derivatives_from_coefficients(model_coefficients(p), x, u, omega_r, dist, dx)
+    r = rates(c, x, u[0], u[1], u[2], u[3], omega_r, dist[0], dist[1], dist[2], dist[3])
+    for i in range(N_STATES):
+        dx[i] = r[i]
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -194,12 +200,14 @@ def ground_projection(c, x):
     """Keep the vehicle on or above the ground after an integration step: with ground contact
     (coefficients ``c`` of :func:`model_coefficients`), ``z < 0 -> z = 0`` and ``dz -> max(dz,
     0)`` (a fully inelastic touch-down). ``x`` is a 12-tuple; returns the projected tuple."""
-    if c[C_GROUND] == 1.0 and x[X_Z] < 0.0:
+    if c.ground and x[X_Z] < 0.0:
         return x[:X_Z] + (0.0, max(x[X_DZ], 0.0))
     return x
 
 
-def state_derivative(params, x, u, omega_r: float = 0.0, dist=None) -> np.ndarray:
+def state_derivative(params: QuadrotorParams, x: npt.ArrayLike, u: npt.ArrayLike,
+                     omega_r: float = 0.0, dist: npt.ArrayLike | None = None
+                     ) -> np.ndarray:
     """Python convenience wrapper of :func:`derivatives` (one call, allocates its output).
 
     Parameters
@@ -231,5 +239,5 @@ def state_derivative(params, x, u, omega_r: float = 0.0, dist=None) -> np.ndarra
     if ds.shape != (4,):
         raise ConfigError(f"dist has shape {ds.shape}: expected (4,) in channel order")
     out = np.zeros(N_STATES)
-    derivatives(params.to_array(), xs, us, float(omega_r), ds, out)
+    derivatives(model_coefficients(params), xs, us, float(omega_r), ds, out)
     return out

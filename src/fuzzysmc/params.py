@@ -1,7 +1,9 @@
 """Physical parameters of the quadrotor: the paper's Table IV plus what the paper leaves out.
 
-The compiled kernels take the parameters as one flat ``float64`` array; the ``P_*`` constants
-below are the indices into it, so the layout is defined in exactly one place.
+The compiled kernels do not read :class:`QuadrotorParams` itself: the model and the mixer each
+take the coefficients they need, computed once per flight and named where the kernel that
+reads them lives (:func:`fuzzysmc.model.model_coefficients`,
+:func:`fuzzysmc.mixer.mixer_coefficients`).
 """
 
 from __future__ import annotations
@@ -14,17 +16,6 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError, require
-
-# Indices into the flat parameter array handed to the kernels (QuadrotorParams.to_array()).
-P_B, P_D, P_M, P_L, P_JR, P_IX, P_IY, P_IZ, P_G = range(9)
-P_KAPPA1, P_KAPPA2, P_KAPPA3, P_KAPPA4, P_KAPPA5, P_KAPPA6 = range(9, 15)
-P_W_MIN, P_W_MAX = 15, 16
-P_ROTOR_LIMITS = 17  # 1.0: clip rotor speeds to [w_min, w_max]; 0.0: ideal, unlimited actuator
-P_GYRO_PITCH_SIGN = 18  # +1.0 physical (+Jr/Iy), -1.0 as printed in the paper (a6 = -Jr/Iy)
-P_FRICTION_ABS = 19  # 0.0: kappa * rate**2 as printed; 1.0: kappa * rate * |rate| (physical)
-P_GROUND = 20  # 1.0: ground contact at z = 0 is modelled
-P_ALLOCATION = 21  # 0.0: per-rotor clipping; 1.0: priority allocation (mixer.py)
-N_PARAMS = 22
 
 GYRO_PITCH_CHOICES = ("physical", "paper")
 FRICTION_CHOICES = ("physical", "paper")
@@ -197,18 +188,3 @@ class QuadrotorParams:
                 raise ConfigError(f"QuadrotorParams.{key}: unknown field (known: {sorted(known)})")
         values = {k: (math.inf if v == "inf" else v) for k, v in data.items()}
         return cls(**values)
-
-    def to_array(self) -> np.ndarray:
-        """The flat ``float64`` array the compiled kernels take (layout: the ``P_*`` indices)."""
-        a = np.zeros(N_PARAMS)
-        a[P_B], a[P_D], a[P_M], a[P_L], a[P_JR] = self.b, self.d, self.m, self.l, self.Jr
-        a[P_IX], a[P_IY], a[P_IZ], a[P_G] = self.Ix, self.Iy, self.Iz, self.g
-        a[P_KAPPA1:P_KAPPA6 + 1] = (self.kappa1, self.kappa2, self.kappa3,
-                                    self.kappa4, self.kappa5, self.kappa6)
-        a[P_W_MIN], a[P_W_MAX] = self.w_min, self.w_max
-        a[P_ROTOR_LIMITS] = 1.0 if self.rotor_limits else 0.0
-        a[P_GYRO_PITCH_SIGN] = 1.0 if self.gyro_pitch == "physical" else -1.0
-        a[P_FRICTION_ABS] = 1.0 if self.friction == "physical" else 0.0
-        a[P_GROUND] = 1.0 if self.ground else 0.0
-        a[P_ALLOCATION] = 1.0 if self.allocation == "priority" else 0.0
-        return a

@@ -12,6 +12,7 @@ from ..fuzzy.paper import ORIENTATIONS, fls1, fls2
 from ..params import QuadrotorParams
 from . import sliding as sl
 from .config import ControllerConfig
+from .laws import ControllerState, new_state
 from .smc import SlidingModeController
 
 
@@ -56,9 +57,12 @@ class AFGSISMC(SlidingModeController):
         self._fls1 = fls1().compile()
         self._fls2 = fls2(orientation).compile()
 
-    def _fuzzy(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
+    def _supervisors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         a, b = self._fls1, self._fls2
-        return a.ints, a.floats, b.ints, b.floats, a.work_size, b.work_size
+        return a.ints, a.floats, b.ints, b.floats
+
+    def new_state(self) -> ControllerState:
+        return new_state(self._fls1.work_size, self._fls2.work_size)
 
     def to_dict(self) -> dict[str, Any]:
         out = super().to_dict()

@@ -3,32 +3,17 @@ standalone ``reset()`` / ``update()`` API that runs the very same compiled kerne
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
+from ..channels import CHANNELS, N_SIGNALS, SIGNAL_NAMES
 from ..errors import ConfigError
-from .laws import CHANNELS, N_SIGNALS, SIGNAL_NAMES, controller_update
-
-_EMPTY_I = np.zeros(0, dtype=np.int64)
-_EMPTY_F = np.zeros(0, dtype=np.float64)
+from .laws import ControllerKernel, ControllerState, controller_update, new_state
 
 
-@dataclass(frozen=True)
-class KernelController:
-    """What the compiled loop needs to run a controller (see :mod:`fuzzysmc.control.laws`)."""
-
-    kind: int
-    cfg: np.ndarray
-    fis1_i: np.ndarray
-    fis1_f: np.ndarray
-    fis2_i: np.ndarray
-    fis2_f: np.ndarray
-    state_size: int
-
-
-def as_reference(ref: Any) -> np.ndarray:
+def as_reference(ref: npt.ArrayLike) -> np.ndarray:
     """Accept ``(phi_d, theta_d, psi_d, z_d)`` or a (3, 4) array with the first and second
     derivatives in rows 1 and 2; return the (3, 4) ``float64`` array the kernels take."""
     r = np.asarray(ref, dtype=np.float64)
@@ -61,14 +46,19 @@ class Controller:
     name: str = "controller"
 
     def __init__(self) -> None:
-        self._state: np.ndarray | None = None
+        self._state: ControllerState | None = None
         self._signals = np.full((4, N_SIGNALS), np.nan)
-        self._kernel: KernelController | None = None
+        self._kernel: ControllerKernel | None = None
 
     # --- to be provided by subclasses -------------------------------------------------------
-    def kernel(self) -> KernelController:
-        """The flat arrays and integer kind the compiled loop runs."""
+    def kernel(self) -> ControllerKernel:
+        """The named tuple the compiled loop runs (:mod:`fuzzysmc.control.laws`)."""
         raise NotImplementedError
+
+    def new_state(self) -> ControllerState:
+        """Fresh memory for :meth:`kernel` (controllers with fuzzy supervisors size their
+        scratch here)."""
+        return new_state()
 
     def to_dict(self) -> dict[str, Any]:
         """The full configuration as plain values (written to the JSON sidecar of a run)."""
@@ -78,10 +68,10 @@ class Controller:
     def reset(self) -> None:
         """Forget all memory (integrals, previous samples); call before a new flight."""
         self._kernel = self.kernel()
-        self._state = np.zeros(self._kernel.state_size)
+        self._state = self.new_state()
         self._signals[:] = np.nan
 
-    def update(self, t: float, x: Any, ref: Any) -> np.ndarray:
+    def update(self, t: float, x: npt.ArrayLike, ref: npt.ArrayLike) -> np.ndarray:
         """Compute the control inputs for one sample.
 
         Parameters
@@ -106,11 +96,9 @@ class Controller:
         xs = np.asarray(x, dtype=np.float64)
         if xs.shape != (12,):
             raise ConfigError(f"x has shape {xs.shape}: expected the 12-state in paper order")
-        k = self._kernel
         u = np.zeros(4)
-        controller_update(k.kind, k.cfg, k.fis1_i, k.fis1_f, k.fis2_i, k.fis2_f, self._state,
-                          float(t), np.ascontiguousarray(xs), as_reference(ref), u,
-                          self._signals)
+        controller_update(self._kernel, self._state, float(t), np.ascontiguousarray(xs),
+                          as_reference(ref), u, self._signals)
         return u
 
     @property
@@ -122,8 +110,3 @@ class Controller:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.to_dict()!r})"
-
-
-def empty_fis() -> tuple[np.ndarray, np.ndarray]:
-    """The (int, float) pair that stands for "no fuzzy supervisor" in the kernel arguments."""
-    return _EMPTY_I, _EMPTY_F

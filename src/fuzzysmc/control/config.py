@@ -15,8 +15,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ..channels import CHANNELS
 from ..errors import ConfigError, require
-from .laws import CHANNELS
 
 INTEGRAL_INITS = ("zero", "no-reaching")
 FLS1_ERRORS = ("x - x_d", "x_d - x")

@@ -1,75 +1,125 @@
 """Compiled control laws: the only place where the controllers' equations are written.
 
 Every controller, in :func:`fuzzysmc.simulate` and in the standalone ``ctrl.update()`` API, runs
-through :func:`controller_update`. A controller is described to the kernel by an integer kind, a
-flat ``float64`` configuration array ``cfg``, the compiled fuzzy supervisors (empty arrays when
-unused) and a mutable ``state`` array that holds its memory (integrals, previous samples).
+through :func:`controller_update`. A controller describes itself to the kernel as one
+:class:`ControllerKernel` (its kind, its configuration, its compiled fuzzy supervisors) and keeps
+its memory in one :class:`ControllerState`; both are named tuples whose layouts are defined here
+and in the modules of the laws they carry (:mod:`fuzzysmc.control.sliding`). Every controller
+fills every field (unused ones with :func:`empty_kernel`'s placeholders), so that one compiled
+simulator serves them all.
 
 Array conventions shared with the simulator
 -------------------------------------------
 x : (12,)
     Plant state in the paper's order (phi, dphi, theta, dtheta, psi, dpsi, x, dx, y, dy, z, dz).
 ref : (3, 4)
-    References; row 0 value, row 1 first and row 2 second time derivative; columns in the public
-    order (phi_d, theta_d, psi_d, z_d).
+    References; row 0 value, row 1 first and row 2 second time derivative; columns in the
+    reference order (phi_d, theta_d, psi_d, z_d) of :mod:`fuzzysmc.channels`.
 u_cmd : (4,)
     Commanded inputs (u1 thrust in N, u2..u4 torques in N m), written by the kernel.
 signals : (4, N_SIGNALS)
-    Rows are channels in input order (z, phi, theta, psi), columns s, ds, lambda, beta, K;
-    written by the kernel (NaN where a controller has no such quantity).
+    Rows are channels in channel order (z, phi, theta, psi), columns
+    :data:`fuzzysmc.channels.SIGNAL_NAMES` (s, ds, lambda, beta, K); written by the kernel (NaN
+    where a controller has no such quantity).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from .sliding import KIND_AFGS, KIND_ISMC, KIND_SMC, sliding_mode_update
+from ..channels import CHANNELS, N_SIGNALS, SIGNAL_NAMES
+from ..mixer import MixerCoefficients
+from ..model import ModelCoefficients
+from .sliding import (
+    CHANNEL_CONFIG,
+    CHANNEL_STATE,
+    KIND_AFGS,
+    KIND_ISMC,
+    KIND_SMC,
+    SLIDING_MEMORY,
+    SlidingConfig,
+    sliding_mode_update,
+)
 
 # Controller kinds understood by controller_update.
 KIND_OPEN_LOOP = 0
-__all__ = ["KIND_AFGS", "KIND_ISMC", "KIND_OPEN_LOOP", "KIND_SMC", "controller_update"]
+__all__ = ["CHANNELS", "KIND_AFGS", "KIND_ISMC", "KIND_OPEN_LOOP", "KIND_SMC", "N_SIGNALS",
+           "SIGNAL_NAMES", "ControllerKernel", "ControllerState", "controller_update",
+           "empty_kernel", "new_state"]
 
-# Channels, in the order of the inputs u1..u4 they drive.
-CH_Z, CH_PHI, CH_THETA, CH_PSI = 0, 1, 2, 3
-CHANNELS = ("z", "phi", "theta", "psi")
-# Column of each channel in the reference array (public order phi, theta, psi, z).
-REF_COLUMN = np.array([3, 0, 1, 2], dtype=np.int64)
+#: One record per input of the open-loop controller: u = u0 + amplitude sin(2 pi f t + phase).
+OPEN_LOOP_INPUT = np.dtype([("u0", np.float64), ("amplitude", np.float64),
+                            ("frequency", np.float64), ("phase", np.float64)], align=True)
 
-# Columns of the signals array.
-SIG_S, SIG_DS, SIG_LAMBDA, SIG_BETA, SIG_K = 0, 1, 2, 3, 4
-N_SIGNALS = 5
-SIGNAL_NAMES = ("s", "ds", "lambda", "beta", "K")
 
-# Open-loop configuration layout: u = u0 + amplitude * sin(2 pi frequency t + phase).
-OL_U0, OL_AMPLITUDE, OL_FREQUENCY, OL_PHASE = 0, 4, 8, 12
-OL_SIZE = 16
+class ControllerKernel(NamedTuple):
+    """What the compiled loop needs to run a controller."""
+
+    kind: int                   # KIND_*
+    sliding: SlidingConfig      # SMC / ISMC / AFGS-ISMC configuration
+    open_loop: np.ndarray       # four OPEN_LOOP_INPUT records (u1..u4)
+    fis1_i: np.ndarray          # compiled FLS1 (int64 and float64 parts; empty when unused)
+    fis1_f: np.ndarray
+    fis2_i: np.ndarray          # compiled FLS2
+    fis2_f: np.ndarray
+
+
+class ControllerState(NamedTuple):
+    """A controller's memory (all zeros after ``reset()``), updated in place by the kernel."""
+
+    memory: np.ndarray          # one SLIDING_MEMORY record
+    channels: np.ndarray        # four CHANNEL_STATE records
+    fuzzy_in: np.ndarray        # (2,) inputs handed to a fuzzy supervisor
+    fuzzy_out: np.ndarray       # (2,) its outputs
+    work1: np.ndarray           # FLS1 scratch
+    work2: np.ndarray           # FLS2 scratch
+
+
+_EMPTY_I = np.zeros(0, dtype=np.int64)
+_EMPTY_F = np.zeros(0, dtype=np.float64)
+
+
+def _unused_sliding() -> SlidingConfig:
+    model = ModelCoefficients(*([0.0] * 16), physical_friction=False, ground=False)
+    mixer = MixerCoefficients(*([0.0] * 8), rotor_limits=False, priority=False)
+    return SlidingConfig(False, False, False, False, 0.0, 1.0, 1.0, model, mixer,
+                         np.zeros(4, dtype=CHANNEL_CONFIG))
+
+
+def empty_kernel(kind: int) -> ControllerKernel:
+    """A :class:`ControllerKernel` of ``kind`` with every field a neutral placeholder; a
+    controller replaces the fields its law reads (``kernel._replace(...)``)."""
+    return ControllerKernel(kind, _unused_sliding(), np.zeros(4, dtype=OPEN_LOOP_INPUT),
+                            _EMPTY_I, _EMPTY_F, _EMPTY_I, _EMPTY_F)
+
+
+def new_state(work1: int = 0, work2: int = 0) -> ControllerState:
+    """Fresh controller memory, with fuzzy scratch of ``work1`` and ``work2`` floats."""
+    return ControllerState(np.zeros(1, dtype=SLIDING_MEMORY), np.zeros(4, dtype=CHANNEL_STATE),
+                           np.zeros(2), np.zeros(2), np.zeros(work1), np.zeros(work2))
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _open_loop(cfg, t, u_cmd):
+def _open_loop(inputs, t, u_cmd):
     for i in range(4):
-        u_cmd[i] = cfg[OL_U0 + i] + cfg[OL_AMPLITUDE + i] * math.sin(
-            2.0 * math.pi * cfg[OL_FREQUENCY + i] * t + cfg[OL_PHASE + i])
+        r = inputs[i]
+        u_cmd[i] = r.u0 + r.amplitude * math.sin(2.0 * math.pi * r.frequency * t + r.phase)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def controller_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, ref, u_cmd,
-                      signals):
+def controller_update(k, state, t, x, ref, u_cmd, signals):
     """One controller sample: read the state and references, write ``u_cmd`` and ``signals``.
 
     Parameters
     ----------
-    kind : int
-        One of the ``KIND_*`` constants.
-    cfg : float64[:]
-        Flat configuration of the controller (layout defined by its Python class).
-    fis1_i, fis1_f, fis2_i, fis2_f : int64[:], float64[:]
-        Compiled fuzzy supervisors FLS1 and FLS2 (empty when the controller has none).
-    state : float64[:]
-        Controller memory, updated in place; all zeros after ``reset()``.
+    k : ControllerKernel
+        The controller.
+    state : ControllerState
+        Its memory, updated in place.
     t : float
         Sample time, s.
     x : float64[12]
@@ -81,11 +131,12 @@ def controller_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, re
     signals : float64[4, N_SIGNALS]
         Output: s, ds, lambda, beta, K per channel.
     """
-    if kind == KIND_OPEN_LOOP:
-        _open_loop(cfg, t, u_cmd)
+    if k.kind == KIND_OPEN_LOOP:
+        _open_loop(k.open_loop, t, u_cmd)
         for c in range(4):
             for j in range(N_SIGNALS):
                 signals[c, j] = np.nan
     else:
-        sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, ref, u_cmd,
-                            signals)
+        sliding_mode_update(k.kind, k.sliding, k.fis1_i, k.fis1_f, k.fis2_i, k.fis2_f,
+                            state.memory, state.channels, state.fuzzy_in, state.fuzzy_out,
+                            state.work1, state.work2, t, x, ref, u_cmd, signals)

@@ -13,8 +13,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..params import QuadrotorParams
-from .base import Controller, KernelController, empty_fis
-from .laws import KIND_OPEN_LOOP, OL_AMPLITUDE, OL_FREQUENCY, OL_PHASE, OL_SIZE, OL_U0
+from .base import Controller
+from .laws import KIND_OPEN_LOOP, OPEN_LOOP_INPUT, ControllerKernel, empty_kernel
 
 
 def _four(name: str, value: Sequence[float]) -> tuple[float, float, float, float]:
@@ -56,14 +56,13 @@ class OpenLoop(Controller):
         """Constant hover thrust ``m g`` and zero torques."""
         return cls((params.m * params.g, 0.0, 0.0, 0.0))
 
-    def kernel(self) -> KernelController:
-        cfg = np.zeros(OL_SIZE)
-        cfg[OL_U0:OL_U0 + 4] = self.u0
-        cfg[OL_AMPLITUDE:OL_AMPLITUDE + 4] = self.amplitude
-        cfg[OL_FREQUENCY:OL_FREQUENCY + 4] = self.frequency
-        cfg[OL_PHASE:OL_PHASE + 4] = self.phase
-        fi, ff = empty_fis()
-        return KernelController(KIND_OPEN_LOOP, cfg, fi, ff, fi, ff, state_size=1)
+    def kernel(self) -> ControllerKernel:
+        inputs = np.zeros(4, dtype=OPEN_LOOP_INPUT)
+        inputs["u0"] = self.u0
+        inputs["amplitude"] = self.amplitude
+        inputs["frequency"] = self.frequency
+        inputs["phase"] = self.phase
+        return empty_kernel(KIND_OPEN_LOOP)._replace(open_loop=inputs)
 
     def to_dict(self) -> dict[str, Any]:
         return {"type": "OpenLoop", "u0": list(self.u0), "amplitude": list(self.amplitude),

@@ -3,7 +3,9 @@
 One kernel, :func:`sliding_mode_update`, serves the three controllers; ``kind`` selects what
 differs (SMC has no integral term, AFGS-ISMC schedules lambda, beta and K with the fuzzy
 supervisors). It is called by :func:`fuzzysmc.control.laws.controller_update`, which the
-simulator and the standalone ``ctrl.update()`` both use.
+simulator and the standalone ``ctrl.update()`` both use. Its data are named here, where the
+kernel reads them: :class:`SlidingConfig` with one :data:`CHANNEL_CONFIG` record per channel,
+and the memory :data:`SLIDING_MEMORY`, :data:`CHANNEL_STATE`.
 
 Conventions (docs/paper-notes.md, "Control laws")
 --------------------------------------------------
@@ -38,67 +40,77 @@ Conventions (docs/paper-notes.md, "Control laws")
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from ..channels import (
+    OUTPUT_INDEX,
+    RATE_INDEX,
+    REFERENCE_COLUMN,
+    SIG_BETA,
+    SIG_DS,
+    SIG_K,
+    SIG_LAMBDA,
+    SIG_S,
+    X_PHI,
+    X_THETA,
+)
 from ..fuzzy.inference import infer
-from ..mixer import mix_rotors, yaw_limits
-from ..model import C_B1, C_B2, C_B3, C_INV_M, rates
-from ..params import N_PARAMS
+from ..mixer import MixerCoefficients, mix_rotors, yaw_limits
+from ..model import ModelCoefficients, rates
 
-# Controller kinds handled here (same values as in laws.py).
+# Controller kinds handled here (the dispatcher in laws.py uses the same values).
 KIND_SMC = 1
 KIND_ISMC = 2
 KIND_AFGS = 3
 
-# --- configuration layout (float64 array) --------------------------------------------------
-G_SWITCHING = 0          # 0: sgn (eq. 11), 1: saturation sat(s / boundary_layer)
-G_ANTI_WINDUP = 1        # 1: freeze the integral of a channel whose input saturated
-G_INTEGRAL_INIT = 2      # 0: I(0) = 0 as in eq. (7); 1: I(0) chosen so that s(0) = 0
-G_DS_TIME_CONSTANT = 3   # s, low-pass on the difference of s
-G_COS_FLOOR = 4          # floor on cos(phi) cos(theta) in the altitude law
-G_FLS1_ERROR_SIGN = 5    # +1: FLS1 sees e = x - x_d; -1: it sees x_d - x (eq. 7's sign)
-G_WORK1_SIZE = 6         # scratch length of FLS1
-G_WORK2_SIZE = 7         # scratch length of FLS2
-G_SURFACE_INTEGRAL = 8   # 1: AFGS-ISMC's lambda inside the integral (L term); 0: eq. (7)
-G_PARAMS = 9             # nominal QuadrotorParams.to_array() (ground contact off)
-G_COEFFS = G_PARAMS + N_PARAMS   # model_coefficients() of the nominal parameters
-N_COEFFS = 18
-G_MIXER = G_COEFFS + N_COEFFS     # mixer_coefficients() of the nominal parameters
-N_MIXER = 10
-CH_BASE = G_MIXER + N_MIXER
+#: Gains and scaling of one channel, as the kernel reads them (fuzzysmc.ChannelConfig, resolved).
+CHANNEL_CONFIG = np.dtype([
+    ("lambda_", np.float64),        # fixed lambda of SMC / ISMC, 1/s
+    ("beta", np.float64),           # fixed beta of ISMC, 1/s^2
+    ("K", np.float64),              # fixed switching gain, N or N m
+    ("boundary_layer", np.float64),  # width of sat(s / boundary_layer), units of s
+    ("lambda_min", np.float64), ("lambda_max", np.float64),  # AFGS-ISMC ranges
+    ("beta_min", np.float64), ("beta_max", np.float64),
+    ("K_min", np.float64), ("K_max", np.float64),
+    ("e_scale", np.float64), ("de_scale", np.float64),  # FLS1 input scaling
+    ("s_scale", np.float64), ("ds_scale", np.float64),  # FLS2 input scaling
+], align=True)
 
-# Per-channel block, channels in input order (z, phi, theta, psi).
-C_LAMBDA, C_BETA, C_K, C_BOUNDARY = 0, 1, 2, 3
-C_LAMBDA_MIN, C_LAMBDA_MAX, C_BETA_MIN, C_BETA_MAX, C_K_MIN, C_K_MAX = 4, 5, 6, 7, 8, 9
-C_E_SCALE, C_DE_SCALE, C_S_SCALE, C_DS_SCALE = 10, 11, 12, 13
-CH_SIZE = 14
-CFG_SIZE = CH_BASE + 4 * CH_SIZE
+#: What the law remembers between samples, per channel.
+CHANNEL_STATE = np.dtype([
+    ("integral", np.float64),       # I = integral of beta e dt
+    ("lambda_term", np.float64),    # L: lambda e, or integral of lambda de for AFGS-ISMC
+    ("e_prev", np.float64),         # error of the previous sample (its increment drives L)
+    ("s_prev", np.float64),         # sliding surface of the previous sample
+    ("ds", np.float64),             # low-pass filtered difference of s
+    ("saturated", np.bool_),        # the previous command was not realisable (anti-windup)
+], align=True)
 
-# --- state layout (float64 array, all zeros after reset) ------------------------------------
-S_STARTED = 0            # 1 after the first sample
-S_T_PREV = 1             # time of the previous sample, s
-S_OMEGA_R = 2            # residual rotor speed of the last command (nominal mixer), rad/s
-S_CH = 3                 # per channel: integral I, previous s, filtered ds, saturated flag,
-SC_INTEGRAL, SC_S_PREV, SC_DS, SC_SATURATED = 0, 1, 2, 3
-SC_LAMBDA_TERM = 4       # L = integral(lambda de), the lambda term of the surface
-SC_E_PREV = 5            # error of the previous sample (its increment drives L)
-SC_SIZE = 6
-S_FIN = S_CH + 4 * SC_SIZE   # 2, fuzzy inputs
-S_FOUT = S_FIN + 2            # 2, fuzzy outputs
-S_WORK = S_FOUT + 2           # FLS1 scratch, then FLS2 scratch
+#: What the law remembers between samples, shared by the channels (one record).
+SLIDING_MEMORY = np.dtype([
+    ("started", np.bool_),          # a first sample has been processed
+    ("t_prev", np.float64),         # its time, s
+    ("omega_r", np.float64),        # residual rotor speed of the last command, rad/s
+], align=True)
 
 
-def state_size(work1: int, work2: int) -> int:
-    """Length of the state array for fuzzy scratch sizes ``work1`` and ``work2``."""
-    return S_WORK + work1 + work2
+class SlidingConfig(NamedTuple):
+    """The configuration of :func:`sliding_mode_update` (built by
+    :meth:`fuzzysmc.control.smc.SlidingModeController.kernel`)."""
 
-
-# State index of each channel's output (z, phi, theta, psi); its rate follows it.
-_OUTPUT_INDEX = (10, 0, 2, 4)
-# Reference column of each channel (public order phi, theta, psi, z).
-_REF_COLUMN = (3, 0, 1, 2)
+    switching_sat: bool             # sat(s / boundary_layer) instead of sgn(s) (eq. 11)
+    anti_windup: bool               # hold I while the command is not realisable
+    no_reaching_init: bool          # I(0) chosen so that s(0) = 0; else I(0) = 0 (eq. 7)
+    lambda_inside_integral: bool    # AFGS-ISMC: L = integral(lambda de) (paper-notes C5)
+    ds_time_constant: float         # s
+    cos_floor: float                # floor on cos(phi) cos(theta) in eq. (18)
+    fls1_error_sign: float          # +1: FLS1 sees e = x - x_d; -1: x_d - x (eq. 7's sign)
+    model: ModelCoefficients        # nominal model, ground contact off (pure drift f(x))
+    mixer: MixerCoefficients        # nominal rotor allocation
+    channels: np.ndarray            # CHANNEL_CONFIG records in channel order (z, phi, theta, psi)
 
 
 @njit(cache=True, inline="always")
@@ -121,141 +133,114 @@ def _sat(s, width):
     return r
 
 
-@njit(cache=True, inline="always")
-def _model_coefficients(cfg):
-    # The nominal model_coefficients() stored at build time, as the tuple rates() takes.
-    o = G_COEFFS
-    return (cfg[o], cfg[o + 1], cfg[o + 2], cfg[o + 3], cfg[o + 4], cfg[o + 5], cfg[o + 6],
-            cfg[o + 7], cfg[o + 8], cfg[o + 9], cfg[o + 10], cfg[o + 11], cfg[o + 12],
-            cfg[o + 13], cfg[o + 14], cfg[o + 15], cfg[o + 16], cfg[o + 17])
-
-
-@njit(cache=True, inline="always")
-def _mixer_coefficients(cfg):
-    # The nominal mixer_coefficients() stored at build time, as the tuple mix_rotors() takes.
-    o = G_MIXER
-    return (cfg[o], cfg[o + 1], cfg[o + 2], cfg[o + 3], cfg[o + 4], cfg[o + 5], cfg[o + 6],
-            cfg[o + 7], cfg[o + 8], cfg[o + 9])
-
-
 @njit(cache=True, nogil=True, inline="always")
-def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, x, ref, u_cmd,
-                        signals):
-    """One sample of SMC / ISMC / AFGS-ISMC on the four channels (arguments as
-    :func:`fuzzysmc.control.laws.controller_update`)."""
-    started = state[S_STARTED] == 1.0
-    dt = t - state[S_T_PREV] if started else 0.0
-    fin = state[S_FIN:S_FIN + 2]
-    fout = state[S_FOUT:S_FOUT + 2]
-    n1 = int(cfg[G_WORK1_SIZE])
-    n2 = int(cfg[G_WORK2_SIZE])
-    work1 = state[S_WORK:S_WORK + n1]
-    work2 = state[S_WORK + n1:S_WORK + n1 + n2]
+def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, memory, channel_state,
+                        fuzzy_in, fuzzy_out, work1, work2, t, x, ref, u_cmd, signals):
+    """One sample of SMC / ISMC / AFGS-ISMC on the four channels.
+
+    ``cfg`` is a :class:`SlidingConfig`; ``memory`` one :data:`SLIDING_MEMORY` record (array of
+    shape (1,)), ``channel_state`` four :data:`CHANNEL_STATE` records; ``fuzzy_in``,
+    ``fuzzy_out`` (2 floats each), ``work1``, ``work2`` are the fuzzy supervisors' scratch.
+    The other arguments are those of :func:`fuzzysmc.control.laws.controller_update`.
+    """
+    mem = memory[0]
+    started = mem.started
+    dt = t - mem.t_prev if started else 0.0
 
     # Drift terms f(x) of eq. (6) from the plant kernel itself, at zero input and disturbance,
     # with the gyroscopic coupling of the last command.
-    coeffs = _model_coefficients(cfg)
-    f = rates(coeffs, x, 0.0, 0.0, 0.0, 0.0, state[S_OMEGA_R], 0.0, 0.0, 0.0, 0.0)
-    drift = (f[11], f[1], f[3], f[5])
+    f = rates(cfg.model, x, 0.0, 0.0, 0.0, 0.0, mem.omega_r, 0.0, 0.0, 0.0, 0.0)
+    drift = (f[RATE_INDEX[0]], f[RATE_INDEX[1]], f[RATE_INDEX[2]], f[RATE_INDEX[3]])
     # Guard of eq. (18) against cos(phi) cos(theta) -> 0 (the mixer bounds the thrust).
-    tilt = max(math.cos(x[0]) * math.cos(x[2]), cfg[G_COS_FLOOR])
-    input_gain = (tilt * coeffs[C_INV_M], coeffs[C_B1], coeffs[C_B2], coeffs[C_B3])
-    switching_sat = cfg[G_SWITCHING] == 1.0
-    ds_alpha = dt / (cfg[G_DS_TIME_CONSTANT] + dt) if dt > 0.0 else 0.0
-    lambda_inside = kind == KIND_AFGS and cfg[G_SURFACE_INTEGRAL] == 1.0
+    tilt = max(math.cos(x[X_PHI]) * math.cos(x[X_THETA]), cfg.cos_floor)
+    input_gain = (tilt * cfg.model.inv_m, cfg.model.b1, cfg.model.b2, cfg.model.b3)
+    ds_alpha = dt / (cfg.ds_time_constant + dt) if dt > 0.0 else 0.0
+    lambda_inside = kind == KIND_AFGS and cfg.lambda_inside_integral
 
     for c in range(4):
-        g = CH_BASE + c * CH_SIZE
-        sc = S_CH + c * SC_SIZE
-        xi = _OUTPUT_INDEX[c]
-        j = _REF_COLUMN[c]
-        e = x[xi] - ref[0, j]              # eq. (16)
-        de = x[xi + 1] - ref[1, j]
+        gains = cfg.channels[c]
+        st = channel_state[c]
+        j = REFERENCE_COLUMN[c]
+        e = x[OUTPUT_INDEX[c]] - ref[0, j]              # eq. (16)
+        de = x[RATE_INDEX[c]] - ref[1, j]
 
         if kind == KIND_AFGS:
             # FLS1 (Tables I-II, eq. 22): lambda and beta from the scaled (e, de).
-            sign = cfg[G_FLS1_ERROR_SIGN]
-            fin[0] = sign * e / cfg[g + C_E_SCALE]
-            fin[1] = sign * de / cfg[g + C_DE_SCALE]
-            infer(fis1_i, fis1_f, work1, fin, fout)
-            lambda_min = cfg[g + C_LAMBDA_MIN]
-            beta_min = cfg[g + C_BETA_MIN]
-            lambda_ = lambda_min + (cfg[g + C_LAMBDA_MAX] - lambda_min) * fout[0]
-            beta = beta_min + (cfg[g + C_BETA_MAX] - beta_min) * fout[1]
+            fuzzy_in[0] = cfg.fls1_error_sign * e / gains.e_scale
+            fuzzy_in[1] = cfg.fls1_error_sign * de / gains.de_scale
+            infer(fis1_i, fis1_f, work1, fuzzy_in, fuzzy_out)
+            lambda_ = gains.lambda_min + (gains.lambda_max - gains.lambda_min) * fuzzy_out[0]
+            beta = gains.beta_min + (gains.beta_max - gains.beta_min) * fuzzy_out[1]
         else:
-            lambda_ = cfg[g + C_LAMBDA]
-            beta = cfg[g + C_BETA] if kind != KIND_SMC else 0.0
+            lambda_ = gains.lambda_
+            beta = gains.beta if kind != KIND_SMC else 0.0
 
         # The lambda term of the surface: lambda e (eq. 7), or for a scheduled lambda inside the
         # integral L = integral(lambda de), summed over the error increments (module docstring).
-        if not lambda_inside:
-            lambda_term = lambda_ * e
-        elif started:
-            lambda_term = state[sc + SC_LAMBDA_TERM] + lambda_ * (e - state[sc + SC_E_PREV])
+        if lambda_inside and started:
+            lambda_term = st.lambda_term + lambda_ * (e - st.e_prev)
         else:
             lambda_term = lambda_ * e
-        state[sc + SC_LAMBDA_TERM] = lambda_term
-        state[sc + SC_E_PREV] = e
+        st.lambda_term = lambda_term
+        st.e_prev = e
 
         # Integral term of eq. (7)/(17), I = integral of beta e dt (backward Euler).
         if kind == KIND_SMC:
             integral = 0.0
         elif not started:
-            integral = -(de + lambda_term) if cfg[G_INTEGRAL_INIT] == 1.0 else 0.0
-        elif cfg[G_ANTI_WINDUP] == 1.0 and state[sc + SC_SATURATED] == 1.0:
-            integral = state[sc + SC_INTEGRAL]  # conditional integration: hold while saturated
+            integral = -(de + lambda_term) if cfg.no_reaching_init else 0.0
+        elif cfg.anti_windup and st.saturated:
+            integral = st.integral  # conditional integration: hold while saturated
         else:
-            integral = state[sc + SC_INTEGRAL] + beta * e * dt
-        state[sc + SC_INTEGRAL] = integral
+            integral = st.integral + beta * e * dt
+        st.integral = integral
 
         sliding_surface = de + lambda_term + integral       # eq. (7), (17)
         if started and dt > 0.0:
-            raw = (sliding_surface - state[sc + SC_S_PREV]) / dt
-            ds = state[sc + SC_DS] + ds_alpha * (raw - state[sc + SC_DS])
+            raw = (sliding_surface - st.s_prev) / dt
+            ds = st.ds + ds_alpha * (raw - st.ds)
         else:
             ds = 0.0
-        state[sc + SC_S_PREV] = sliding_surface
-        state[sc + SC_DS] = ds
+        st.s_prev = sliding_surface
+        st.ds = ds
 
         if kind == KIND_AFGS:
             # FLS2 (Table III, eq. 23): K from the scaled |s| and |ds|.
-            fin[0] = abs(sliding_surface) / cfg[g + C_S_SCALE]
-            fin[1] = abs(ds) / cfg[g + C_DS_SCALE]
-            infer(fis2_i, fis2_f, work2, fin, fout)
-            K = cfg[g + C_K_MIN] + (cfg[g + C_K_MAX] - cfg[g + C_K_MIN]) * fout[0]
+            fuzzy_in[0] = abs(sliding_surface) / gains.s_scale
+            fuzzy_in[1] = abs(ds) / gains.ds_scale
+            infer(fis2_i, fis2_f, work2, fuzzy_in, fuzzy_out)
+            K = gains.K_min + (gains.K_max - gains.K_min) * fuzzy_out[0]
         else:
-            K = cfg[g + C_K]
+            K = gains.K
 
         # Equivalent control from ds/dt = 0 (eq. 8-9, corrected eq. 18-21), then switching
         # control u_D = -K sw(s) (eq. 10).
         equivalent_control = (ref[2, j] - drift[c] - lambda_ * de - beta * e) / input_gain[c]
-        if switching_sat:
-            switching = _sat(sliding_surface, cfg[g + C_BOUNDARY])
+        if cfg.switching_sat:
+            switching = _sat(sliding_surface, gains.boundary_layer)
         else:
             switching = _sgn(sliding_surface)
         u_cmd[c] = equivalent_control - K * switching
 
-        signals[c, 0] = sliding_surface
-        signals[c, 1] = ds
-        signals[c, 2] = lambda_
-        signals[c, 3] = beta if kind != KIND_SMC else np.nan
-        signals[c, 4] = K
+        signals[c, SIG_S] = sliding_surface
+        signals[c, SIG_DS] = ds
+        signals[c, SIG_LAMBDA] = lambda_
+        signals[c, SIG_BETA] = beta if kind != KIND_SMC else np.nan
+        signals[c, SIG_K] = K
 
     # Yaw is what the allocation gives up first: never command more yaw torque than the nominal
     # rotors can add to this thrust, roll and pitch.
-    mc = _mixer_coefficients(cfg)
     yaw_law = u_cmd[3]
-    yaw_min, yaw_max = yaw_limits(mc, u_cmd[0], u_cmd[1], u_cmd[2])
+    yaw_min, yaw_max = yaw_limits(cfg.mixer, u_cmd[0], u_cmd[1], u_cmd[2])
     u_cmd[3] = min(max(yaw_law, yaw_min), yaw_max)
     # What the rotors of the nominal vehicle realise (the same allocation as the plant's): the
     # gyroscopic coupling for the next sample, and the saturation flags of the
     # conditional-integration anti-windup, judged against what each law asked for.
-    mixed = mix_rotors(mc, u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3])
-    state[S_OMEGA_R] = mixed[8]
+    mixed = mix_rotors(cfg.mixer, u_cmd[0], u_cmd[1], u_cmd[2], u_cmd[3])
+    mem.omega_r = mixed[8]
     for c in range(4):
         wanted = yaw_law if c == 3 else u_cmd[c]
         gap = abs(mixed[4 + c] - wanted)
-        saturated = gap > 1e-9 * (1.0 + abs(wanted))
-        state[S_CH + c * SC_SIZE + SC_SATURATED] = 1.0 if saturated else 0.0
-    state[S_STARTED] = 1.0
-    state[S_T_PREV] = t
+        channel_state[c].saturated = gap > 1e-9 * (1.0 + abs(wanted))
+    mem.started = True
+    mem.t_prev = t

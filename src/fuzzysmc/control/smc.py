@@ -12,15 +12,16 @@ from typing import Any
 
 import numpy as np
 
+from ..channels import CHANNELS
 from ..errors import ConfigError
 from ..fuzzy.paper import fls1
 from ..mixer import mixer_coefficients
 from ..model import model_coefficients
-from ..params import P_GROUND, QuadrotorParams
+from ..params import QuadrotorParams
 from . import sliding as sl
-from .base import Controller, KernelController, empty_fis
+from .base import Controller
 from .config import SWITCHINGS, ControllerConfig
-from .laws import CHANNELS
+from .laws import ControllerKernel, empty_kernel
 
 
 @lru_cache(maxsize=1)
@@ -79,45 +80,42 @@ class SlidingModeController(Controller):
             out[c] = {"lambda": lam, "beta": beta, "K": k}
         return out
 
-    # --- kernel arrays ----------------------------------------------------------------------
-    def _fuzzy(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
-        fi, ff = empty_fis()
-        return fi, ff, fi, ff, 0, 0
+    # --- kernel data ------------------------------------------------------------------------
+    def _supervisors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The compiled FLS1 and FLS2 as (ints, floats) pairs; empty without supervisors."""
+        k = empty_kernel(self.kind)
+        return k.fis1_i, k.fis1_f, k.fis2_i, k.fis2_f
 
-    def kernel(self) -> KernelController:
-        f1i, f1f, f2i, f2f, n1, n2 = self._fuzzy()
-        cfg = np.zeros(sl.CFG_SIZE)
+    def sliding_config(self) -> sl.SlidingConfig:
+        """The :class:`fuzzysmc.control.sliding.SlidingConfig` the compiled law reads."""
         c = self.config
-        cfg[sl.G_SWITCHING] = 1.0 if self.switching == "sat" else 0.0
-        cfg[sl.G_ANTI_WINDUP] = 1.0 if c.anti_windup else 0.0
-        cfg[sl.G_INTEGRAL_INIT] = 1.0 if c.integral_init == "no-reaching" else 0.0
-        cfg[sl.G_DS_TIME_CONSTANT] = c.ds_time_constant
-        cfg[sl.G_COS_FLOOR] = c.cos_floor
-        cfg[sl.G_FLS1_ERROR_SIGN] = 1.0 if c.fls1_error == "x - x_d" else -1.0
-        cfg[sl.G_WORK1_SIZE] = n1
-        cfg[sl.G_WORK2_SIZE] = n2
-        cfg[sl.G_SURFACE_INTEGRAL] = 1.0 if c.surface_form == "integral" else 0.0
-        nominal = self.params.to_array()
-        nominal[P_GROUND] = 0.0  # the law needs the pure drift f(x), no ground reaction
-        cfg[sl.G_PARAMS:sl.G_PARAMS + nominal.size] = nominal
-        cfg[sl.G_COEFFS:sl.G_COEFFS + sl.N_COEFFS] = model_coefficients(nominal)
-        cfg[sl.G_MIXER:sl.G_MIXER + sl.N_MIXER] = mixer_coefficients(nominal)
         fixed = self.gains()
+        channels = np.zeros(4, dtype=sl.CHANNEL_CONFIG)
         for i, name in enumerate(CHANNELS):
             ch = c.channel(name)
-            g = sl.CH_BASE + i * sl.CH_SIZE
-            cfg[g + sl.C_LAMBDA] = fixed[name]["lambda"]
-            cfg[g + sl.C_BETA] = fixed[name]["beta"]
-            cfg[g + sl.C_K] = fixed[name]["K"]
-            cfg[g + sl.C_BOUNDARY] = ch.boundary_layer
-            cfg[g + sl.C_LAMBDA_MIN], cfg[g + sl.C_LAMBDA_MAX] = ch.lambda_range
-            cfg[g + sl.C_BETA_MIN], cfg[g + sl.C_BETA_MAX] = ch.beta_range
-            cfg[g + sl.C_K_MIN], cfg[g + sl.C_K_MAX] = ch.K_range
-            cfg[g + sl.C_E_SCALE] = ch.e_scale
-            cfg[g + sl.C_DE_SCALE] = ch.de_scale
-            cfg[g + sl.C_S_SCALE] = ch.s_scale
-            cfg[g + sl.C_DS_SCALE] = ch.ds_scale
-        return KernelController(self.kind, cfg, f1i, f1f, f2i, f2f, sl.state_size(n1, n2))
+            r = channels[i]
+            r["lambda_"], r["beta"], r["K"] = (fixed[name]["lambda"], fixed[name]["beta"],
+                                              fixed[name]["K"])
+            r["boundary_layer"] = ch.boundary_layer
+            r["lambda_min"], r["lambda_max"] = ch.lambda_range
+            r["beta_min"], r["beta_max"] = ch.beta_range
+            r["K_min"], r["K_max"] = ch.K_range
+            r["e_scale"], r["de_scale"] = ch.e_scale, ch.de_scale
+            r["s_scale"], r["ds_scale"] = ch.s_scale, ch.ds_scale
+        return sl.SlidingConfig(
+            switching_sat=self.switching == "sat", anti_windup=c.anti_windup,
+            no_reaching_init=c.integral_init == "no-reaching",
+            lambda_inside_integral=c.surface_form == "integral",
+            ds_time_constant=float(c.ds_time_constant), cos_floor=float(c.cos_floor),
+            fls1_error_sign=1.0 if c.fls1_error == "x - x_d" else -1.0,
+            # The law needs the pure drift f(x): no ground reaction in the nominal model.
+            model=model_coefficients(self.params, ground=False),
+            mixer=mixer_coefficients(self.params), channels=channels)
+
+    def kernel(self) -> ControllerKernel:
+        f1i, f1f, f2i, f2f = self._supervisors()
+        return empty_kernel(self.kind)._replace(sliding=self.sliding_config(), fis1_i=f1i,
+                                                fis1_f=f1f, fis2_i=f2i, fis2_f=f2f)
 
     def to_dict(self) -> dict[str, Any]:
         return {"type": type(self).__name__, "name": self.name, "switching": self.switching,

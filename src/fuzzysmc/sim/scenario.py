@@ -23,11 +23,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..control.laws import CHANNELS
+from ..channels import CHANNELS, REFERENCE_ORDER
 from ..errors import ConfigError, require
+from .disturbances import DISTURBANCE, SHAPE_SINUSOID, SHAPE_WINDOW
 
 #: Column order of the reference array (value, d/dt, d2/dt2 rows; these columns).
-REFERENCE_CHANNELS = ("phi", "theta", "psi", "z")
+REFERENCE_CHANNELS = REFERENCE_ORDER
 
 # --- The paper's flight (Section IV). The disturbance sizes are not printed in the paper; these
 # --- starting values are kept here, in one place, for the reproduction to calibrate.
@@ -42,10 +43,6 @@ PAPER_DISTURBANCE_START = 10.0  # s
 PAPER_DISTURBANCES = {"z": -7.0, "phi": 0.18, "theta": 0.18, "psi": 0.032}  # N, N m, N m, N m
 PAPER_DISTURBANCE_DURATION = 0.3  # s
 
-# Codes of the deterministic disturbance shapes in the kernel table.
-SHAPE_WINDOW = 0  # constant magnitude on [start, start + duration)
-SHAPE_SINUSOID = 1  # magnitude * sin(2 pi f (t - start) + phase) on the same window
-DIST_RECORD = 7  # shape, channel, magnitude, start, end, angular frequency, phase
 
 
 def _real(owner: str, name: str, value: Any, *, allow_inf: bool = False) -> float:
@@ -491,16 +488,17 @@ class Scenario:
         return out
 
     def disturbance_table(self) -> np.ndarray:
-        """The deterministic disturbances as the flat table the compiled loop evaluates at every
-        RK4 stage (records of ``DIST_RECORD`` floats; noise is not in it)."""
-        rows = []
-        for d in self.disturbances:
-            if d.kind == "noise":
-                continue
-            shape = SHAPE_SINUSOID if d.kind == "sinusoid" else SHAPE_WINDOW
-            rows.append([shape, CHANNELS.index(d.channel), d.magnitude, d.start, d.end,
-                         2.0 * math.pi * d.frequency, d.phase])
-        return np.array(rows, dtype=np.float64).reshape(-1)
+        """The deterministic disturbances as the table the compiled loop evaluates at every
+        RK4 stage: :data:`fuzzysmc.sim.disturbances.DISTURBANCE` records (noise is not in
+        it)."""
+        items = [d for d in self.disturbances if d.kind != "noise"]
+        table = np.zeros(len(items), dtype=DISTURBANCE)
+        for r, d in zip(table, items, strict=True):
+            r["shape"] = SHAPE_SINUSOID if d.kind == "sinusoid" else SHAPE_WINDOW
+            r["channel"] = CHANNELS.index(d.channel)
+            r["magnitude"], r["start"], r["end"] = d.magnitude, d.start, d.end
+            r["omega"], r["phase"] = 2.0 * math.pi * d.frequency, d.phase
+        return table
 
     def noise_samples(self) -> np.ndarray:
         """The seeded noise per sample, shape (N, 4) in channel order (z, phi, theta, psi); row k

@@ -19,14 +19,16 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..channels import CHANNELS, N_SIGNALS, N_STATES, SIGNAL_NAMES, STATE_NAMES
 from ..control.base import Controller
-from ..control.laws import CHANNELS, N_SIGNALS, SIGNAL_NAMES, controller_update
+from ..control.laws import controller_update
 from ..errors import ConfigError
 from ..mixer import mix_rotors, mixer_coefficients
-from ..model import STATE_NAMES, ground_projection, model_coefficients, rates
+from ..model import ground_projection, model_coefficients, rates
 from ..params import QuadrotorParams
+from .disturbances import disturbance_at
 from .result import Result
-from .scenario import DIST_RECORD, SHAPE_WINDOW, Scenario
+from .scenario import Scenario
 
 # Status codes of the compiled loop.
 STATUS_OK = 0
@@ -38,31 +40,6 @@ STATUS_NONFINITE_INPUT = 4
 # Steps and pulses are evaluated this fraction of a sub-step inside it, so that an edge on a
 # sub-step boundary switches exactly there whatever the rounding of the stage times.
 _EDGE_INSET = 1e-6
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _disturbance(table, t, t_edge, n0, n1, n2, n3):
-    """Disturbance in channel order (z, phi, theta, psi) at stage time ``t``: the held noise
-    ``n0..n3`` plus the table's shapes (their windows tested at ``t_edge``)."""
-    d0, d1, d2, d3 = n0, n1, n2, n3
-    for i in range(table.shape[0] // DIST_RECORD):
-        r = i * DIST_RECORD
-        start = table[r + 3]
-        if t_edge >= start and t_edge < table[r + 4]:
-            if table[r] == SHAPE_WINDOW:
-                v = table[r + 2]
-            else:
-                v = table[r + 2] * math.sin(table[r + 5] * (t - start) + table[r + 6])
-            c = table[r + 1]
-            if c == 0.0:
-                d0 += v
-            elif c == 1.0:
-                d1 += v
-            elif c == 2.0:
-                d2 += v
-            else:
-                d3 += v
-    return d0, d1, d2, d3
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -91,20 +68,21 @@ def _rk4_combine(x, h6, k1, k2, k3, k4):
 
 
 @njit(cache=True, nogil=True)
-def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts, substeps,
-                     refs, table, noise, max_rate, max_speed, decimation,
-                     out_t, out_x, out_ucmd, out_u, out_w, out_sig):
+def _simulate_kernel(coef, mc, ctrl, ctrl_state, x0, ts, substeps, refs, table, noise, max_rate,
+                     max_speed, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_sig):
     """Run one flight of ``refs.shape[1]`` samples, recording every ``decimation``-th sample;
     returns (status, samples run, offending state index, its value).
 
-    The plant state and the RK4 stages live in tuples, not arrays: numba reference-counts
-    arrays passed into the inlined helpers, which doubled the cost of a step.
+    ``coef`` and ``mc`` are the plant's :class:`fuzzysmc.model.ModelCoefficients` and
+    :class:`fuzzysmc.mixer.MixerCoefficients`, ``ctrl`` and ``ctrl_state`` the controller's
+    :class:`fuzzysmc.control.laws.ControllerKernel` and fresh
+    :class:`fuzzysmc.control.laws.ControllerState`. The plant state and the RK4 stages live in
+    tuples, not arrays: numba reference-counts arrays passed into the inlined helpers, which
+    doubled the cost of a step.
     """
     n = refs.shape[1]
-    coef = model_coefficients(p)  # eq. (6) a_i, b_i once per flight
-    mc = mixer_coefficients(p)  # eq. (5) constants once per flight
     x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8], x0[9], x0[10], x0[11])
-    xa = np.empty(12)  # the measured state handed to the controller
+    xa = np.empty(N_STATES)  # the measured state handed to the controller
     u_cmd = np.zeros(4)
     sig = np.full((4, N_SIGNALS), np.nan)
     ref = np.zeros((3, 4))
@@ -116,13 +94,12 @@ def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts
         t = k * ts
         row = k // decimation
         record = k % decimation == 0
-        for i in range(12):
+        for i in range(N_STATES):
             xa[i] = x[i]
         for a in range(3):
             for c in range(4):
                 ref[a, c] = refs[a, k, c]
-        controller_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, t, xa, ref, u_cmd,
-                          sig)
+        controller_update(ctrl, ctrl_state, t, xa, ref, u_cmd, sig)
         w1, w2, w3, w4, u1, u2, u3, u4, omega_r = mix_rotors(mc, u_cmd[0], u_cmd[1],
                                                              u_cmd[2], u_cmd[3])
         if record:
@@ -157,16 +134,16 @@ def _simulate_kernel(p, kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, state, x0, ts
         for j in range(substeps):
             ta = t + j * h
             # Disturbances at the RK4 stage times (windows tested just inside the sub-step).
-            d0, d1, d2, d3 = _disturbance(table, ta, ta + inset, n0, n1, n2, n3)
+            d0, d1, d2, d3 = disturbance_at(table, ta, ta + inset, n0, n1, n2, n3)
             k1 = rates(coef, x, u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
-            d0, d1, d2, d3 = _disturbance(table, ta + half, ta + half, n0, n1, n2, n3)
+            d0, d1, d2, d3 = disturbance_at(table, ta + half, ta + half, n0, n1, n2, n3)
             k2 = rates(coef, _axpy(x, half, k1), u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
             k3 = rates(coef, _axpy(x, half, k2), u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
-            d0, d1, d2, d3 = _disturbance(table, ta + h, ta + h - inset, n0, n1, n2, n3)
+            d0, d1, d2, d3 = disturbance_at(table, ta + h, ta + h - inset, n0, n1, n2, n3)
             k4 = rates(coef, _axpy(x, h, k3), u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
             x = ground_projection(coef, _rk4_combine(x, h6, k1, k2, k3, k4))
         # Divergence check on the new state x(t_{k+1}); rows 0..k stay recorded.
-        for i in range(12):
+        for i in range(N_STATES):
             if not math.isfinite(x[i]):
                 return STATUS_NONFINITE_STATE, k + 1, i, x[i]
         for i in (1, 3, 5):
@@ -266,7 +243,7 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     """
     sc = _check_inputs(params, controller, scenario)
     decimation = _check_decimation(decimation)
-    kc = controller.kernel()
+    kernel = controller.kernel()
     t = sc.times()
     refs = sc.reference_rows(t)  # (3, N, 4): value, rate, acceleration rows
     n = (len(t) - 1) // decimation + 1  # rows recorded
@@ -283,9 +260,8 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     out_x, out_ucmd, out_u, out_w = (block[offsets[i]:offsets[i + 1]].reshape(n, sizes[i])
                                      for i in range(1, 5))
     out_sig = block[offsets[5]:].reshape(4, N_SIGNALS, n)
-    state = np.zeros(kc.state_size)
     status, samples, index, value = _simulate_kernel(
-        params.to_array(), kc.kind, kc.cfg, kc.fis1_i, kc.fis1_f, kc.fis2_i, kc.fis2_f, state,
+        model_coefficients(params), mixer_coefficients(params), kernel, controller.new_state(),
         np.array(sc.x0, dtype=np.float64), sc.Ts, sc.substeps, refs, table, noise,
         sc.max_rate, sc.max_speed, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_sig)
     rows = (samples - 1) // decimation + 1

@@ -156,7 +156,8 @@ def test_priority_allocation_against_lp_oracles(u, w_min):
     if thrust is not None:
         # Roll and pitch exact, thrust the closest realisable one.
         np.testing.assert_allclose(applied[1:3], u[1:3], rtol=0, atol=scale_rp)
-        assert applied[0] == pytest.approx(thrust, rel=1e-9, abs=1e-9)
+        # HiGHS solves to its feasibility tolerance (~1e-7 relative), not to rounding.
+        assert applied[0] == pytest.approx(thrust, rel=1e-7, abs=1e-9)
     else:
         # Roll/pitch beyond the rotors at any thrust: same direction, scaled down.
         assert abs(applied[1]) < abs(u[1]) + scale_rp and abs(applied[2]) < abs(u[2]) + scale_rp

@@ -32,7 +32,17 @@ from .fuzzy import (
 )
 from .params import QuadrotorParams
 from .reproduce import paper_controllers, reproduce_paper
-from .sim import Case, Disturbance, Result, Scenario, simulate, simulate_many
+from .sim import (
+    Case,
+    Disturbance,
+    FlightMetrics,
+    Result,
+    Scenario,
+    measure,
+    measure_many,
+    simulate,
+    simulate_many,
+)
 
 # Every cached kernel is now imported: tie its cache to the package sources (see _jit.py).
 stamp_package_kernels()
@@ -52,6 +62,9 @@ __all__ = [
     "Scenario",
     "simulate",
     "simulate_many",
+    "FlightMetrics",
+    "measure",
+    "measure_many",
     # controllers (issue 4)
     "AFGSISMC",
     "ChannelConfig",

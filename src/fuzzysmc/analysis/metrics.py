@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from ..channels import CHANNEL
 from ..errors import ConfigError
 
 __all__ = [
@@ -46,6 +47,7 @@ __all__ = [
     "recovery_time",
     "result_metrics",
     "rise_time",
+    "rotor_saturation_fraction",
     "settling_time",
     "steady_state_error",
     "total_variation_rate",
@@ -355,7 +357,8 @@ class MetricsSettings:
 
 def channel_metrics(t: Any, y: Any, r: Any, u: Any, t_dist: float | None, *,
                     controller: str = "", channel: str = "z", t_end: float | None = None,
-                    settings: MetricsSettings | None = None) -> ChannelMetrics:
+                    settings: MetricsSettings | None = None,
+                    r_final: float | None = None) -> ChannelMetrics:
     """All metrics of one channel.
 
     Parameters
@@ -376,6 +379,10 @@ def channel_metrics(t: Any, y: Any, r: Any, u: Any, t_dist: float | None, *,
         (diverged) gets NaN for the windows it did not reach.
     settings : MetricsSettings, optional
         Band, windows and cutoff.
+    r_final : float, optional
+        The step's target: the reference planned for the last sample before ``t_dist`` (m or
+        rad). Default: the recorded reference at the last recorded sample before it, the same
+        unless the flight stopped earlier.
     """
     cfg = settings or MetricsSettings()
     t, y, r, u = (_as_1d(n, a) for n, a in (("t", t), ("y", y), ("r", r), ("u", u)))
@@ -397,7 +404,7 @@ def channel_metrics(t: Any, y: Any, r: Any, u: Any, t_dist: float | None, *,
     tp, yp = t[pre], y[pre]
     y0 = float(y[0])
     reached_hold = t[-1] >= hold_end - 1.5 * Ts
-    y_final = float(r[pre][-1])
+    y_final = float(r[pre][-1]) if r_final is None else float(r_final)
     delta = y_final - y0
     band = cfg.band * abs(delta)
     rt = rise_time(tp, yp, y0, y_final)
@@ -476,10 +483,34 @@ def result_metrics(result: Any, scenario: Any, *, settings: MetricsSettings | No
     t_dist = disturbance_start(scenario)
     t = np.asarray(result.t, dtype=np.float64)
     t_end = float(t[0]) + float(scenario.duration)
+    # The step's target as planned (known even when the flight stopped before t_dist).
+    r_final: dict[str, float | None] = {ch: None for ch in CHANNELS}
+    times = getattr(scenario, "times", None)
+    rows = getattr(scenario, "reference_rows", None)
+    if callable(times) and callable(rows):
+        grid = np.asarray(times(), dtype=np.float64)
+        hold_end = t_end + float(scenario.Ts) if t_dist is None else t_dist
+        pre = grid[grid < hold_end - 5e-7]
+        if pre.size:
+            planned = rows(pre[-1:])[0, 0]
+            for ch in CHANNELS:
+                r_final[ch] = float(planned[CHANNEL[ch].reference_column])
     out = []
     for ch in CHANNELS:
         k = CHANNEL_INPUT[ch][0]
         out.append(channel_metrics(t, result.output(ch), result.reference(ch), result.u[:, k],
                                    t_dist, controller=result.label, channel=ch, t_end=t_end,
-                                   settings=settings))
+                                   settings=settings, r_final=r_final[ch]))
     return out
+
+
+def rotor_saturation_fraction(rotor_speeds: Any, w_min: float, w_max: float) -> float:
+    """Share (0..1) of the samples in which a rotor sits at ``w_min`` or ``w_max`` (rad/s),
+    within a relative 1e-12; NaN for no samples."""
+    w = np.asarray(rotor_speeds, dtype=np.float64)
+    if w.ndim != 2 or w.shape[1] != 4:
+        raise ConfigError(f"rotor_speeds has shape {w.shape}: expected (N, 4)")
+    if w.shape[0] == 0:
+        return math.nan
+    at_limit = (w <= w_min * (1.0 + 1e-12)) | (w >= w_max * (1.0 - 1e-12))
+    return float(np.mean(np.any(at_limit, axis=1)))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .measure import FlightMetrics, measure, measure_many, metric_columns
 from .result import Result, csv_columns
 from .scenario import (
     Constant,
@@ -19,6 +20,7 @@ __all__ = [
     "Case",
     "Constant",
     "Disturbance",
+    "FlightMetrics",
     "Reference",
     "Result",
     "Scenario",
@@ -27,6 +29,9 @@ __all__ = [
     "Step",
     "Sum",
     "csv_columns",
+    "measure",
+    "measure_many",
+    "metric_columns",
     "simulate",
     "simulate_many",
 ]

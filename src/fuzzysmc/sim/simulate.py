@@ -14,19 +14,34 @@ import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
 
-from ..channels import CHANNELS, N_SIGNALS, N_STATES, SIGNAL_NAMES, STATE_NAMES
+from ..channels import (
+    CHANNELS,
+    N_SIGNALS,
+    N_STATES,
+    OUTPUT_INDEX,
+    REFERENCE_COLUMN,
+    SIGNAL_NAMES,
+    STATE_NAMES,
+)
 from ..control.base import Controller
 from ..control.laws import controller_update
 from ..errors import ConfigError
-from ..mixer import mix_rotors, mixer_coefficients
-from ..model import ground_projection, model_coefficients, rates
+from ..mixer import MixerCoefficients, mix_rotors, mixer_coefficients
+from ..model import ModelCoefficients, ground_projection, model_coefficients, rates
 from ..params import QuadrotorParams
 from .disturbances import disturbance_at
+from .loop_metrics import (
+    CHANNEL_WINDOWS,
+    WINDOWS,
+    accumulate,
+    count_saturation,
+    new_accumulators,
+)
 from .result import Result
 from .scenario import Scenario
 
@@ -67,57 +82,116 @@ def _rk4_combine(x, h6, k1, k2, k3, k4):
             x[11] + h6 * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]))
 
 
-@njit(cache=True, nogil=True)
-def _simulate_kernel(coef, mc, ctrl, ctrl_state, x0, ts, substeps, refs, table, noise, max_rate,
-                     max_speed, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_sig):
-    """Run one flight of ``refs.shape[1]`` samples, recording every ``decimation``-th sample;
-    returns (status, samples run, offending state index, its value).
+class Plant(NamedTuple):
+    """The simulated vehicle as the compiled loop reads it."""
 
-    ``coef`` and ``mc`` are the plant's :class:`fuzzysmc.model.ModelCoefficients` and
-    :class:`fuzzysmc.mixer.MixerCoefficients`, ``ctrl`` and ``ctrl_state`` the controller's
+    model: ModelCoefficients    # eq. (6) coefficients, ground contact as configured
+    mixer: MixerCoefficients    # eq. (5) and the rotor limits and allocation
+
+
+class Flight(NamedTuple):
+    """One flight's arrays and options (from a :class:`fuzzysmc.Scenario`)."""
+
+    x0: np.ndarray              # (12,) initial state, paper order
+    ts: float                   # controller sample period, s
+    substeps: int               # RK4 steps per sample
+    refs: np.ndarray            # (3, N, 4) reference rows (value, rate, acceleration)
+    disturbances: np.ndarray    # DISTURBANCE records
+    noise: np.ndarray           # (N, 4) held noise per sample in channel order, or (1, 4) zeros
+    max_rate: float             # divergence bounds, rad/s and m/s
+    max_speed: float
+
+
+class Recording(NamedTuple):
+    """Where the loop writes the time series (zero-length arrays when it only measures)."""
+
+    enabled: bool
+    decimation: int             # record samples k = 0, d, 2d, ...
+    t: np.ndarray               # (rows,)
+    x: np.ndarray               # (rows, 12)
+    u_cmd: np.ndarray           # (rows, 4)
+    u: np.ndarray               # (rows, 4)
+    w: np.ndarray               # (rows, 4)
+    signals: np.ndarray         # (4, N_SIGNALS, rows)
+
+
+class Measurement(NamedTuple):
+    """The loop's metric accumulators (:mod:`fuzzysmc.sim.loop_metrics`)."""
+
+    enabled: bool
+    windows: np.ndarray         # one WINDOWS record
+    channels: np.ndarray        # four CHANNEL_WINDOWS records
+    accumulators: np.ndarray    # four ACCUMULATOR records
+    flight: np.ndarray          # one FLIGHT_ACCUMULATOR record
+
+
+@njit(cache=True, nogil=True)
+def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
+    """Run one flight of ``flight.refs.shape[1]`` samples; returns (status, samples run,
+    offending state index, its value).
+
+    ``plant`` is a :class:`Plant`, ``ctrl`` and ``ctrl_state`` the controller's
     :class:`fuzzysmc.control.laws.ControllerKernel` and fresh
-    :class:`fuzzysmc.control.laws.ControllerState`. The plant state and the RK4 stages live in
+    :class:`fuzzysmc.control.laws.ControllerState`, ``flight`` a :class:`Flight`; the time
+    series go to ``rec`` (:class:`Recording`) and the metrics to ``meas``
+    (:class:`Measurement`) when they are enabled. The plant state and the RK4 stages live in
     tuples, not arrays: numba reference-counts arrays passed into the inlined helpers, which
     doubled the cost of a step.
     """
+    coef = plant.model
+    mc = plant.mixer
+    ts = flight.ts
+    refs = flight.refs
+    table = flight.disturbances
+    noise = flight.noise
+    x0 = flight.x0
     n = refs.shape[1]
     x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8], x0[9], x0[10], x0[11])
     xa = np.empty(N_STATES)  # the measured state handed to the controller
     u_cmd = np.zeros(4)
     sig = np.full((4, N_SIGNALS), np.nan)
-    ref = np.zeros((3, 4))
-    h = ts / substeps
+    ref = np.zeros((refs.shape[0], 4))
+    h = ts / flight.substeps
     half = 0.5 * h
     h6 = h / 6.0
     inset = _EDGE_INSET * h
+    decimation = rec.decimation
     for k in range(n):
         t = k * ts
-        row = k // decimation
-        record = k % decimation == 0
         for i in range(N_STATES):
             xa[i] = x[i]
-        for a in range(3):
+        for a in range(refs.shape[0]):
             for c in range(4):
                 ref[a, c] = refs[a, k, c]
         controller_update(ctrl, ctrl_state, t, xa, ref, u_cmd, sig)
         w1, w2, w3, w4, u1, u2, u3, u4, omega_r = mix_rotors(mc, u_cmd[0], u_cmd[1],
                                                              u_cmd[2], u_cmd[3])
-        if record:
-            out_t[row] = t
-            for i in range(12):
-                out_x[row, i] = x[i]
-            out_u[row, 0] = u1
-            out_u[row, 1] = u2
-            out_u[row, 2] = u3
-            out_u[row, 3] = u4
-            out_w[row, 0] = w1
-            out_w[row, 1] = w2
-            out_w[row, 2] = w3
-            out_w[row, 3] = w4
+        if rec.enabled and k % decimation == 0:
+            row = k // decimation
+            rec.t[row] = t
+            for i in range(N_STATES):
+                rec.x[row, i] = x[i]
+            rec.u[row, 0] = u1
+            rec.u[row, 1] = u2
+            rec.u[row, 2] = u3
+            rec.u[row, 3] = u4
+            rec.w[row, 0] = w1
+            rec.w[row, 1] = w2
+            rec.w[row, 2] = w3
+            rec.w[row, 3] = w4
             for i in range(4):
-                out_ucmd[row, i] = u_cmd[i]
+                rec.u_cmd[row, i] = u_cmd[i]
                 for j in range(N_SIGNALS):
-                    out_sig[i, j, row] = sig[i, j]
+                    rec.signals[i, j, row] = sig[i, j]
+        if meas.enabled:
+            win = meas.windows[0]
+            applied = (u1, u2, u3, u4)
+            for c in range(4):
+                accumulate(win, meas.channels, meas.accumulators, c, k, t, x[OUTPUT_INDEX[c]],
+                           ref[0, REFERENCE_COLUMN[c]], applied[c])
+            count_saturation(win, meas.flight, w1, w2, w3, w4)
+            meas.flight[0].samples = k + 1
+            meas.flight[0].t_last = t
         finite = (math.isfinite(u1) and math.isfinite(u2) and math.isfinite(u3)
                   and math.isfinite(u4) and math.isfinite(u_cmd[0]) and math.isfinite(u_cmd[1])
                   and math.isfinite(u_cmd[2]) and math.isfinite(u_cmd[3]))
@@ -131,7 +205,7 @@ def _simulate_kernel(coef, mc, ctrl, ctrl_state, x0, ts, substeps, refs, table, 
         n1 = noise[kn, 1]
         n2 = noise[kn, 2]
         n3 = noise[kn, 3]
-        for j in range(substeps):
+        for j in range(flight.substeps):
             ta = t + j * h
             # Disturbances at the RK4 stage times (windows tested just inside the sub-step).
             d0, d1, d2, d3 = disturbance_at(table, ta, ta + inset, n0, n1, n2, n3)
@@ -147,10 +221,10 @@ def _simulate_kernel(coef, mc, ctrl, ctrl_state, x0, ts, substeps, refs, table, 
             if not math.isfinite(x[i]):
                 return STATUS_NONFINITE_STATE, k + 1, i, x[i]
         for i in (1, 3, 5):
-            if abs(x[i]) > max_rate:
+            if abs(x[i]) > flight.max_rate:
                 return STATUS_RATE, k + 1, i, x[i]
         for i in (7, 9, 11):
-            if abs(x[i]) > max_speed:
+            if abs(x[i]) > flight.max_speed:
                 return STATUS_SPEED, k + 1, i, x[i]
     return STATUS_OK, n, -1, 0.0
 
@@ -243,27 +317,23 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     """
     sc = _check_inputs(params, controller, scenario)
     decimation = _check_decimation(decimation)
-    kernel = controller.kernel()
-    t = sc.times()
-    refs = sc.reference_rows(t)  # (3, N, 4): value, rate, acceleration rows
-    n = (len(t) - 1) // decimation + 1  # rows recorded
-    table = sc.disturbance_table()
-    has_noise = any(d.kind == "noise" for d in sc.disturbances)
-    noise = sc.noise_samples() if has_noise else np.zeros((1, 4))
+    flight = _flight(sc)
+    refs = flight.refs
+    n = (refs.shape[1] - 1) // decimation + 1  # rows recorded
     # One block for all outputs, from np.zeros (calloc): fresh memory without numpy's huge-page
     # advice, whose page compaction made a kept-alive 20 s result cost ~15 ms more here
     # (np.empty); see docs/performance.md.
-    block = np.zeros(n * (1 + 12 + 4 + 4 + 4 + 4 * N_SIGNALS))
-    sizes = (1, 12, 4, 4, 4)
+    block = np.zeros(n * (1 + N_STATES + 4 + 4 + 4 + 4 * N_SIGNALS))
+    sizes = (1, N_STATES, 4, 4, 4)
     offsets = np.cumsum((0,) + sizes) * n
     out_t = block[offsets[0]:offsets[1]]
     out_x, out_ucmd, out_u, out_w = (block[offsets[i]:offsets[i + 1]].reshape(n, sizes[i])
                                      for i in range(1, 5))
     out_sig = block[offsets[5]:].reshape(4, N_SIGNALS, n)
+    rec = Recording(True, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_sig)
     status, samples, index, value = _simulate_kernel(
-        model_coefficients(params), mixer_coefficients(params), kernel, controller.new_state(),
-        np.array(sc.x0, dtype=np.float64), sc.Ts, sc.substeps, refs, table, noise,
-        sc.max_rate, sc.max_speed, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_sig)
+        _plant(params), controller.kernel(), controller.new_state(), flight, rec,
+        _NO_MEASUREMENT)
     rows = (samples - 1) // decimation + 1
     if decimation > 1:
         refs = np.ascontiguousarray(refs[:, ::decimation])  # do not keep the full table alive
@@ -280,6 +350,36 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
                   rotor_speeds=out_w[:rows], signals=signals,
                   status=_status_message(status, samples, index, value, sc),
                   label=label if label is not None else controller.name, config=config)
+
+
+def _plant(params: QuadrotorParams) -> Plant:
+    return Plant(model_coefficients(params), mixer_coefficients(params))
+
+
+def _flight(sc: Scenario) -> Flight:
+    t = sc.times()
+    has_noise = any(d.kind == "noise" for d in sc.disturbances)
+    return Flight(x0=np.array(sc.x0, dtype=np.float64), ts=float(sc.Ts),
+                  substeps=int(sc.substeps), refs=sc.reference_rows(t),
+                  disturbances=sc.disturbance_table(),
+                  noise=sc.noise_samples() if has_noise else np.zeros((1, 4)),
+                  max_rate=float(sc.max_rate), max_speed=float(sc.max_speed))
+
+
+def _no_recording() -> Recording:
+    z1 = np.zeros(0)
+    z2 = np.zeros((0, 4))
+    return Recording(False, 1, z1, np.zeros((0, N_STATES)), z2, z2, z2,
+                     np.zeros((4, N_SIGNALS, 0)))
+
+
+def _no_measurement() -> Measurement:
+    acc, fl = new_accumulators()
+    return Measurement(False, np.zeros(1, dtype=WINDOWS), np.zeros(4, dtype=CHANNEL_WINDOWS),
+                       acc, fl)
+
+
+_NO_MEASUREMENT = _no_measurement()
 
 
 def _as_case(item: Any, i: int) -> Case:

@@ -1,0 +1,303 @@
+"""Closed and endless paths flown at a constant phase rate after a smooth start: circle,
+lemniscate (figure-eight) and helix.
+
+Each is a geometric path ``p(theta)`` and a phase ``theta(t)`` that starts at rest and reaches
+its constant rate through the septic ramp of :func:`~.polynomial.ramp_phase` (C4 in time, so the
+jerk and snap are continuous and the trajectory starts at rest with zero acceleration, jerk and
+snap). The time derivatives follow exactly from the chain rule (Faa di Bruno's formula).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..errors import require
+from .base import DEFAULT_ACCELERATION, ORDERS, Trajectory, positive, real, vector
+from .polynomial import RAMP_PEAK, ramp_phase
+
+#: The shortest default ramp-up, s.
+MIN_RAMP_TIME = 1.0
+#: Default centre of the periodic paths, m: 2 m above the origin.
+DEFAULT_CENTER = (0.0, 0.0, 2.0)
+
+
+def compose(path: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """Time derivatives k = 0..4 of ``p(theta(t))`` from the phase derivatives of ``p``.
+
+    Parameters
+    ----------
+    path : (5, N, C) ndarray
+        ``d^k p / dtheta^k`` at ``theta(t_i)``.
+    phase : (5, N) ndarray
+        ``d^k theta / dt^k`` at ``t_i``.
+    """
+    g0, g1, g2, g3, g4 = path
+    w1, w2, w3, w4 = (phase[k][:, None] for k in range(1, ORDERS))
+    out = np.empty_like(path)
+    out[0] = g0
+    out[1] = g1 * w1
+    out[2] = g2 * w1**2 + g1 * w2
+    out[3] = g3 * w1**3 + 3.0 * g2 * w1 * w2 + g1 * w3
+    out[4] = g4 * w1**4 + 6.0 * g3 * w1**2 * w2 + g2 * (3.0 * w2**2 + 4.0 * w1 * w3) + g1 * w4
+    return out
+
+
+def _sin_derivatives(arg: np.ndarray, frequency: float = 1.0) -> np.ndarray:
+    """``d^k/dtheta^k sin(frequency theta + c)`` for k = 0..4, given ``arg = frequency theta +
+    c``: ``frequency^k sin(arg + k pi / 2)``, shape (5, N)."""
+    s, c = np.sin(arg), np.cos(arg)
+    f = frequency
+    return np.stack([s, f * c, -f**2 * s, -f**3 * c, f**4 * s])
+
+
+class _RampedPath(Trajectory):
+    """Shared machinery: a path ``p(theta)`` (m) flown at ``theta_dot = rate`` after the ramp.
+
+    Subclasses are dataclasses with the fields ``center``, ``yaw`` and ``ramp_time``.
+    """
+
+    center: tuple[float, float, float]
+    yaw: float
+    ramp_time: float | None
+
+    def _validate_common(self) -> None:
+        o = type(self).__name__
+        object.__setattr__(self, "center", vector(o, "center", self.center))
+        object.__setattr__(self, "yaw", real(o, "yaw", self.yaw))
+        if self.ramp_time is not None:
+            t = real(o, "ramp_time", self.ramp_time)
+            require(t >= 0, o, "ramp_time", self.ramp_time, "must be >= 0 s (0: no ramp)")
+            object.__setattr__(self, "ramp_time", t)
+
+    # --- to implement ---------------------------------------------------------------------
+    @property
+    def rate(self) -> float:
+        """Phase rate after the ramp, rad/s."""
+        raise NotImplementedError
+
+    @property
+    def peak_speed(self) -> float:
+        """Highest speed along the path at full rate, m/s."""
+        raise NotImplementedError
+
+    def _path(self, theta: np.ndarray) -> np.ndarray:
+        """``d^k p / dtheta^k`` (k = 0..4), shape (5, N, 3)."""
+        raise NotImplementedError
+
+    # --- shared ---------------------------------------------------------------------------
+    @property
+    def full_speed_time(self) -> float:
+        """The ramp-up duration actually used, s: ``ramp_time``, or when it is None the
+        shortest ramp whose peak tangential acceleration is ``DEFAULT_ACCELERATION``
+        (``RAMP_PEAK * peak_speed / DEFAULT_ACCELERATION``), at least ``MIN_RAMP_TIME``."""
+        if self.ramp_time is not None:
+            return self.ramp_time
+        return max(MIN_RAMP_TIME, RAMP_PEAK * self.peak_speed / DEFAULT_ACCELERATION)
+
+    @property
+    def duration(self) -> float:
+        return math.inf
+
+    @property
+    def period(self) -> float:
+        """Time of one lap at full rate, s."""
+        return 2.0 * math.pi / self.rate
+
+    def _evaluate(self, t: np.ndarray) -> np.ndarray:
+        phase = ramp_phase(t, self.rate, self.full_speed_time)
+        out = np.zeros((ORDERS, t.size, 4))
+        out[:, :, :3] = compose(self._path(phase[0]), phase)
+        out[0, :, 3] = self.yaw
+        return out
+
+
+@dataclass(frozen=True, repr=True)
+class Circle(_RampedPath):
+    """A horizontal circle flown counter-clockwise (seen from above, z up) at constant speed.
+
+    ``p = center + radius (cos theta, sin theta, 0)``, ``theta_dot = speed / radius`` after the
+    ramp-up; it starts at ``center + (radius, 0, 0)``.
+
+    Parameters
+    ----------
+    radius : float
+        m, > 0.
+    speed : float
+        Path speed after the ramp-up, m/s, > 0.
+    center : 3 floats
+        m; default ``(0, 0, 2)``.
+    yaw : float
+        Constant yaw, rad.
+    ramp_time : float or None
+        Duration of the ramp-up of the speed from 0, s (0: start at full speed); None: the
+        default rule of :attr:`full_speed_time`.
+
+    Examples
+    --------
+    >>> from fuzzysmc.trajectories import Circle
+    >>> c = Circle(radius=2.0, speed=1.0)
+    >>> s = c.sample([0.0, 30.0])
+    >>> s.position[0].tolist(), round(float((s.velocity[1] ** 2).sum()) ** 0.5, 12)
+    ([2.0, 0.0, 2.0], 1.0)
+    """
+
+    radius: float
+    speed: float
+    center: tuple[float, float, float] = DEFAULT_CENTER
+    yaw: float = 0.0
+    ramp_time: float | None = None
+    type_name: ClassVar[str] = "circle"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", positive("Circle", "radius", self.radius, "m"))
+        object.__setattr__(self, "speed", positive("Circle", "speed", self.speed, "m/s"))
+        self._validate_common()
+
+    @property
+    def rate(self) -> float:
+        return self.speed / self.radius
+
+    @property
+    def peak_speed(self) -> float:
+        return self.speed
+
+    def _path(self, theta: np.ndarray) -> np.ndarray:
+        sin = _sin_derivatives(theta)
+        cos = _sin_derivatives(theta + 0.5 * math.pi)
+        out = np.zeros((ORDERS, theta.size, 3))
+        out[:, :, 0] = self.radius * cos
+        out[:, :, 1] = self.radius * sin
+        out[0] += self.center
+        return out
+
+
+#: Length of one lap of the Gerono lemniscate of size 1: ``int_0^2pi sqrt(cos^2 t +
+#: cos^2 2t) dt``. The integrand is smooth and periodic, so the trapezoidal rule converges
+#: geometrically: 1024 points give it to machine precision (6.0972234701049...).
+_THETA = np.arange(1024) * (2.0 * math.pi / 1024)
+GERONO_LAP_LENGTH = float(2.0 * math.pi * np.mean(np.hypot(np.cos(_THETA),
+                                                             np.cos(2.0 * _THETA))))
+#: Extremes of ``|dp/dtheta| / size`` on the Gerono lemniscate: sqrt(7)/4 (where
+#: cos^2 theta = 3/8) and sqrt(2) (at the crossing).
+GERONO_SPEED_RANGE = (math.sqrt(7.0) / 4.0, math.sqrt(2.0))
+
+
+@dataclass(frozen=True, repr=True)
+class Lemniscate(_RampedPath):
+    """A horizontal figure-eight: the lemniscate of Gerono, flown at a constant phase rate.
+
+    ``p = center + size (sin theta, sin(2 theta) / 2, 0)``: it spans ``2 size`` along x and
+    ``size`` along y, crosses itself at ``center`` (where it starts) and satisfies
+    ``x^4 = size^2 (x^2 - y^2)`` relative to the centre. Gerono's rather than Bernoulli's
+    lemniscate: it is the 1:2 Lissajous figure, so every derivative is a sine (exact and cheap
+    to any order) and its curvature stays bounded and smooth, while Bernoulli's rational
+    parametrisation makes the higher derivatives lengthy. It is also the figure-eight of
+    RotorPy's Lissajous trajectory, which the benchmarks compare against.
+
+    ``speed`` is the *mean* speed over a lap, ``theta_dot = 2 pi speed / (GERONO_LAP_LENGTH
+    size)``; the instantaneous speed varies between 0.68 ``speed`` (on the way to the tips) and 1.46
+    ``speed`` (at the crossing).
+
+    Parameters
+    ----------
+    size : float
+        Half the length of the figure along x, m, > 0.
+    speed : float
+        Mean path speed after the ramp-up, m/s, > 0.
+    center : 3 floats
+        The crossing point, m; default ``(0, 0, 2)``.
+    yaw : float
+        Constant yaw, rad.
+    ramp_time : float or None
+        As for :class:`Circle`.
+    """
+
+    size: float
+    speed: float
+    center: tuple[float, float, float] = DEFAULT_CENTER
+    yaw: float = 0.0
+    ramp_time: float | None = None
+    type_name: ClassVar[str] = "lemniscate"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "size", positive("Lemniscate", "size", self.size, "m"))
+        object.__setattr__(self, "speed", positive("Lemniscate", "speed", self.speed, "m/s"))
+        self._validate_common()
+
+    @property
+    def rate(self) -> float:
+        return 2.0 * math.pi * self.speed / (GERONO_LAP_LENGTH * self.size)
+
+    @property
+    def peak_speed(self) -> float:
+        return self.rate * self.size * GERONO_SPEED_RANGE[1]
+
+    def _path(self, theta: np.ndarray) -> np.ndarray:
+        out = np.zeros((ORDERS, theta.size, 3))
+        out[:, :, 0] = self.size * _sin_derivatives(theta)
+        out[:, :, 1] = 0.5 * self.size * _sin_derivatives(2.0 * theta, 2.0)
+        out[0] += self.center
+        return out
+
+
+@dataclass(frozen=True, repr=True)
+class Helix(_RampedPath):
+    """A circle that climbs (or descends) at a constant rate: a helix about a vertical axis.
+
+    ``p = center + (radius cos theta, radius sin theta, climb_rate theta / theta_dot)`` with
+    ``theta_dot = speed / radius`` after the ramp-up (the climb ramps up with the horizontal
+    speed, so the pitch of the helix is constant: ``2 pi climb_rate radius / speed`` m per turn).
+    It starts at ``center + (radius, 0, 0)`` and never ends (``duration = inf``).
+
+    Parameters
+    ----------
+    radius : float
+        m, > 0.
+    speed : float
+        Horizontal speed along the circle after the ramp-up, m/s, > 0.
+    climb_rate : float
+        Vertical speed after the ramp-up, m/s (negative: descend).
+    center : 3 floats
+        Centre of the first turn, m; default ``(0, 0, 2)``.
+    yaw : float
+        Constant yaw, rad.
+    ramp_time : float or None
+        As for :class:`Circle` (the rule uses the total speed ``hypot(speed, climb_rate)``).
+    """
+
+    radius: float
+    speed: float
+    climb_rate: float
+    center: tuple[float, float, float] = DEFAULT_CENTER
+    yaw: float = 0.0
+    ramp_time: float | None = None
+    type_name: ClassVar[str] = "helix"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "radius", positive("Helix", "radius", self.radius, "m"))
+        object.__setattr__(self, "speed", positive("Helix", "speed", self.speed, "m/s"))
+        object.__setattr__(self, "climb_rate", real("Helix", "climb_rate", self.climb_rate))
+        self._validate_common()
+
+    @property
+    def rate(self) -> float:
+        return self.speed / self.radius
+
+    @property
+    def peak_speed(self) -> float:
+        return math.hypot(self.speed, self.climb_rate)
+
+    def _path(self, theta: np.ndarray) -> np.ndarray:
+        sin = _sin_derivatives(theta)
+        cos = _sin_derivatives(theta + 0.5 * math.pi)
+        out = np.zeros((ORDERS, theta.size, 3))
+        out[:, :, 0] = self.radius * cos
+        out[:, :, 1] = self.radius * sin
+        out[0, :, 2] = self.climb_rate / self.rate * theta
+        out[1, :, 2] = self.climb_rate / self.rate
+        out[0] += self.center
+        return out

@@ -41,12 +41,7 @@ from .base import (
     real,
     vector,
 )
-from .polynomial import (
-    HERMITE_DEGREE,
-    hermite_coefficients,
-    peak_norm,
-    polynomial_derivatives,
-)
+from .polynomial import evaluate_pieces, hermite_pieces, peak_norm
 
 #: Shortest automatic approach, s.
 MIN_APPROACH_TIME = 1.0
@@ -100,7 +95,7 @@ class Approach(Trajectory):
     acceleration: float = DEFAULT_ACCELERATION
     yaw_rate: float = DEFAULT_YAW_RATE
     type_name: ClassVar[str] = "approach"
-    _coefficients: np.ndarray = field(init=False, repr=False, compare=False)
+    _pieces: np.ndarray = field(init=False, repr=False, compare=False)
     _join: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -124,7 +119,7 @@ class Approach(Trajectory):
             duration = _automatic_duration(start, join, self.speed, self.acceleration,
                                            self.yaw_rate)
         object.__setattr__(self, "_join", float(duration))
-        object.__setattr__(self, "_coefficients", hermite_coefficients(start, join, duration))
+        object.__setattr__(self, "_pieces", hermite_pieces(start, join, duration))
 
     @property
     def join_time(self) -> float:
@@ -135,11 +130,12 @@ class Approach(Trajectory):
         return self._join + self.trajectory.duration
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
+        breaks = np.array([0.0, self._join])
         before = t < self._join
         if before.all():
-            return polynomial_derivatives(self._coefficients, t, self._join)
+            return evaluate_pieces(breaks, self._pieces, t)
         out = np.empty((ORDERS, t.size, 4))
-        out[:, before] = polynomial_derivatives(self._coefficients, t[before], self._join)
+        out[:, before] = evaluate_pieces(breaks, self._pieces, t[before])
         out[:, ~before] = self.trajectory.flat_outputs(t[~before] - self._join)
         return out
 
@@ -192,34 +188,31 @@ def _automatic_duration(start: np.ndarray, join: np.ndarray, speed: float, accel
 
 def _exact_ratio(start: np.ndarray, join: np.ndarray, duration: float,
                  bounds: tuple[float, float, float]) -> float:
-    coeffs = hermite_coefficients(start, join, duration)
-    knots = np.array([0.0, duration])
+    pieces = hermite_pieces(start, join, duration)
+    breaks = np.array([0.0, duration])
 
-    def order(k: int, cols: slice):
-        return lambda t: polynomial_derivatives(coeffs, t, duration, k + 1)[k][:, cols]
+    def peak(order: int, cols: slice, samples: int = 64) -> float:
+        return peak_norm(lambda t: evaluate_pieces(breaks, pieces, t)[order][:, cols],
+                         breaks, samples)
 
-    return max(peak_norm(order(1, slice(0, 3)), knots) / bounds[0],
-               math.sqrt(peak_norm(order(2, slice(0, 3)), knots) / bounds[1]),
-               peak_norm(order(1, slice(3, 4)), knots) / bounds[2])
+    return max(peak(1, slice(0, 3)) / bounds[0], math.sqrt(peak(2, slice(0, 3)) / bounds[1]),
+               peak(1, slice(3, 4)) / bounds[2])
 
 
 def _bound_ratios(start: np.ndarray, join: np.ndarray, durations: np.ndarray,
                   bounds: tuple[float, float, float]) -> np.ndarray:
-    """For each candidate duration, the largest ratio of a peak (speed, acceleration, yaw
-    rate) to its bound; the acceleration enters as a square root so that every ratio scales
+    """For each candidate duration, the largest ratio of a sampled peak (speed, acceleration,
+    yaw rate) to its bound; the acceleration enters as a square root so that every ratio scales
     like 1 / duration."""
-    coeffs = hermite_coefficients(start, join, durations)  # (10, K, 4)
+    out = np.empty(durations.size)
     tau = np.linspace(0.0, 1.0, _SAMPLES)
-    powers = np.arange(HERMITE_DEGREE + 1)
-    first = powers * tau[:, None] ** np.maximum(powers - 1, 0)
-    second = powers * (powers - 1) * tau[:, None] ** np.maximum(powers - 2, 0)
-    vel = np.einsum("gp,pkc->kgc", first, coeffs) / durations[:, None, None]
-    acc = np.einsum("gp,pkc->kgc", second, coeffs) / durations[:, None, None] ** 2
-    peak_speed = np.linalg.norm(vel[:, :, :3], axis=2).max(axis=1)
-    peak_acc = np.linalg.norm(acc[:, :, :3], axis=2).max(axis=1)
-    peak_yaw_rate = np.abs(vel[:, :, 3]).max(axis=1)
-    return np.maximum.reduce([peak_speed / bounds[0], np.sqrt(peak_acc / bounds[1]),
-                              peak_yaw_rate / bounds[2]])
+    for i, duration in enumerate(durations):
+        d = evaluate_pieces(np.array([0.0, duration]), hermite_pieces(start, join, duration),
+                            tau * duration)
+        out[i] = max(np.linalg.norm(d[1, :, :3], axis=1).max() / bounds[0],
+                     math.sqrt(np.linalg.norm(d[2, :, :3], axis=1).max() / bounds[1]),
+                     np.abs(d[1, :, 3]).max() / bounds[2])
+    return out
 
 
 def with_approach(trajectory: Trajectory, start_position: Any, start_yaw: float = 0.0,

@@ -193,15 +193,9 @@ class Trajectory:
         inside = (tt >= 0.0) & (tt <= end)
         if inside.all():
             return self._evaluate(tt)
-        out = np.zeros((ORDERS, tt.size, 4))
-        if inside.any():
-            out[:, inside] = self._evaluate(tt[inside])
-        before = tt < 0.0
-        if before.any():
-            out[0, before] = self._evaluate(np.zeros(1))[0, 0]
-        after = tt > end
-        if after.any():
-            out[0, after] = self._evaluate(np.array([end]))[0, 0]
+        # Outside [0, duration]: the state at the nearer end, every derivative zero.
+        out = self._evaluate(np.clip(tt, 0.0, end))
+        out[1:] *= inside[None, :, None]
         return out
 
     def sample(self, t: Any) -> TrajectorySample:

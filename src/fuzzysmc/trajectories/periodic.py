@@ -2,9 +2,10 @@
 lemniscate (figure-eight) and helix.
 
 Each is a geometric path ``p(theta)`` and a phase ``theta(t)`` that starts at rest and reaches
-its constant rate through the septic ramp of :func:`~.polynomial.ramp_phase` (C4 in time, so the
-jerk and snap are continuous and the trajectory starts at rest with zero acceleration, jerk and
-snap). The time derivatives follow exactly from the chain rule (Faa di Bruno's formula).
+its constant rate through a septic ramp (C4 in time, so the jerk and snap are continuous and the
+trajectory starts at rest with zero acceleration, jerk and snap). The time derivatives follow
+exactly from the chain rule (Faa di Bruno's formula), evaluated by the compiled
+:func:`~.kernels.ramped_path`.
 """
 
 from __future__ import annotations
@@ -17,41 +18,13 @@ import numpy as np
 
 from ..errors import require
 from .base import DEFAULT_ACCELERATION, ORDERS, Trajectory, positive, real, vector
-from .polynomial import RAMP_PEAK, ramp_phase
+from .kernels import PATH_CIRCLE, PATH_GERONO, ramped_path
+from .polynomial import RAMP_PEAK
 
 #: The shortest default ramp-up, s.
 MIN_RAMP_TIME = 1.0
 #: Default centre of the periodic paths, m: 2 m above the origin.
 DEFAULT_CENTER = (0.0, 0.0, 2.0)
-
-
-def compose(path: np.ndarray, phase: np.ndarray) -> np.ndarray:
-    """Time derivatives k = 0..4 of ``p(theta(t))`` from the phase derivatives of ``p``.
-
-    Parameters
-    ----------
-    path : (5, N, C) ndarray
-        ``d^k p / dtheta^k`` at ``theta(t_i)``.
-    phase : (5, N) ndarray
-        ``d^k theta / dt^k`` at ``t_i``.
-    """
-    g0, g1, g2, g3, g4 = path
-    w1, w2, w3, w4 = (phase[k][:, None] for k in range(1, ORDERS))
-    out = np.empty_like(path)
-    out[0] = g0
-    out[1] = g1 * w1
-    out[2] = g2 * w1**2 + g1 * w2
-    out[3] = g3 * w1**3 + 3.0 * g2 * w1 * w2 + g1 * w3
-    out[4] = g4 * w1**4 + 6.0 * g3 * w1**2 * w2 + g2 * (3.0 * w2**2 + 4.0 * w1 * w3) + g1 * w4
-    return out
-
-
-def _sin_derivatives(arg: np.ndarray, frequency: float = 1.0) -> np.ndarray:
-    """``d^k/dtheta^k sin(frequency theta + c)`` for k = 0..4, given ``arg = frequency theta +
-    c``: ``frequency^k sin(arg + k pi / 2)``, shape (5, N)."""
-    s, c = np.sin(arg), np.cos(arg)
-    f = frequency
-    return np.stack([s, f * c, -f**2 * s, -f**3 * c, f**4 * s])
 
 
 class _RampedPath(Trajectory):
@@ -84,8 +57,8 @@ class _RampedPath(Trajectory):
         """Highest speed along the path at full rate, m/s."""
         raise NotImplementedError
 
-    def _path(self, theta: np.ndarray) -> np.ndarray:
-        """``d^k p / dtheta^k`` (k = 0..4), shape (5, N, 3)."""
+    def _path(self) -> tuple[int, float, float]:
+        """The kernel's path code, radius (m) and climb per radian of phase (m/rad)."""
         raise NotImplementedError
 
     # --- shared ---------------------------------------------------------------------------
@@ -108,10 +81,10 @@ class _RampedPath(Trajectory):
         return 2.0 * math.pi / self.rate
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
-        phase = ramp_phase(t, self.rate, self.full_speed_time)
-        out = np.zeros((ORDERS, t.size, 4))
-        out[:, :, :3] = compose(self._path(phase[0]), phase)
-        out[0, :, 3] = self.yaw
+        path, radius, climb = self._path()
+        out = np.empty((ORDERS, t.size, 4))
+        ramped_path(path, radius, np.array(self.center), climb, self.rate,
+                    self.full_speed_time, self.yaw, t, out)
         return out
 
 
@@ -165,14 +138,8 @@ class Circle(_RampedPath):
     def peak_speed(self) -> float:
         return self.speed
 
-    def _path(self, theta: np.ndarray) -> np.ndarray:
-        sin = _sin_derivatives(theta)
-        cos = _sin_derivatives(theta + 0.5 * math.pi)
-        out = np.zeros((ORDERS, theta.size, 3))
-        out[:, :, 0] = self.radius * cos
-        out[:, :, 1] = self.radius * sin
-        out[0] += self.center
-        return out
+    def _path(self) -> tuple[int, float, float]:
+        return PATH_CIRCLE, self.radius, 0.0
 
 
 #: Length of one lap of the Gerono lemniscate of size 1: ``int_0^2pi sqrt(cos^2 t +
@@ -236,12 +203,8 @@ class Lemniscate(_RampedPath):
     def peak_speed(self) -> float:
         return self.rate * self.size * GERONO_SPEED_RANGE[1]
 
-    def _path(self, theta: np.ndarray) -> np.ndarray:
-        out = np.zeros((ORDERS, theta.size, 3))
-        out[:, :, 0] = self.size * _sin_derivatives(theta)
-        out[:, :, 1] = 0.5 * self.size * _sin_derivatives(2.0 * theta, 2.0)
-        out[0] += self.center
-        return out
+    def _path(self) -> tuple[int, float, float]:
+        return PATH_GERONO, self.size, 0.0
 
 
 @dataclass(frozen=True, repr=True)
@@ -291,13 +254,5 @@ class Helix(_RampedPath):
     def peak_speed(self) -> float:
         return math.hypot(self.speed, self.climb_rate)
 
-    def _path(self, theta: np.ndarray) -> np.ndarray:
-        sin = _sin_derivatives(theta)
-        cos = _sin_derivatives(theta + 0.5 * math.pi)
-        out = np.zeros((ORDERS, theta.size, 3))
-        out[:, :, 0] = self.radius * cos
-        out[:, :, 1] = self.radius * sin
-        out[0, :, 2] = self.climb_rate / self.rate * theta
-        out[1, :, 2] = self.climb_rate / self.rate
-        out[0] += self.center
-        return out
+    def _path(self) -> tuple[int, float, float]:
+        return PATH_CIRCLE, self.radius, self.climb_rate / self.rate

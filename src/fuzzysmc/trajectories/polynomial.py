@@ -1,5 +1,6 @@
-"""Polynomial building blocks: the septic speed ramp, the minimum-snap spline through points at
-given times, the ninth-order Hermite segment of the approach, and peak search.
+"""Polynomial building blocks: the septic ramp constant, the minimum-snap spline through points at
+given times, the ninth-order Hermite segment of the approach, their evaluation (through the
+compiled kernel of :mod:`.kernels`) and peak search.
 
 Minimum snap
 ------------
@@ -20,10 +21,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.interpolate import BSpline, make_interp_spline
+from scipy.interpolate import make_interp_spline
 from scipy.optimize import minimize_scalar
 
 from .base import ORDERS
+from .kernels import piecewise_derivatives
 
 # --- the septic smoothstep h(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7 on [0, 1]: h(0) = 0,
 # --- h(1) = 1 and h', h'', h''' vanish at both ends, so a speed that follows it makes the
@@ -34,66 +36,31 @@ from .base import ORDERS
 RAMP_PEAK = 35.0 / 16.0
 
 
-def ramp_phase(t: np.ndarray, rate: float, ramp_time: float) -> np.ndarray:
-    """A phase that starts at rest and reaches the constant ``rate`` smoothly.
-
-    ``dphase/dt = rate * h(t / ramp_time)`` for ``0 <= t < ramp_time``, then ``rate``; the
-    phase is ``rate * ramp_time * H(t / ramp_time)`` with ``H = int h``
-    (``H(s) = 7 s^5 - 14 s^6 + 10 s^7 - 5 s^8 / 2``, ``H(1) = 1/2``), then
-    ``rate * (t - ramp_time / 2)``. ``ramp_time = 0`` is a jump to full rate at t = 0.
-
-    Parameters
-    ----------
-    t : (N,) ndarray
-        Times >= 0, s.
-    rate : float
-        Final rate of the phase (rad/s for an angle).
-    ramp_time : float
-        Duration of the ramp, s (>= 0).
-
-    Returns
-    -------
-    (5, N) ndarray
-        The phase and its first four time derivatives; C4 in time.
-    """
-    out = np.zeros((ORDERS, t.size))
-    if ramp_time <= 0.0:
-        out[0] = rate * t
-        out[1] = rate
-        return out
-    s = np.minimum(t / ramp_time, 1.0)
-    in_ramp = t < ramp_time
-    s2 = s * s
-    s3 = s2 * s
-    s4 = s2 * s2
-    big_h = s4 * s * (7.0 + s * (-14.0 + s * (10.0 - 2.5 * s)))
-    h = s4 * (35.0 + s * (-84.0 + s * (70.0 - 20.0 * s)))
-    dh = 140.0 * s3 * (1.0 - s) ** 3
-    d2h = 420.0 * s2 * (1.0 - s) ** 2 * (1.0 - 2.0 * s)
-    d3h = 840.0 * s * (1.0 + s * (-6.0 + s * (10.0 - 5.0 * s)))
-    out[0] = np.where(in_ramp, rate * ramp_time * big_h, rate * (t - 0.5 * ramp_time))
-    out[1] = np.where(in_ramp, rate * h, rate)
-    out[2] = np.where(in_ramp, rate * dh / ramp_time, 0.0)
-    out[3] = np.where(in_ramp, rate * d2h / ramp_time**2, 0.0)
-    out[4] = np.where(in_ramp, rate * d3h / ramp_time**3, 0.0)
-    return out
-
-
 # ================================================================================ minimum snap
-_REST = [(1, 0.0), (2, 0.0), (3, 0.0)]
+_REST = (1, 2, 3)  # derivative orders that vanish at both ends
 
 
-def minimum_snap_spline(times: np.ndarray, values: np.ndarray) -> BSpline:
+def minimum_snap_pieces(times: np.ndarray, values: np.ndarray) -> np.ndarray:
     """The minimum-snap interpolant of ``values`` (n, C) at ``times`` (n,), at rest (zero
-    velocity, acceleration and jerk) at both ends: degree 7, C6 at the interior times."""
+    velocity, acceleration and jerk) at both ends: degree 7, C6 at the interior times.
+
+    Returns its pieces for :func:`evaluate_pieces` with ``breaks = times``: (n - 1, 8, C).
+    """
     zeros = np.zeros(values.shape[1])
-    bc = ([(k, zeros) for k, _ in _REST], [(k, zeros) for k, _ in _REST])
-    return make_interp_spline(times, values, k=7, bc_type=bc)
+    bc = ([(k, zeros) for k in _REST], [(k, zeros) for k in _REST])
+    spline = make_interp_spline(times, values, k=7, bc_type=bc)
+    # Taylor coefficients at each piece's left break: exact, the spline being a polynomial of
+    # degree 7 on every piece (BSpline evaluates a break from the piece to its right).
+    left = times[:-1]
+    return np.stack([spline(left, p) / math.factorial(p) for p in range(8)], axis=1)
 
 
-def spline_derivatives(spline: BSpline, t: np.ndarray) -> np.ndarray:
-    """Values and the first four derivatives of a spline at ``t``: shape (5, N, C)."""
-    return np.stack([spline(t, nu) for nu in range(ORDERS)])
+def evaluate_pieces(breaks: np.ndarray, coefficients: np.ndarray, t: np.ndarray
+                    ) -> np.ndarray:
+    """Derivatives k = 0..4 of a piecewise polynomial at ``t``: (5, N, C)."""
+    out = np.empty((ORDERS, t.size, coefficients.shape[2]))
+    piecewise_derivatives(breaks, coefficients, np.ascontiguousarray(t, dtype=np.float64), out)
+    return out
 
 
 def peak_norm(f, knots: np.ndarray, per_segment: int = 64) -> float:
@@ -134,44 +101,25 @@ def _hermite_matrix() -> np.ndarray:
 _HERMITE_INVERSE = np.linalg.inv(_hermite_matrix())
 
 
-def hermite_coefficients(start: np.ndarray, end: np.ndarray, duration: np.ndarray | float
-                         ) -> np.ndarray:
-    """Monomial coefficients (in ``tau = t / duration``) of the degree-9 polynomials with the
-    given value and first four derivatives at both ends.
+def hermite_pieces(start: np.ndarray, end: np.ndarray, duration: float) -> np.ndarray:
+    """The degree-9 polynomials with the given value and first four derivatives at both ends
+    of ``[0, duration]``, as one piece for :func:`evaluate_pieces` with ``breaks = [0,
+    duration]``.
 
     Parameters
     ----------
     start, end : (5, C) ndarray
         Derivatives k = 0..4 (per unit of time) at ``t = 0`` and at ``t = duration``.
-    duration : float or (K,) ndarray
-        Segment duration(s), s.
+    duration : float
+        s, > 0.
 
     Returns
     -------
-    (10, C) or (10, K, C) ndarray
-        ``c[p]`` multiplies ``tau**p``. It minimises the integral of the squared fifth
-        derivative (crackle) among all curves with those end conditions.
+    (1, 10, C) ndarray
+        ``[0, p, c]`` multiplies ``t**p``. Among all curves with those ten end conditions it
+        has the least integral of the squared fifth derivative (crackle).
     """
-    d = np.asarray(duration, dtype=np.float64)
-    scale = d[..., None, None] ** np.arange(ORDERS)[:, None]  # (…, 5, 1): d/dtau = T d/dt
-    rhs = np.concatenate([start * scale, end * scale], axis=-2)
-    coeffs = np.einsum("pq,...qc->...pc", _HERMITE_INVERSE, rhs)
-    return np.moveaxis(coeffs, -2, 0)
-
-
-def polynomial_derivatives(coeffs: np.ndarray, t: np.ndarray, duration: float,
-                           orders: int = ORDERS) -> np.ndarray:
-    """Derivatives k = 0 .. orders-1 in time of ``sum_p c[p] (t / duration)**p``.
-
-    ``coeffs`` is (P, C); returns (orders, N, C).
-    """
-    tau = t / duration
-    c = coeffs
-    out = np.empty((orders, t.size, coeffs.shape[1]))
-    for k in range(orders):
-        acc = np.zeros((t.size, c.shape[1]))
-        for p in range(c.shape[0] - 1, -1, -1):  # Horner
-            acc = acc * tau[:, None] + c[p]
-        out[k] = acc / duration**k
-        c = c[1:] * np.arange(1, c.shape[0])[:, None]
-    return out
+    # Solved in tau = t / duration, where the system is well conditioned: d/dtau = T d/dt.
+    scale = duration ** np.arange(ORDERS)[:, None]
+    in_tau = _HERMITE_INVERSE @ np.concatenate([start * scale, end * scale])
+    return (in_tau / duration ** np.arange(HERMITE_DEGREE + 1)[:, None])[None]

@@ -16,11 +16,10 @@ from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from ..errors import ConfigError, FileFormatError
 from .base import Trajectory, matrix, vector
-from .polynomial import minimum_snap_spline, spline_derivatives
+from .polynomial import evaluate_pieces, minimum_snap_pieces
 
 #: Columns of a trajectory CSV; ``yaw`` is optional.
 CSV_COLUMNS = ("t", "x", "y", "z", "yaw")
@@ -54,7 +53,8 @@ class Table(Trajectory):
     yaw: tuple[float, ...] | None = None
     source: str = field(default="", compare=False)
     type_name: ClassVar[str] = "table"
-    _spline: BSpline = field(init=False, repr=False, compare=False)
+    _breaks: np.ndarray = field(init=False, repr=False, compare=False)
+    _pieces: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         o = "Table"
@@ -80,7 +80,8 @@ class Table(Trajectory):
         if not isinstance(self.source, str):
             raise ConfigError(f"Table.source = {self.source!r}: must be a string")
         values = np.column_stack([pos, np.zeros(times.size) if yaw is None else yaw])
-        object.__setattr__(self, "_spline", minimum_snap_spline(times, values))
+        object.__setattr__(self, "_breaks", times)
+        object.__setattr__(self, "_pieces", minimum_snap_pieces(times, values))
 
     def __repr__(self) -> str:
         src = f", source={self.source!r}" if self.source else ""
@@ -92,7 +93,7 @@ class Table(Trajectory):
         return self.t[-1]
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
-        return spline_derivatives(self._spline, t)
+        return evaluate_pieces(self._breaks, self._pieces, t)
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Table:

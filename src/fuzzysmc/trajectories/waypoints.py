@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from ..errors import ConfigError, require
 from .base import (
@@ -41,7 +40,7 @@ from .base import (
     real,
     vector,
 )
-from .polynomial import RAMP_PEAK, minimum_snap_spline, peak_norm, spline_derivatives
+from .polynomial import RAMP_PEAK, evaluate_pieces, minimum_snap_pieces, peak_norm
 
 #: Consecutive waypoints closer than this (m) are rejected: the allocation would give the
 #: segment (almost) no time.
@@ -90,9 +89,9 @@ def allocate_durations(points: np.ndarray, speed: float,
     """
     durations = _duration_ratios(points, speed, acceleration)
     knots = np.concatenate([[0.0], np.cumsum(durations)])
-    spline = minimum_snap_spline(knots, points)
-    peak_speed = peak_norm(lambda t: spline(t, 1), knots)
-    peak_acc = peak_norm(lambda t: spline(t, 2), knots)
+    pieces = minimum_snap_pieces(knots, points)
+    peak_speed = peak_norm(lambda t: evaluate_pieces(knots, pieces, t)[1], knots)
+    peak_acc = peak_norm(lambda t: evaluate_pieces(knots, pieces, t)[2], knots)
     # Scaling every time by k divides speeds by k and accelerations by k^2, shape unchanged.
     return durations * max(peak_speed / speed, math.sqrt(peak_acc / acceleration))
 
@@ -152,7 +151,7 @@ class Waypoints(Trajectory):
     acceleration: float = DEFAULT_ACCELERATION
     durations: tuple[float, ...] | None = None
     type_name: ClassVar[str] = "waypoints"
-    _spline: BSpline = field(init=False, repr=False, compare=False)
+    _pieces: np.ndarray = field(init=False, repr=False, compare=False)
     _knots: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -188,7 +187,7 @@ class Waypoints(Trajectory):
         knots = np.concatenate([[0.0], np.cumsum(durations)])
         values = np.column_stack([pts, np.broadcast_to(yaw, (n,))])
         object.__setattr__(self, "_knots", knots)
-        object.__setattr__(self, "_spline", minimum_snap_spline(knots, values))
+        object.__setattr__(self, "_pieces", minimum_snap_pieces(knots, values))
 
     @property
     def duration(self) -> float:
@@ -205,7 +204,7 @@ class Waypoints(Trajectory):
         return np.diff(self._knots)
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
-        out = spline_derivatives(self._spline, t)
+        out = evaluate_pieces(self._knots, self._pieces, t)
         if not isinstance(self.yaw, tuple):  # a constant yaw exactly, not through the fit
             out[:, :, 3] = 0.0
             out[0, :, 3] = self.yaw

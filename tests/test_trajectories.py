@@ -405,14 +405,17 @@ def test_waypoints_continuous_to_snap_at_every_join_and_at_rest_at_the_ends():
         fifth_right = (snap[4] - snap[3]) / h
         np.testing.assert_allclose(fifth_left, fifth_right, atol=2e-3 * max(1.0, abs(
             fifth_left).max()))
+    # Exactly at rest at both ends (velocity, acceleration and jerk; yaw rate and acceleration).
     end = stack(w.sample([0.0, w.duration]))
-    np.testing.assert_allclose(end[1:4, :, :3], 0.0, atol=1e-12)
-    np.testing.assert_allclose(end[1:3, :, 3], 0.0, atol=1e-12)
-    np.testing.assert_allclose(end[0, :, :3], [SQUARE[0], SQUARE[-1]], atol=1e-12)
-    # It passes every waypoint, with its yaw, at its time.
+    assert np.all(end[1:4, :, :3] == 0.0) and np.all(end[1:3, :, 3] == 0.0)
+    np.testing.assert_array_equal(end[0, :, :3], [SQUARE[0], SQUARE[-1]])
+    # ... and just inside them (no step of the jerk or below; the snap steps, see the docs).
+    inner = stack(w.sample([1e-6, w.duration - 1e-6]))
+    np.testing.assert_allclose(inner[1:4, :, :3], 0.0, atol=1e-5)
+    # It passes every waypoint, with its yaw, at its time, exactly.
     at = w.sample(w.times)
-    np.testing.assert_allclose(at.position, SQUARE, atol=1e-12)
-    np.testing.assert_allclose(at.yaw, [0.0, 0.5, 1.0, 0.5, 0.0], atol=1e-12)
+    np.testing.assert_array_equal(at.position, SQUARE)
+    np.testing.assert_array_equal(at.yaw, [0.0, 0.5, 1.0, 0.5, 0.0])
     # At rest outside the flight.
     out = w.sample([-5.0, -0.1, w.duration + 0.1, w.duration + 100])
     np.testing.assert_allclose(out.position, [SQUARE[0]] * 2 + [SQUARE[-1]] * 2, atol=1e-12)
@@ -598,14 +601,14 @@ def test_with_approach_returns_the_trajectory_when_already_there():
 def test_table_passes_through_its_rows_and_equals_waypoints_on_the_same_times():
     table = EXAMPLES[7]
     at = table.sample(table.t)
-    np.testing.assert_allclose(at.position, table.position, atol=1e-12)
-    np.testing.assert_allclose(at.yaw, table.yaw, atol=1e-12)
+    np.testing.assert_array_equal(at.position, table.position)
+    np.testing.assert_array_equal(at.yaw, table.yaw)
     same = Waypoints(table.position, speed=1.0, durations=np.diff(table.t), yaw=table.yaw)
     t = np.linspace(-1, 6, 301)
     np.testing.assert_allclose(table.flat_outputs(t), same.flat_outputs(t), atol=1e-12)
     ends = table.sample([0.0, table.duration])
     for name in ("velocity", "acceleration", "jerk"):
-        np.testing.assert_allclose(getattr(ends, name), 0.0, atol=1e-12)
+        assert np.all(getattr(ends, name) == 0.0)
 
 
 def test_table_times_are_relative_to_the_first_row():

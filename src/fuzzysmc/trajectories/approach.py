@@ -84,7 +84,7 @@ class Approach(Trajectory):
     >>> c = Circle(radius=2.0, speed=1.0)
     >>> a = with_approach(c, start_position=(0.0, 0.0, 0.0))
     >>> round(a.join_time, 3), a.sample(a.join_time).position.round(12).tolist()
-    (7.348, [[2.0, 0.0, 2.0]])
+    (6.961, [[2.0, 0.0, 2.0]])
     """
 
     trajectory: Trajectory

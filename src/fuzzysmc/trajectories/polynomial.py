@@ -40,11 +40,13 @@ RAMP_PEAK = 35.0 / 16.0
 _REST = (1, 2, 3)  # derivative orders that vanish at both ends
 
 
-def minimum_snap_pieces(times: np.ndarray, values: np.ndarray) -> np.ndarray:
+def minimum_snap_pieces(times: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The minimum-snap interpolant of ``values`` (n, C) at ``times`` (n,), at rest (zero
     velocity, acceleration and jerk) at both ends: degree 7, C6 at the interior times.
 
-    Returns its pieces for :func:`evaluate_pieces` with ``breaks = times``: (n - 1, 8, C).
+    Returns ``(breaks, pieces)`` for :func:`evaluate_pieces`: the n - 1 septic pieces and a
+    last, constant piece from ``times[-1]`` on that holds the end (so the end and every time
+    after it give the last value exactly, with zero derivatives).
     """
     zeros = np.zeros(values.shape[1])
     bc = ([(k, zeros) for k in _REST], [(k, zeros) for k in _REST])
@@ -52,7 +54,14 @@ def minimum_snap_pieces(times: np.ndarray, values: np.ndarray) -> np.ndarray:
     # Taylor coefficients at each piece's left break: exact, the spline being a polynomial of
     # degree 7 on every piece (BSpline evaluates a break from the piece to its right).
     left = times[:-1]
-    return np.stack([spline(left, p) / math.factorial(p) for p in range(8)], axis=1)
+    pieces = np.zeros((times.size, 8, values.shape[1]))
+    for p in range(8):
+        pieces[:-1, p] = spline(left, p) / math.factorial(p)
+    # What holds exactly in exact arithmetic, without the solver's last-bit noise: the
+    # values at the breaks, rest at the start, and the hold.
+    pieces[:, 0] = values
+    pieces[0, 1:4] = 0.0
+    return np.append(times, times[-1] + 1.0), pieces
 
 
 def evaluate_pieces(breaks: np.ndarray, coefficients: np.ndarray, t: np.ndarray
@@ -122,4 +131,7 @@ def hermite_pieces(start: np.ndarray, end: np.ndarray, duration: float) -> np.nd
     # Solved in tau = t / duration, where the system is well conditioned: d/dtau = T d/dt.
     scale = duration ** np.arange(ORDERS)[:, None]
     in_tau = _HERMITE_INVERSE @ np.concatenate([start * scale, end * scale])
-    return (in_tau / duration ** np.arange(HERMITE_DEGREE + 1)[:, None])[None]
+    pieces = (in_tau / duration ** np.arange(HERMITE_DEGREE + 1)[:, None])[None]
+    # The start exactly (the inverse's first rows are the identity up to rounding).
+    pieces[0, :ORDERS] = start / np.array([math.factorial(k) for k in range(ORDERS)])[:, None]
+    return pieces

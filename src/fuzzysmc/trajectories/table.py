@@ -80,8 +80,9 @@ class Table(Trajectory):
         if not isinstance(self.source, str):
             raise ConfigError(f"Table.source = {self.source!r}: must be a string")
         values = np.column_stack([pos, np.zeros(times.size) if yaw is None else yaw])
-        object.__setattr__(self, "_breaks", times)
-        object.__setattr__(self, "_pieces", minimum_snap_pieces(times, values))
+        breaks, pieces = minimum_snap_pieces(times, values)
+        object.__setattr__(self, "_breaks", breaks)
+        object.__setattr__(self, "_pieces", pieces)
 
     def __repr__(self) -> str:
         src = f", source={self.source!r}" if self.source else ""

@@ -89,9 +89,9 @@ def allocate_durations(points: np.ndarray, speed: float,
     """
     durations = _duration_ratios(points, speed, acceleration)
     knots = np.concatenate([[0.0], np.cumsum(durations)])
-    pieces = minimum_snap_pieces(knots, points)
-    peak_speed = peak_norm(lambda t: evaluate_pieces(knots, pieces, t)[1], knots)
-    peak_acc = peak_norm(lambda t: evaluate_pieces(knots, pieces, t)[2], knots)
+    breaks, pieces = minimum_snap_pieces(knots, points)
+    peak_speed = peak_norm(lambda t: evaluate_pieces(breaks, pieces, t)[1], knots)
+    peak_acc = peak_norm(lambda t: evaluate_pieces(breaks, pieces, t)[2], knots)
     # Scaling every time by k divides speeds by k and accelerations by k^2, shape unchanged.
     return durations * max(peak_speed / speed, math.sqrt(peak_acc / acceleration))
 
@@ -151,6 +151,7 @@ class Waypoints(Trajectory):
     acceleration: float = DEFAULT_ACCELERATION
     durations: tuple[float, ...] | None = None
     type_name: ClassVar[str] = "waypoints"
+    _breaks: np.ndarray = field(init=False, repr=False, compare=False)
     _pieces: np.ndarray = field(init=False, repr=False, compare=False)
     _knots: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -187,7 +188,9 @@ class Waypoints(Trajectory):
         knots = np.concatenate([[0.0], np.cumsum(durations)])
         values = np.column_stack([pts, np.broadcast_to(yaw, (n,))])
         object.__setattr__(self, "_knots", knots)
-        object.__setattr__(self, "_pieces", minimum_snap_pieces(knots, values))
+        breaks, pieces = minimum_snap_pieces(knots, values)
+        object.__setattr__(self, "_breaks", breaks)
+        object.__setattr__(self, "_pieces", pieces)
 
     @property
     def duration(self) -> float:
@@ -204,7 +207,7 @@ class Waypoints(Trajectory):
         return np.diff(self._knots)
 
     def _evaluate(self, t: np.ndarray) -> np.ndarray:
-        out = evaluate_pieces(self._knots, self._pieces, t)
+        out = evaluate_pieces(self._breaks, self._pieces, t)
         if not isinstance(self.yaw, tuple):  # a constant yaw exactly, not through the fit
             out[:, :, 3] = 0.0
             out[0, :, 3] = self.yaw

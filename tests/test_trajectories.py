@@ -791,11 +791,23 @@ def test_equality_repr_and_none_fields():
 
 
 # ================================================================================ docs examples
-def test_docs_examples_run(tmp_path, monkeypatch):
+def test_docs_examples_run_and_print_what_they_say(tmp_path, monkeypatch, capsys):
+    """Every python block of docs/trajectories.md runs (in order, one namespace), and each
+    ``print(...)  # text`` prints a line that starts with the text (up to ': ' or '...')."""
     text = DOCS.read_text(encoding="utf-8")
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert len(blocks) >= 5
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
+    checked = 0
     for block in blocks:
         exec(compile(block, str(DOCS), "exec"), namespace)  # noqa: S102
+        printed = capsys.readouterr().out.splitlines()
+        expected = [line.split("#", 1)[1].strip() for line in block.splitlines()
+                    if line.startswith("print(") and "#" in line]
+        assert len(printed) == len(expected), block
+        for out, want in zip(printed, expected, strict=True):
+            want = want.split("...")[0] if "..." in want else want.split(": ")[0]
+            assert out.startswith(want.strip()), (out, want)
+            checked += 1
+    assert checked >= 10

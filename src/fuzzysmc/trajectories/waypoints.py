@@ -15,8 +15,8 @@ distances ``d_i`` between consecutive waypoints:
    segment would make the curve overshoot the speed inside it.
 3. No segment is shorter than a third of a neighbour (raised until it holds): minimum-snap
    curves oscillate when a long segment follows a short one (measured: a 0.1 m - 4.9 m - 0.1 m
-   mission at 0.5 m/s, 2 m/s^2 swings 4.9 m past its ends with the 21:1 durations of rules 1-2
-   alone; with the limit it stays within 1 cm of the segment).
+   straight mission at 0.5 m/s, 2 m/s^2 swings 4.9 m past both ends with the 21:1 durations of
+   rules 1-2 alone; with the limit it stays between them, within 3e-7 m).
 4. All durations are scaled by one factor so that the peak speed is ``speed`` or the peak
    acceleration is ``acceleration``, whichever binds first; neither is exceeded.
 """

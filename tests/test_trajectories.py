@@ -5,8 +5,10 @@ the runnable examples of docs/trajectories.md."""
 
 from __future__ import annotations
 
+import copy
 import json
 import math
+import pickle
 import re
 import tomllib
 from pathlib import Path
@@ -788,6 +790,15 @@ def test_equality_repr_and_none_fields():
     assert repr(t) == "Table(5 rows, duration=4.5 s, with yaw)"
     assert Table(t.t, t.position, t.yaw, source="a.csv") == t  # the source is not compared
     assert {c, Circle(2.0, 1.0)} == {c}
+
+
+@pytest.mark.parametrize("traj", EXAMPLES, ids=ids(EXAMPLES))
+def test_pickle_and_copy_keep_the_trajectory(traj):
+    # simulate_many ships cases to worker processes.
+    t = np.linspace(-1.0, 12.0, 27)
+    for other in (pickle.loads(pickle.dumps(traj)), copy.deepcopy(traj)):
+        assert other == traj
+        np.testing.assert_array_equal(other.flat_outputs(t), traj.flat_outputs(t))
 
 
 # ================================================================================ docs examples

@@ -123,6 +123,7 @@ class Approach(Trajectory):
 
     @property
     def join_time(self) -> float:
+        """When the trajectory is joined (the approach's duration), s."""
         return self._join
 
     @property

@@ -44,14 +44,14 @@ class Table(Trajectory):
         m.
     yaw : n floats or None
         rad; None: 0.
-    source : str
+    source : str or None
         Where the data came from (a file name), informational; not compared.
     """
 
     t: tuple[float, ...]
     position: tuple[tuple[float, float, float], ...]
     yaw: tuple[float, ...] | None = None
-    source: str = field(default="", compare=False)
+    source: str | None = field(default=None, compare=False)
     type_name: ClassVar[str] = "table"
     _breaks: np.ndarray = field(init=False, repr=False, compare=False)
     _pieces: np.ndarray = field(init=False, repr=False, compare=False)
@@ -77,8 +77,8 @@ class Table(Trajectory):
         object.__setattr__(self, "t", tuple(times.tolist()))
         object.__setattr__(self, "position", tuple(tuple(p) for p in pos.tolist()))
         object.__setattr__(self, "yaw", None if yaw is None else tuple(yaw.tolist()))
-        if not isinstance(self.source, str):
-            raise ConfigError(f"Table.source = {self.source!r}: must be a string")
+        if self.source is not None and not isinstance(self.source, str):
+            raise ConfigError(f"Table.source = {self.source!r}: must be a string or None")
         values = np.column_stack([pos, np.zeros(times.size) if yaw is None else yaw])
         breaks, pieces = minimum_snap_pieces(times, values)
         object.__setattr__(self, "_breaks", breaks)

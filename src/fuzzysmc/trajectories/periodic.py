@@ -64,9 +64,10 @@ class _RampedPath(Trajectory):
     # --- shared ---------------------------------------------------------------------------
     @property
     def full_speed_time(self) -> float:
-        """The ramp-up duration actually used, s: ``ramp_time``, or when it is None the
-        shortest ramp whose peak tangential acceleration is ``DEFAULT_ACCELERATION``
-        (``RAMP_PEAK * peak_speed / DEFAULT_ACCELERATION``), at least ``MIN_RAMP_TIME``."""
+        """The ramp-up duration actually used, s: ``ramp_time``, or when it is None
+        ``RAMP_PEAK * peak_speed / DEFAULT_ACCELERATION``, at least ``MIN_RAMP_TIME`` (the
+        peak tangential acceleration of the ramp is then ``DEFAULT_ACCELERATION`` on a circle
+        or helix; the lemniscate's speed also varies along the path)."""
         if self.ramp_time is not None:
             return self.ramp_time
         return max(MIN_RAMP_TIME, RAMP_PEAK * self.peak_speed / DEFAULT_ACCELERATION)

@@ -13,7 +13,7 @@ from .control.base import Controller
 from .control.config import ChannelConfig, ControllerConfig
 from .control.openloop import OpenLoop
 from .control.smc import ISMC, SMC
-from .errors import ConfigError, FileFormatError, FuzzysmcError
+from .errors import ConfigError, FileFormatError, FuzzysmcError, OutputError
 from .fuzzy import (
     FuzzySystem,
     Gaussian,
@@ -53,6 +53,7 @@ __all__ = [
     "FileFormatError",
     "FuzzysmcError",
     "OpenLoop",
+    "OutputError",
     "QuadrotorParams",
     "__version__",
     # foundation (issue 2)

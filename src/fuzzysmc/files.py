@@ -1,0 +1,624 @@
+"""Writing files so that a reader never sees half of one, and folders of outputs that say
+whether they are complete.
+
+Single files
+------------
+:func:`atomic_write` writes into a temporary file beside the target (same folder, hence the
+same file system), flushes it, ``fsync``\\ s it, renames it over the target with
+:func:`os.replace` and ``fsync``\\ s the folder. On any exception (a full disk, Ctrl-C) the
+temporary file is removed and the old file, if any, is untouched: at every instant the target is
+either the complete old file or the complete new one. :class:`AtomicFile` is the same as an
+object, for files that must appear together (:func:`commit_together`, used for a result CSV and
+its sidecar). Temporary files are named ``.NAME.RANDOM.fuzzysmc-tmp``.
+
+Output folders
+--------------
+:class:`OutputFolder` is a folder of files written by one command (``fuzzysmc reproduce``,
+``surfaces``, ``envelope``, campaigns). It is validated before any work starts (see
+:meth:`OutputFolder.__init__`). While it is being written, the folder holds the journal
+``fuzzysmc-incomplete.json``, which lists every file the command is going to write *before* it
+writes it; the completion marker ``fuzzysmc-complete.json`` is written last and lists every file
+with its size and SHA-256, the command and the package version. :func:`check_output_folder`
+tells whether a folder is complete and intact.
+
+A rerun into the same folder first removes the old completion marker, then the files that the
+old marker or the old journal list (and fuzzysmc's own leftover temporary files): that is how
+fuzzysmc decides which files are its own. Nothing else in the folder is touched, so a user's
+notes beside the outputs survive; a file that fuzzysmc did not record (written by a version
+without markers) is left alone, or replaced if the new run writes a file of the same name.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import hashlib
+import json
+import os
+import secrets
+import shutil
+import signal
+import threading
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path, PurePosixPath
+from typing import IO, Any
+
+from ._version import __version__
+from .errors import OutputError
+
+__all__ = [
+    "COMPLETE_MARKER",
+    "INCOMPLETE_MARKER",
+    "AtomicFile",
+    "FolderCheck",
+    "OutputFolder",
+    "atomic_write",
+    "check_output_folder",
+    "commit_together",
+    "file_sha256",
+    "output_error_from",
+    "write_bytes",
+    "write_text",
+]
+
+COMPLETE_MARKER = "fuzzysmc-complete.json"
+INCOMPLETE_MARKER = "fuzzysmc-incomplete.json"
+MARKER_FORMAT = "fuzzysmc-output"
+MARKER_VERSION = 1
+TEMP_SUFFIX = ".fuzzysmc-tmp"
+#: Free space an output folder needs at least, bytes, when the caller gives no estimate.
+DEFAULT_MIN_FREE = 16 * 2**20
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Make a rename in ``folder`` durable (where the platform lets a folder be opened)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # pragma: no cover - e.g. Windows
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover - some file systems refuse fsync on folders
+        pass
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def _interrupts_deferred() -> Iterator[None]:
+    """Hold Ctrl-C (SIGINT) back while a few renames that belong together run; re-raise it
+    afterwards. Only the main thread can install signal handlers; elsewhere this does nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+    try:
+        previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
+    except (ValueError, OSError):  # pragma: no cover - no signals in this interpreter
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if received:
+            if previous is signal.SIG_IGN:
+                pass
+            elif previous is signal.SIG_DFL:
+                os.kill(os.getpid(), signal.SIGINT)
+            elif callable(previous):
+                previous(signal.SIGINT, None)
+            else:
+                raise KeyboardInterrupt
+
+
+class AtomicFile:
+    """A file written under a temporary name beside ``path``; :meth:`commit` makes it appear.
+
+    Parameters
+    ----------
+    path : path
+        The file to (re)place. Its folder must exist.
+    mode : {"w", "wb"}
+        Text or binary.
+    encoding, newline : str, optional
+        As for :func:`open` (text mode only); the default encoding is UTF-8.
+
+    Attributes
+    ----------
+    file : the open temporary file (write to it)
+    path : the target
+    """
+
+    def __init__(self, path: str | os.PathLike[str], mode: str = "w", *,
+                 encoding: str | None = "utf-8", newline: str | None = None) -> None:
+        if mode not in ("w", "wt", "wb"):
+            raise ValueError(f"AtomicFile mode = {mode!r}: must be 'w' or 'wb'")
+        self.path = Path(path)
+        if self.path.is_dir():
+            raise OutputError(f"{self.path}: is a folder, not a file")
+        folder = self.path.parent
+        fd = -1
+        for _ in range(100):
+            tmp = folder / f".{self.path.name}.{secrets.token_hex(4)}{TEMP_SUFFIX}"
+            try:
+                fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+                break
+            except FileExistsError:  # pragma: no cover - 32 random bits collided
+                continue
+            except OSError as exc:
+                raise OutputError(f"{self.path}: cannot write ({_reason(exc)})") from None
+        else:  # pragma: no cover
+            raise OutputError(f"{self.path}: cannot create a temporary file beside it")
+        self.temp_path = tmp
+        binary = "b" in mode
+        try:
+            self.file: IO[Any] = os.fdopen(fd, "wb" if binary else "w",
+                                           encoding=None if binary else encoding,
+                                           newline=None if binary else newline)
+        except BaseException:
+            os.close(fd)
+            tmp.unlink(missing_ok=True)
+            raise
+        self._synced = False
+        self._done = False
+
+    def sync(self) -> None:
+        """Flush and fsync the temporary file (its data is on disk, under the temporary name)."""
+        if not self._synced:
+            try:
+                self.file.flush()
+                os.fsync(self.file.fileno())
+            except OSError as exc:
+                self.discard()
+                raise OutputError(f"{self.path}: cannot write ({_reason(exc)})") from None
+            self._synced = True
+
+    def commit(self) -> Path:
+        """Sync, close and rename the temporary file over the target; fsync the folder."""
+        if self._done:
+            return self.path
+        self.sync()
+        try:
+            self.file.close()
+            os.replace(self.temp_path, self.path)
+        except OSError as exc:
+            self.discard()
+            raise OutputError(f"{self.path}: cannot write ({_reason(exc)})") from None
+        self._done = True
+        _fsync_dir(self.path.parent)
+        return self.path
+
+    def discard(self) -> None:
+        """Close and remove the temporary file; the target is left as it was."""
+        if self._done:
+            return
+        self._done = True
+        with contextlib.suppress(OSError):
+            self.file.close()
+        with contextlib.suppress(OSError):
+            self.temp_path.unlink(missing_ok=True)
+
+    def __enter__(self) -> AtomicFile:
+        return self
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        if exc_type is None:
+            self.commit()
+        else:
+            self.discard()
+
+
+def commit_together(files: Sequence[AtomicFile]) -> None:
+    """Commit several :class:`AtomicFile` so that they appear as nearly together as the file
+    system allows: every file is synced first (a full disk fails here, before any target is
+    touched), then they are renamed one after the other with Ctrl-C held back. On failure the
+    files not yet renamed are discarded."""
+    try:
+        for f in files:
+            f.sync()
+        with _interrupts_deferred():
+            for f in files:
+                f.commit()
+    except BaseException:
+        for f in files:
+            f.discard()
+        raise
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | os.PathLike[str], mode: str = "w", *,
+                 encoding: str | None = "utf-8", newline: str | None = None
+                 ) -> Iterator[IO[Any]]:
+    """Open ``path`` for writing so that it is replaced only when the block completes.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> with atomic_write(d / "a.txt") as fh:
+    ...     _ = fh.write("complete or absent")
+    >>> (d / "a.txt").read_text()
+    'complete or absent'
+
+    Raises
+    ------
+    OutputError
+        The file cannot be written (the message names it and says why); the old file is
+        untouched.
+    """
+    af = AtomicFile(path, mode, encoding=encoding, newline=newline)
+    try:
+        yield af.file
+    except BaseException:
+        af.discard()
+        raise
+    af.commit()
+
+
+def write_text(path: str | os.PathLike[str], text: str, *, encoding: str = "utf-8") -> Path:
+    """Write ``text`` to ``path`` atomically (newlines as given); return the path."""
+    with atomic_write(path, "w", encoding=encoding, newline="") as fh:
+        fh.write(text)
+    return Path(path)
+
+
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically; return the path."""
+    with atomic_write(path, "wb") as fh:
+        fh.write(data)
+    return Path(path)
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """Hex SHA-256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+# ======================================================================== output folders
+def _safe_relative(name: Any) -> PurePosixPath | None:
+    """A marker entry as a relative path inside the folder, or None when it is not one (an
+    edited marker must never make fuzzysmc delete something outside the folder)."""
+    if not isinstance(name, str) or not name or "\\" in name or "\0" in name:
+        return None
+    p = PurePosixPath(name)
+    if p.is_absolute() or any(part in ("..", "") for part in p.parts) or p.parts[0] == ".":
+        return None
+    if p.name in (COMPLETE_MARKER, INCOMPLETE_MARKER):
+        return None
+    return p
+
+
+def _read_marker(path: Path) -> dict[str, Any] | None:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("format") == MARKER_FORMAT else None
+
+
+def _read_journal(path: Path) -> list[str]:
+    """File names of an (interrupted) journal: JSON lines, the first a header."""
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return []
+    names = []
+    for line in text.splitlines()[1:]:
+        try:
+            entry = json.loads(line)
+        except ValueError:
+            continue  # a line cut short by the interruption
+        if isinstance(entry, dict) and isinstance(entry.get("file"), str):
+            names.append(entry["file"])
+    return names
+
+
+@dataclass(frozen=True)
+class FolderCheck:
+    """What :func:`check_output_folder` found.
+
+    Attributes
+    ----------
+    state : {"complete", "incomplete", "unknown"}
+        ``complete``: the completion marker is there; ``incomplete``: the journal is there and
+        no completion marker (the command was interrupted or is still running); ``unknown``:
+        neither (not a fuzzysmc output folder, or one written before markers existed).
+    problems : list of str
+        Files of the marker that are missing or whose size or SHA-256 differ, and markers that
+        cannot be read.
+    files : list of str
+        The files the marker lists (relative paths).
+    command, version : str or None
+        From the marker.
+    """
+
+    path: Path
+    state: str
+    problems: tuple[str, ...] = ()
+    files: tuple[str, ...] = ()
+    command: str | None = None
+    version: str | None = None
+
+    @property
+    def complete(self) -> bool:
+        """True when the folder is complete and every listed file is intact."""
+        return self.state == "complete" and not self.problems
+
+
+def check_output_folder(path: str | os.PathLike[str], *, verify_hashes: bool = True
+                        ) -> FolderCheck:
+    """Tell whether an output folder is complete and intact.
+
+    Parameters
+    ----------
+    path : path
+        The folder.
+    verify_hashes : bool
+        Recompute every listed file's SHA-256 (default); ``False`` checks sizes only.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> with OutputFolder(d, command="example") as out:
+    ...     _ = out.write_text("a.txt", "hello")
+    >>> check_output_folder(d).complete
+    True
+    """
+    folder = Path(path)
+    if not folder.is_dir():
+        return FolderCheck(folder, "unknown", (f"{folder}: no such folder",))
+    marker_path = folder / COMPLETE_MARKER
+    if not marker_path.exists():
+        state = "incomplete" if (folder / INCOMPLETE_MARKER).exists() else "unknown"
+        return FolderCheck(folder, state)
+    marker = _read_marker(marker_path)
+    if marker is None or not isinstance(marker.get("files"), list):
+        return FolderCheck(folder, "complete", (f"{marker_path}: not a readable marker",))
+    problems, names = [], []
+    for entry in marker["files"]:
+        rel = _safe_relative(entry.get("path") if isinstance(entry, dict) else None)
+        if rel is None:
+            problems.append(f"{marker_path}: bad entry {entry!r}")
+            continue
+        names.append(str(rel))
+        f = folder / rel
+        if not f.is_file():
+            problems.append(f"{rel}: missing")
+        elif f.stat().st_size != entry.get("bytes"):
+            problems.append(f"{rel}: {f.stat().st_size} bytes, the marker says "
+                            f"{entry.get('bytes')}")
+        elif verify_hashes and file_sha256(f) != entry.get("sha256"):
+            problems.append(f"{rel}: content differs from the SHA-256 in the marker")
+    if (folder / INCOMPLETE_MARKER).exists():
+        problems.append(f"{INCOMPLETE_MARKER}: present beside the completion marker")
+    return FolderCheck(folder, "complete", tuple(problems), tuple(names),
+                       marker.get("command"), marker.get("fuzzysmc_version"))
+
+
+class OutputFolder:
+    """A folder of outputs that says whether it is complete (see the module docstring).
+
+    The constructor validates the folder; nothing is removed or written until :meth:`begin`
+    (or entering the ``with`` block). Use::
+
+        with OutputFolder("results", command="fuzzysmc reproduce") as out:
+            out.write_text("report.md", text)         # atomic, recorded
+            path = out.file("runs/a.csv")             # recorded; write it atomically yourself
+        # leaving the block without an exception writes the completion marker
+
+    Parameters
+    ----------
+    path : path
+        The folder; created (with its parents) if needed.
+    command : str, optional
+        The command line, written into the markers.
+    label : str
+        How messages name the folder (``"--out"`` in the CLI).
+    min_free_bytes : int
+        Free space the folder's file system must have, bytes.
+
+    Raises
+    ------
+    OutputError
+        ``path`` is empty or ``-``, an existing file, cannot be created or written, or has less
+        free space than ``min_free_bytes``.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, command: str | None = None,
+                 label: str = "output folder", min_free_bytes: int = DEFAULT_MIN_FREE) -> None:
+        text = os.fspath(path)
+        where = f"{label} {text!r}"
+        if text.strip() == "":
+            raise OutputError(f"{where}: empty; give a folder name")
+        if text == "-":
+            raise OutputError(f"{where}: a folder is needed here, not standard output")
+        folder = Path(text)
+        if folder.exists() and not folder.is_dir():
+            raise OutputError(f"{where}: is a file, not a folder")
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except FileExistsError:
+            raise OutputError(f"{where}: cannot create it (a part of the path is a file)"
+                              ) from None
+        except OSError as exc:
+            raise OutputError(f"{where}: cannot create it ({_reason(exc)})") from None
+        probe = folder / f".write-test.{secrets.token_hex(4)}{TEMP_SUFFIX}"
+        try:
+            fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            os.close(fd)
+            probe.unlink()
+        except OSError as exc:
+            raise OutputError(f"{where}: cannot write there ({_reason(exc)})") from None
+        free = shutil.disk_usage(folder).free
+        if free < min_free_bytes:
+            raise OutputError(f"{where}: only {free / 2**20:.1f} MiB free, about "
+                              f"{min_free_bytes / 2**20:.0f} MiB needed")
+        self.path = folder
+        self.command = command
+        self._files: list[str] = []
+        self._journal: IO[str] | None = None
+        self._started: str | None = None
+        self._finished = False
+
+    # ------------------------------------------------------------------ lifecycle
+    def begin(self) -> OutputFolder:
+        """Remove the old completion marker, then fuzzysmc's files of an earlier run, and start
+        the journal. Returns ``self``."""
+        if self._journal is not None:
+            return self
+        complete, journal = self.path / COMPLETE_MARKER, self.path / INCOMPLETE_MARKER
+        old: list[str] = []
+        marker = _read_marker(complete) if complete.exists() else None
+        if marker is not None and isinstance(marker.get("files"), list):
+            old += [e.get("path") for e in marker["files"] if isinstance(e, dict)]
+        old += _read_journal(journal)
+        try:
+            # Removing the marker first: from here on the folder never claims to be complete.
+            complete.unlink(missing_ok=True)
+            _fsync_dir(self.path)
+            self._remove_old(old)
+            self._started = _now()
+            self._journal = open(journal, "w", encoding="utf-8")  # noqa: SIM115 - kept open
+            self._journal.write(json.dumps({
+                "format": MARKER_FORMAT, "format_version": MARKER_VERSION, "complete": False,
+                "command": self.command, "fuzzysmc_version": __version__,
+                "started": self._started}) + "\n")
+            self._sync_journal()
+            _fsync_dir(self.path)
+        except OSError as exc:
+            raise OutputError(f"{self.path}: cannot write ({_reason(exc)})") from None
+        return self
+
+    def _remove_old(self, names: Iterable[Any]) -> None:
+        folders = {self.path}
+        for name in names:
+            rel = _safe_relative(name)
+            if rel is None:
+                continue
+            target = self.path / rel
+            folders.add(target.parent)
+            if target.is_file() or target.is_symlink():
+                target.unlink()
+        for folder in sorted(folders, key=lambda p: len(p.parts), reverse=True):
+            if not folder.is_dir():
+                continue
+            for tmp in folder.glob(f".*{TEMP_SUFFIX}"):
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
+            if folder != self.path:
+                with contextlib.suppress(OSError):
+                    folder.rmdir()  # only when empty: never a user's files
+
+    def _sync_journal(self) -> None:
+        assert self._journal is not None
+        self._journal.flush()
+        os.fsync(self._journal.fileno())
+
+    def files(self, names: Iterable[str]) -> list[Path]:
+        """Record files about to be written (relative paths, ``/``-separated) in the journal,
+        create their folders, and return their paths."""
+        if self._journal is None:
+            self.begin()
+        assert self._journal is not None
+        out = []
+        try:
+            for name in names:
+                rel = _safe_relative(name)
+                if rel is None:
+                    raise OutputError(f"{self.path}: {name!r} is not a file name inside the "
+                                      "folder")
+                target = self.path / rel
+                target.parent.mkdir(parents=True, exist_ok=True)
+                if str(rel) not in self._files:
+                    self._files.append(str(rel))
+                    self._journal.write(json.dumps({"file": str(rel)}) + "\n")
+                out.append(target)
+            self._sync_journal()
+        except OSError as exc:
+            raise OutputError(f"{self.path}: cannot write ({_reason(exc)})") from None
+        return out
+
+    def file(self, name: str) -> Path:
+        """:meth:`files` for one file."""
+        return self.files([name])[0]
+
+    def write_text(self, name: str, text: str, *, encoding: str = "utf-8") -> Path:
+        """Record and atomically write a text file; return its path."""
+        return write_text(self.file(name), text, encoding=encoding)
+
+    def write_bytes(self, name: str, data: bytes) -> Path:
+        """Record and atomically write a binary file; return its path."""
+        return write_bytes(self.file(name), data)
+
+    def finish(self, info: dict[str, Any] | None = None) -> Path:
+        """Write the completion marker (every recorded file that exists, with its size and
+        SHA-256; ``info`` is added under ``"info"``) and remove the journal. Returns the
+        marker's path."""
+        if self._journal is None:
+            self.begin()
+        entries = []
+        for name in self._files:
+            f = self.path / name
+            if f.is_file():
+                entries.append({"path": name, "bytes": f.stat().st_size,
+                                "sha256": file_sha256(f)})
+        marker = {"format": MARKER_FORMAT, "format_version": MARKER_VERSION, "complete": True,
+                  "command": self.command, "fuzzysmc_version": __version__,
+                  "started": self._started, "finished": _now(), "files": entries}
+        if info:
+            marker["info"] = info
+        path = write_text(self.path / COMPLETE_MARKER,
+                          json.dumps(marker, indent=1, allow_nan=False) + "\n")
+        self._close_journal()
+        with contextlib.suppress(FileNotFoundError):
+            (self.path / INCOMPLETE_MARKER).unlink()
+        _fsync_dir(self.path)
+        self._finished = True
+        return path
+
+    def _close_journal(self) -> None:
+        if self._journal is not None:
+            with contextlib.suppress(OSError):
+                self._journal.close()
+
+    def abandon(self) -> None:
+        """Stop writing and leave the folder marked incomplete (the journal stays)."""
+        self._close_journal()
+
+    def __enter__(self) -> OutputFolder:
+        return self.begin()
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        if exc_type is None and not self._finished:
+            self.finish()
+        elif exc_type is not None:
+            self.abandon()
+
+    @property
+    def written(self) -> list[str]:
+        """The recorded files, in order (relative paths)."""
+        return list(self._files)
+
+
+def _now() -> str:
+    return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def output_error_from(exc: OSError, path: str | os.PathLike[str]) -> OutputError:
+    """An :class:`OutputError` for an ``OSError`` met while writing ``path``."""
+    if exc.errno == errno.ENOSPC:
+        return OutputError(f"{os.fspath(path)}: cannot write (no space left on the device)")
+    return OutputError(f"{os.fspath(path)}: cannot write ({_reason(exc)})")
+

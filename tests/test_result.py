@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import errno
+import hashlib
 import json
 
 import numpy as np
@@ -19,7 +21,8 @@ from fuzzysmc import (
     simulate,
 )
 from fuzzysmc.sim import Sinusoid, SmoothStep
-from fuzzysmc.sim.result import csv_columns
+from fuzzysmc.errors import OutputError
+from fuzzysmc.sim.result import csv_columns, sidecar_path
 
 GUIDE_COLUMNS = ("t phi dphi theta dtheta psi dpsi x dx y dy z dz phi_ref theta_ref psi_ref "
                  "z_ref u1 u2 u3 u4 w1 w2 w3 w4 s_z lambda_z beta_z K_z s_phi lambda_phi "
@@ -71,7 +74,12 @@ def test_save_load_is_exact(tmp_path, flight):
 
 def test_sidecar_holds_configuration_and_version(tmp_path, flight):
     flight.save(tmp_path / "run.csv")
-    meta = json.loads((tmp_path / "run.json").read_text())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "run.csv.json"]
+    meta = json.loads((tmp_path / "run.csv.json").read_text())
+    raw = (tmp_path / "run.csv").read_bytes()
+    assert meta["data_file"] == "run.csv" and meta["rows"] == len(flight.t)
+    assert meta["bytes"] == len(raw) and meta["sha256"] == hashlib.sha256(raw).hexdigest()
+    assert meta["columns"] == csv_columns() and meta["format_version"] == 2
     assert meta["fuzzysmc_version"] == __version__
     assert meta["config"]["params"] == QuadrotorParams().to_dict()
     assert meta["config"]["controller"]["type"] == "OpenLoop"
@@ -105,10 +113,61 @@ def test_load_errors_name_the_file(tmp_path, flight):
     path = flight.save(tmp_path / "bad.csv")
     lines = path.read_text().splitlines()
     path.write_text("\n".join([lines[0].replace("theta", "pitch", 1)] + lines[1:]) + "\n")
-    with pytest.raises(FileFormatError, match=r"bad.csv: line 1.*'pitch'"):
+    with pytest.raises(FileFormatError, match=r"bad.csv: content differs from the SHA-256"):
         Result.load(path)
-    path.with_suffix(".json").write_text("{not json")
-    with pytest.raises(FileFormatError, match=r"bad.json: line 1"):
+    sidecar_path(path).write_text("{not json")
+    with pytest.raises(FileFormatError, match=r"bad.csv.json: line 1"):
+        Result.load(path)
+
+
+def test_csv_and_txt_of_one_name_keep_their_own_sidecars(tmp_path, flight):
+    a = flight.save(tmp_path / "a.csv")
+    other = Result(**{k: getattr(flight, k) for k in (
+        "t", "x", "ref", "ref_rate", "ref_accel", "u_cmd", "u", "rotor_speeds", "signals",
+        "status", "config")}, label="other")
+    b = other.save(tmp_path / "a.txt")
+    assert Result.load(a).label == "round-trip" and Result.load(b).label == "other"
+    # The sidecar path names the run too, and a sidecar renamed onto another file is refused.
+    assert Result.load(tmp_path / "a.csv.json").identical(flight)
+    (tmp_path / "a.txt.json").write_bytes((tmp_path / "a.csv.json").read_bytes())
+    with pytest.raises(FileFormatError, match=r"a.txt.json: the sidecar of 'a.csv', not of "
+                                              r"'a.txt'"):
+        Result.load(b)
+
+
+def test_save_replaces_the_pair_or_nothing(tmp_path, flight, monkeypatch):
+    from fuzzysmc import files
+
+    path = flight.save(tmp_path / "run.csv")
+    before = (path.read_bytes(), sidecar_path(path).read_bytes())
+    shorter = Result(**{k: getattr(flight, k)[:10] for k in (
+        "t", "x", "ref", "ref_rate", "ref_accel", "u_cmd", "u", "rotor_speeds")},
+        signals={c: {n: v[:10] for n, v in d.items()} for c, d in flight.signals.items()},
+        label="short", config=flight.config)
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(files.os, "fsync", full)
+    with pytest.raises(OutputError, match="No space left"):
+        shorter.save(path)
+    monkeypatch.undo()
+    assert (path.read_bytes(), sidecar_path(path).read_bytes()) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "run.csv.json"]
+    assert Result.load(path).identical(flight)
+    assert Result.load(shorter.save(path)).identical(shorter)
+
+
+def test_old_sidecar_name_is_refused_with_the_replay_command(tmp_path, flight):
+    path = flight.save(tmp_path / "run.csv")
+    meta = json.loads(sidecar_path(path).read_text())
+    old = {k: meta[k] for k in ("label", "status", "rows", "columns", "fuzzysmc_version",
+                                "config")}
+    old.update(format="fuzzysmc-result", format_version=1)
+    (tmp_path / "run.json").write_text(json.dumps(old))
+    sidecar_path(path).unlink()
+    with pytest.raises(FileFormatError, match=r"no sidecar run.csv.json; run.json .*"
+                                              r"fuzzysmc simulate --replay"):
         Result.load(path)
 
 

@@ -1,15 +1,20 @@
-"""The record of one flight, with an exact CSV + JSON round trip."""
+"""The record of one flight, with an exact, verified CSV + JSON sidecar round trip."""
 
 from __future__ import annotations
 
+import hashlib
+import io
 import json
+import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .._version import __version__
 from ..control.laws import CHANNELS, SIGNAL_NAMES
-from ..errors import ConfigError, FileFormatError, FuzzysmcError
+from ..errors import ConfigError, FileFormatError, FuzzysmcError, OutputError
+from ..files import AtomicFile, commit_together, output_error_from
 from ..model import STATE_NAMES
 
 REFERENCE_CHANNELS = ("phi", "theta", "psi", "z")
@@ -17,7 +22,9 @@ REFERENCE_CHANNELS = ("phi", "theta", "psi", "z")
 OUTPUT_STATE_INDEX = {"phi": 0, "theta": 2, "psi": 4, "z": 10}
 _CSV_SIGNALS = ("s", "lambda", "beta", "K")
 FORMAT_NAME = "fuzzysmc-result"
-FORMAT_VERSION = 1
+#: Version 2: the sidecar is named after the CSV's full name and holds the CSV's size, SHA-256
+#: and its own checksum. Version 1 (``run.json``, no checksums) is refused with a replay hint.
+FORMAT_VERSION = 2
 
 
 def csv_columns() -> list[str]:
@@ -144,58 +151,83 @@ class Result:
 
     # --------------------------------------------------------------------------- files
     def save(self, path: str | Path) -> Path:
-        """Write the time series to CSV (header row of names; floats as ``%.17g`` so they read
-        back exactly) and the configuration to the JSON sidecar ``path.with_suffix('.json')``.
+        """Write the time series to CSV and its JSON sidecar ``path + ".json"``.
+
+        The CSV has a header row of names and floats as ``%.17g``, so they read back exactly.
+        The sidecar (docs/simulation.md, "Files") names the CSV and holds its row count,
+        columns, size and SHA-256, the label, status, full configuration and package version.
+        Both files are written atomically and renamed into place together: an interrupted or
+        failed save leaves the old pair as it was.
 
         Returns the CSV path.
+
+        Raises
+        ------
+        ConfigError
+            ``path`` ends in ``.json`` (the sidecar's name), or an array holds a value a result
+            file cannot hold (a NaN state, non-increasing time).
+        OutputError
+            The files cannot be written (the message names the file and the reason).
         """
-        path = Path(path)
-        if path.suffix.lower() == ".json":
-            raise ConfigError(f"path = {str(path)!r}: the CSV must not end in .json (that is "
-                              "the sidecar's name)")
+        path = _csv_path_for_save(path)
         names, data = self.table()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savetxt(path, data, fmt="%.17g", delimiter=",", header=",".join(names), comments="")
-        sidecar = {"format": FORMAT_NAME, "format_version": FORMAT_VERSION, "label": self.label,
-                   "status": self.status, "rows": len(self.t), "columns": names,
+        _check_rows(data, self.status, f"Result {self.label!r}", ConfigError)
+        buf = io.StringIO()
+        np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(names), comments="")
+        csv_bytes = buf.getvalue().encode("ascii")
+        sidecar = {"format": FORMAT_NAME, "format_version": FORMAT_VERSION,
+                   "data_file": path.name, "rows": len(self.t), "columns": names,
+                   "bytes": len(csv_bytes), "sha256": hashlib.sha256(csv_bytes).hexdigest(),
+                   "label": self.label, "status": self.status,
                    "fuzzysmc_version": self.config.get("fuzzysmc_version"),
                    "config": self.config}
-        path.with_suffix(".json").write_text(json.dumps(sidecar, indent=2,
-                                                        default=_json_default) + "\n")
+        sidecar = json.loads(json.dumps(sidecar, default=_json_default, allow_nan=False))
+        sidecar["sidecar_sha256"] = _meta_digest(sidecar)
+        side_text = json.dumps(sidecar, indent=2, allow_nan=False) + "\n"
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise output_error_from(exc, path.parent) from None
+        pending = [AtomicFile(path, "wb"), AtomicFile(sidecar_path(path), "w")]
+        try:
+            pending[0].file.write(csv_bytes)
+            pending[1].file.write(side_text)
+        except OSError as exc:
+            for f in pending:
+                f.discard()
+            raise output_error_from(exc, path) from None
+        except BaseException:
+            for f in pending:
+                f.discard()
+            raise
+        commit_together(pending)
         return path
 
     @classmethod
     def load(cls, path: str | Path) -> Result:
-        """Read a result written by :meth:`save`; restores every array exactly."""
-        path = Path(path)
-        side = path.with_suffix(".json")
-        for f in (path, side):
-            if not f.is_file():
-                raise FileFormatError(f"{f}: no such file (Result.load needs the CSV and its "
-                                      "JSON sidecar)")
-        try:
-            meta = json.loads(side.read_text())
-        except json.JSONDecodeError as exc:
-            raise FileFormatError(f"{side}: line {exc.lineno}: invalid JSON ({exc.msg})") from None
-        if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
-            raise FileFormatError(f"{side}: not a fuzzysmc result sidecar (format = "
-                                  f"{meta.get('format') if isinstance(meta, dict) else meta!r})")
+        """Read a result written by :meth:`save` (give the CSV or its sidecar); restores every
+        array exactly.
+
+        Raises
+        ------
+        FileFormatError
+            Naming the file and what is wrong: a missing or old-format sidecar, a sidecar of
+            another file, a newer format version, an edited sidecar, a CSV whose size or SHA-256
+            differ from the sidecar's (truncated or edited), a wrong row count or header, a
+            value that is not a number, NaN where none can be, non-increasing time.
+        """
+        csv_path, side = _resolve_pair(path)
+        meta = read_sidecar(side, csv_path)
+        raw = _read_bytes(csv_path, what="the result CSV")
+        if len(raw) != meta["bytes"]:
+            raise FileFormatError(f"{csv_path}: {len(raw)} bytes, its sidecar {side.name} says "
+                                  f"{meta['bytes']} (truncated or changed after it was written)")
+        if hashlib.sha256(raw).hexdigest() != meta["sha256"]:
+            raise FileFormatError(f"{csv_path}: content differs from the SHA-256 in its sidecar "
+                                  f"{side.name} (changed after it was written)")
+        data = _parse_csv(csv_path, raw, meta["rows"])
+        _check_rows(data, meta["status"], str(csv_path), FileFormatError)
         names = csv_columns()
-        with path.open() as fh:
-            header = fh.readline().strip().split(",")
-        if header != names:
-            bad = next((i for i, (a, b) in enumerate(zip(header, names, strict=False)) if a != b),
-                       min(len(header), len(names)))
-            raise FileFormatError(f"{path}: line 1: unexpected columns (column {bad + 1}: "
-                                  f"{header[bad] if bad < len(header) else None!r}, expected "
-                                  f"{names[bad] if bad < len(names) else None!r})")
-        try:
-            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, dtype=np.float64)
-        except ValueError as exc:
-            raise FileFormatError(f"{path}: {exc}") from None
-        if data.shape[1] != len(names) or data.shape[0] != meta.get("rows", data.shape[0]):
-            raise FileFormatError(f"{path}: {data.shape[0]} rows of {data.shape[1]} values, "
-                                  f"expected {meta.get('rows')} rows of {len(names)}")
         col = {n: i for i, n in enumerate(names)}
 
         def block(keys: list[str]) -> np.ndarray:
@@ -210,6 +242,282 @@ class Result:
                    u_cmd=block([f"u{i}_cmd" for i in range(1, 5)]),
                    u=block([f"u{i}" for i in range(1, 5)]),
                    rotor_speeds=block([f"w{i}" for i in range(1, 5)]),
-                   signals=signals, status=str(meta.get("status", "ok")),
-                   label=str(meta.get("label", "")), config=meta.get("config", {}))
+                   signals=signals, status=meta["status"], label=meta["label"],
+                   config=meta["config"])
 
+
+# ================================================================================ file format
+#: Sidecars and flight descriptions larger than this are refused before they are read.
+MAX_SIDECAR_BYTES = 64 * 2**20
+
+
+def sidecar_path(csv_path: str | Path) -> Path:
+    """The sidecar of a result CSV: the full file name plus ``.json`` (``run.csv`` ->
+    ``run.csv.json``), so two data files never share one."""
+    p = Path(csv_path)
+    return p.with_name(p.name + ".json")
+
+
+def _csv_path_for_save(path: str | Path) -> Path:
+    text = os.fspath(path)
+    if text.strip() in ("", "-"):
+        raise OutputError(f"path = {text!r}: give a CSV file name (the result is two files, the "
+                          "CSV and its sidecar, so standard output cannot hold it)")
+    p = Path(text)
+    if p.suffix.lower() == ".json":
+        raise ConfigError(f"path = {text!r}: the CSV must not end in .json (that is the "
+                          "sidecar's name)")
+    if p.is_dir():
+        raise OutputError(f"{p}: is a folder; give a CSV file name such as {p / 'run.csv'}")
+    if sidecar_path(p).is_dir():
+        raise OutputError(f"{sidecar_path(p)}: is a folder, so the sidecar cannot be written")
+    return p
+
+
+def _resolve_pair(path: str | Path) -> tuple[Path, Path]:
+    """(CSV, sidecar) for a path naming either of them."""
+    p = Path(path)
+    if p.name.lower().endswith(".json"):
+        side, csv_path = p, p.with_name(p.name[:-5])
+        if not side.is_file():
+            raise FileFormatError(f"{side}: no such file")
+        return csv_path, side
+    side = sidecar_path(p)
+    if not p.is_file():
+        raise FileFormatError(f"{p}: no such file" + ("" if p.exists() else
+                                                      " (Result.load needs the CSV and its "
+                                                      "JSON sidecar)"))
+    if not side.is_file():
+        old = p.with_suffix(".json")
+        if old != side and old.is_file():
+            raise FileFormatError(
+                f"{p}: no sidecar {side.name}; {old.name} beside it is the sidecar format of "
+                "fuzzysmc < 0.2 (shared by every file named like it, no row count or checksum), "
+                f"which cannot be verified: re-fly it with `fuzzysmc simulate --replay {old} "
+                f"--out {p}`")
+        raise FileFormatError(f"{p}: its sidecar {side.name} is missing (Result.load needs the "
+                              "CSV and its JSON sidecar)")
+    return p, side
+
+
+def _read_bytes(path: Path, *, what: str, limit: int | None = None) -> bytes:
+    try:
+        if limit is not None and path.stat().st_size > limit:
+            raise FileFormatError(f"{path}: {path.stat().st_size} bytes, more than "
+                                  f"{limit // 2**20} MiB: not {what}")
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise FileFormatError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise FileFormatError(f"{path}: is a folder, not {what}") from None
+    except OSError as exc:
+        raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
+
+
+def decode_text(path: Path, raw: bytes, what: str) -> str:
+    """``raw`` as UTF-8 text, or a FileFormatError naming the first bad byte and its line."""
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise FileFormatError(f"{path}: line {line}: byte 0x{raw[exc.start]:02x} at offset "
+                              f"{exc.start} is not UTF-8 text: not {what}") from None
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _meta_digest(meta: dict[str, Any]) -> str:
+    """SHA-256 of a sidecar's keys other than ``sidecar_sha256`` (canonical JSON)."""
+    body = {k: v for k, v in meta.items() if k != "sidecar_sha256"}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _require_key(side: Path, meta: dict[str, Any], key: str, types: tuple[type, ...],
+                 rule: str) -> Any:
+    if key not in meta:
+        raise FileFormatError(f"{side}: no {key!r} (not written by Result.save)")
+    value = meta[key]
+    if not isinstance(value, types) or (isinstance(value, bool) and bool not in types):
+        raise FileFormatError(f"{side}: {key} = {_short(value)}: {rule}")
+    return value
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def read_sidecar(side: str | Path, csv_path: str | Path | None = None) -> dict[str, Any]:
+    """Read and check a result sidecar (format 2) without its CSV.
+
+    Parameters
+    ----------
+    side : path
+        The sidecar (``run.csv.json``).
+    csv_path : path, optional
+        The CSV it must describe (default: the sidecar's name without ``.json``).
+
+    Returns
+    -------
+    dict
+        The sidecar's keys (``config``, ``label``, ``status``, ``rows``, ...).
+
+    Raises
+    ------
+    FileFormatError
+        Naming the sidecar and what is wrong.
+    """
+    side = Path(side)
+    csv_path = Path(csv_path) if csv_path is not None else side.with_name(side.name[:-5])
+    text = decode_text(side, _read_bytes(side, what="a result sidecar",
+                                         limit=MAX_SIDECAR_BYTES), "a result sidecar")
+    try:
+        meta = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(f"{side}: line {exc.lineno}: invalid JSON ({exc.msg})") from None
+    except ValueError as exc:
+        raise FileFormatError(f"{side}: invalid JSON ({exc})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
+        found = meta.get("format") if isinstance(meta, dict) else meta
+        raise FileFormatError(f"{side}: not a fuzzysmc result sidecar (format = "
+                              f"{_short(found)}, expected {FORMAT_NAME!r})")
+    version = meta.get("format_version")
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise FileFormatError(f"{side}: format_version = {_short(version)}: not a format "
+                              f"version (this fuzzysmc reads {FORMAT_VERSION})")
+    if version > FORMAT_VERSION:
+        raise FileFormatError(f"{side}: format_version = {version}: written by a newer "
+                              f"fuzzysmc ({meta.get('fuzzysmc_version')}); this one "
+                              f"({__version__}) reads format {FORMAT_VERSION}: upgrade fuzzysmc")
+    if version < FORMAT_VERSION:
+        raise FileFormatError(
+            f"{side}: format_version = {version}: the sidecar format of fuzzysmc < 0.2 (no row "
+            f"count or checksum), which cannot be verified: re-fly it with `fuzzysmc simulate "
+            f"--replay {side} --out NEW.csv`")
+    digest = meta.get("sidecar_sha256")
+    if not isinstance(digest, str) or digest != _meta_digest(meta):
+        raise FileFormatError(f"{side}: sidecar_sha256 does not match its content (the sidecar "
+                              "was edited after Result.save wrote it)")
+    data_file = _require_key(side, meta, "data_file", (str,), "must be a file name")
+    if data_file != csv_path.name:
+        raise FileFormatError(f"{side}: the sidecar of {data_file!r}, not of {csv_path.name!r}")
+    rows = _require_key(side, meta, "rows", (int,), "must be an integer >= 0")
+    if rows < 0:
+        raise FileFormatError(f"{side}: rows = {rows}: must be >= 0")
+    columns = _require_key(side, meta, "columns", (list,), "must be the list of CSV columns")
+    if columns != csv_columns():
+        raise FileFormatError(f"{side}: columns differ from the result columns of this version "
+                              f"(first difference: {_first_difference(columns)})")
+    nbytes = _require_key(side, meta, "bytes", (int,), "must be the CSV size in bytes")
+    sha = _require_key(side, meta, "sha256", (str,), "must be a hex SHA-256")
+    if nbytes < 0 or len(sha) != 64 or any(ch not in "0123456789abcdef" for ch in sha):
+        raise FileFormatError(f"{side}: bytes = {nbytes}, sha256 = {_short(sha)}: not a size "
+                              "and a hex SHA-256")
+    _require_key(side, meta, "label", (str,), "must be a string")
+    status = _require_key(side, meta, "status", (str,), "must be a string")
+    if status != "ok" and not status.startswith("diverged: "):
+        raise FileFormatError(f"{side}: status = {_short(status)}: must be 'ok' or "
+                              "'diverged: ...'")
+    config = _require_key(side, meta, "config", (dict,),
+                          "must be a table of the configuration (params, controller, scenario)")
+    for key in ("params", "controller", "scenario"):
+        if key in config and not isinstance(config[key], dict):
+            raise FileFormatError(f"{side}: config.{key} = {_short(config[key])}: must be a "
+                                  "table")
+    dec = config.get("decimation", 1)
+    if isinstance(dec, bool) or not isinstance(dec, int) or dec < 1:
+        raise FileFormatError(f"{side}: config.decimation = {_short(dec)}: must be an integer "
+                              ">= 1")
+    return meta
+
+
+def _first_difference(columns: list[Any]) -> str:
+    names = csv_columns()
+    for i, (a, b) in enumerate(zip(columns, names, strict=False)):
+        if a != b:
+            return f"column {i + 1} is {_short(a)}, expected {b!r}"
+    return f"{len(columns)} columns, expected {len(names)}"
+
+
+def _parse_csv(path: Path, raw: bytes, rows: int) -> np.ndarray:
+    names = csv_columns()
+    text = decode_text(path, raw, "a result CSV")
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    header = lines[0].strip().split(",") if lines else []
+    if header != names:
+        bad = next((i for i, (a, b) in enumerate(zip(header, names, strict=False)) if a != b),
+                   min(len(header), len(names)))
+        found = _short(header[bad]) if bad < len(header) else None
+        expected = names[bad] if bad < len(names) else None
+        raise FileFormatError(f"{path}: line 1: unexpected columns (column {bad + 1}: {found}, "
+                              f"expected {expected!r})")
+    body = lines[1:]
+    if len(body) != rows:
+        raise FileFormatError(f"{path}: {len(body)} data rows, its sidecar says {rows}")
+    if rows == 0:
+        return np.empty((0, len(names)))
+    try:
+        data = np.loadtxt(body, delimiter=",", ndmin=2, dtype=np.float64)
+    except ValueError:
+        data = None
+    if data is None or data.shape != (rows, len(names)):
+        for i, line in enumerate(body):
+            cells = line.split(",")
+            if len(cells) != len(names):
+                raise FileFormatError(f"{path}: line {i + 2}: {len(cells)} values, expected "
+                                      f"{len(names)}")
+            for j, cell in enumerate(cells):
+                try:
+                    float(cell)
+                except ValueError:
+                    raise FileFormatError(f"{path}: line {i + 2}: column {names[j]!r} = "
+                                          f"{_short(cell)} is not a number") from None
+        raise FileFormatError(f"{path}: cannot read the numbers")  # pragma: no cover
+    return data
+
+
+def _column_groups() -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the columns that must be finite in every row (time, state, references and
+    their derivatives) and of the inputs (applied, commanded, rotor speeds)."""
+    names = csv_columns()
+    always = ["t", *STATE_NAMES] + [f"{c}_ref{d}" for d in ("", "_rate", "_accel")
+                                    for c in REFERENCE_CHANNELS]
+    inputs = [f"u{i}{k}" for k in ("", "_cmd") for i in range(1, 5)] + \
+        [f"w{i}" for i in range(1, 5)]
+    return (np.array([names.index(n) for n in always]),
+            np.array([names.index(n) for n in inputs]))
+
+
+def _check_rows(data: np.ndarray, status: str, where: str, error: type[Exception]) -> None:
+    """The consistency a result file promises: finite, strictly increasing time from t >= 0;
+    finite states and references; finite inputs except in the last row of a run that stopped
+    on a non-finite input. Signals may be NaN (controllers without them)."""
+    if data.shape[0] == 0:
+        return
+    names = csv_columns()
+    always, inputs = _column_groups()
+    bad = ~np.isfinite(data[:, always])
+    if bad.any():
+        k, j = (int(v) for v in np.argwhere(bad)[0])
+        raise error(f"{where}: line {k + 2}: {names[always[j]]} = {data[k, always[j]]!r}: "
+                    "time, state and references must be finite")
+    t = data[:, 0]
+    if t[0] < 0 or (t.size > 1 and not np.all(np.diff(t) > 0)):
+        k = 0 if t[0] < 0 else int(np.argmin(np.diff(t) > 0)) + 1
+        after = f" after t = {t[k - 1]!r}" if k else ""
+        raise error(f"{where}: line {k + 2}: t = {t[k]!r}{after}: time must start at t >= 0 "
+                    "and increase strictly")
+    rows_ok = np.isfinite(data[:, inputs]).all(axis=1)
+    if status.startswith("diverged: non-finite control input"):
+        rows_ok[-1] = True
+    if not rows_ok.all():
+        k = int(np.argmin(rows_ok))
+        j = int(np.argmin(np.isfinite(data[k, inputs])))
+        raise error(f"{where}: line {k + 2}: {names[inputs[j]]} = {data[k, inputs[j]]!r}: "
+                    "inputs and rotor speeds must be finite (only the last row of a run that "
+                    "stopped on a non-finite input may hold one)")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -116,7 +117,12 @@ class QuadrotorParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
                 raise ConfigError(f"{owner}.{name} = {value!r}: must be a real number")
-            require(not math.isnan(value), owner, name, value, "must not be NaN")
+            try:
+                as_float = float(value)
+            except OverflowError:
+                raise ConfigError(f"{owner}.{name} = {value!r}: too large for a float"
+                                  ) from None
+            require(not math.isnan(as_float), owner, name, value, "must not be NaN")
         for name in positive:
             value = getattr(self, name)
             require(math.isfinite(value) and value > 0, owner, name, value,
@@ -182,9 +188,12 @@ class QuadrotorParams:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> QuadrotorParams:
         """Build from a mapping such as a TOML table; unknown keys are rejected by name."""
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"QuadrotorParams: expected a table of fields, got {data!r}")
         known = {f.name for f in dataclasses.fields(cls)}
         for key in data:
             if key not in known:
                 raise ConfigError(f"QuadrotorParams.{key}: unknown field (known: {sorted(known)})")
-        values = {k: (math.inf if v == "inf" else v) for k, v in data.items()}
+        values = {k: (math.inf if isinstance(v, str) and v == "inf" else v)
+                  for k, v in data.items()}
         return cls(**values)

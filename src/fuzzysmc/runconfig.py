@@ -1,12 +1,13 @@
-"""A whole flight described in one TOML file: vehicle, controller and scenario.
+"""One configuration format, both ways: flights described in TOML files, and the configuration
+that every result sidecar records, read back to re-fly a saved run bit for bit.
 
-Example (every table and field is optional; what is left out keeps its default)::
+A flight description (every table and field is optional; what is left out keeps its default)::
 
     [vehicle]                 # QuadrotorParams fields, SI units
     m = 1.2                   # kg
 
     [controller]
-    type = "AFGS-ISMC"        # "SMC", "ISMC" or "AFGS-ISMC"
+    type = "AFGS-ISMC"        # "SMC", "ISMC", "AFGS-ISMC" (or "AFGSISMC") or "OpenLoop"
     switching = "sgn"         # "sgn" or "sat"
     orientation = "text"      # AFGS-ISMC only: "text" or "paper" (Table III as printed)
 
@@ -16,77 +17,238 @@ Example (every table and field is optional; what is left out keeps its default):
     [controller.config.z]     # ChannelConfig fields of one channel (z, phi, theta, psi)
     K_range = [1.0, 12.0]     # N
 
-    [scenario]                # Scenario fields; preset = "paper" starts from the paper's flight
-    preset = "paper"
+    [scenario]                # Scenario fields, on top of a preset
+    preset = "paper"          # "paper" (the default: the paper's flight) or "empty"
     duration = 20.0           # s
 
 The controller's nominal model is the ``[vehicle]`` table unless ``[controller.vehicle]`` gives
 its own (to study model errors: plant and controller differ).
+
+The ``[controller]`` table is also exactly what ``controller.to_dict()`` gives (and what a
+result sidecar holds under ``config.controller``): its ``type`` is the class name, the nominal
+model is under ``params`` and the derived ``name`` and ``fixed_gains`` are checked against the
+controller they describe. :func:`controller_from_dict` builds any :class:`~fuzzysmc.Controller`
+subclass generically from the arguments of its constructor, so a new controller class is
+readable as soon as its ``to_dict()`` names those arguments.
+
+With a preset, ``[scenario]`` fields replace the preset's; ``references`` is merged channel by
+channel (``[scenario.references.z]`` changes z only), ``disturbances`` is replaced whole.
 """
 
 from __future__ import annotations
 
+import inspect
+import json
 import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .control.afgs import AFGSISMC
+from .control.base import Controller
 from .control.config import ControllerConfig
-from .control.smc import ISMC, SMC, SlidingModeController
 from .errors import ConfigError, FileFormatError
 from .params import QuadrotorParams
+from .sim.result import (
+    FORMAT_NAME,
+    MAX_SIDECAR_BYTES,
+    decode_text,
+    read_sidecar,
+    sidecar_path,
+)
 from .sim.scenario import Scenario
 
-CONTROLLER_TYPES = ("SMC", "ISMC", "AFGS-ISMC")
-_TOP_LEVEL = {"vehicle", "controller", "scenario"}
+#: Spellings of ``controller.type`` besides the class names.
+CONTROLLER_ALIASES = {"AFGS-ISMC": "AFGSISMC", "open-loop": "OpenLoop"}
+#: Controller classes that only share code and cannot be flown themselves.
+ABSTRACT_CONTROLLERS = frozenset({"SlidingModeController"})
+#: Keys of a controller table that are derived, not set: checked when present.
+DERIVED_CONTROLLER_KEYS = ("name", "fixed_gains")
+DEFAULT_CONTROLLER = "AFGS-ISMC"
+SCENARIO_PRESETS = ("paper", "empty")
+#: A flight description larger than this is refused before it is parsed, bytes.
+MAX_CONFIG_BYTES = 16 * 2**20
+_TOP_LEVEL = ("vehicle", "controller", "scenario")
 
 
-def controller_from_dict(data: dict[str, Any], params: QuadrotorParams) -> SlidingModeController:
-    """Build a controller from a mapping such as the ``[controller]`` TOML table.
+def _all_subclasses(cls: type) -> list[type]:
+    out = []
+    for sub in cls.__subclasses__():
+        out.append(sub)
+        out.extend(_all_subclasses(sub))
+    return out
+
+
+def controller_classes() -> dict[str, type[Controller]]:
+    """Every controller class that can be flown, by ``type`` name (the class name)."""
+    return {c.__name__: c for c in _all_subclasses(Controller)
+            if c.__name__ not in ABSTRACT_CONTROLLERS}
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _table(where: str, value: Any) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"{where} = {_short(value)}: expected a table (key = value pairs)")
+    return value
+
+
+def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None = None,
+                         where: str = "controller") -> Controller:
+    """Build a controller from a mapping: a ``[controller]`` TOML table or ``to_dict()``.
 
     Parameters
     ----------
-    data : dict
-        Keys ``type`` (SMC, ISMC, AFGS-ISMC; default AFGS-ISMC), ``switching``, ``orientation``
-        (AFGS-ISMC), ``config`` (ControllerConfig fields) and ``vehicle`` (nominal model).
-    params : QuadrotorParams
-        Nominal model used when ``data`` has no ``vehicle`` table.
+    data : mapping
+        ``type`` (a class name such as ``"ISMC"``, or an alias in :data:`CONTROLLER_ALIASES`;
+        default AFGS-ISMC) and the arguments of that class's constructor: ``params`` (or
+        ``vehicle``) as a QuadrotorParams table, ``config`` as a ControllerConfig table, the
+        others as plain values. ``name`` and ``fixed_gains``, when present, must be what the
+        controller derives.
+    params : QuadrotorParams, optional
+        Nominal model used when ``data`` has neither ``params`` nor ``vehicle`` (default: Table
+        IV).
+    where : str
+        How messages name the table.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key and the value.
     """
-    known = {"type", "switching", "orientation", "config", "vehicle"}
+    data = _table(where, data)
+    classes = controller_classes()
+    kind = data.get("type", DEFAULT_CONTROLLER)
+    name = CONTROLLER_ALIASES.get(kind, kind) if isinstance(kind, str) else kind
+    if name not in classes:
+        choices = sorted(set(classes) | set(CONTROLLER_ALIASES))
+        raise ConfigError(f"{where}.type = {_short(kind)}: must be one of {choices}")
+    cls = classes[name]
+    own = cls.__dict__.get("from_dict")
+    if own is not None:  # a class that reads its own description
+        return cls.from_dict(data, params)  # type: ignore[attr-defined]
+    signature = inspect.signature(cls.__init__)
+    arguments = [p for p in signature.parameters if p != "self"]
+    known = set(arguments) | {"type", *DERIVED_CONTROLLER_KEYS}
+    if "params" in arguments:
+        known.add("vehicle")
     for key in data:
         if key not in known:
-            raise ConfigError(f"controller.{key}: unknown field (known: {sorted(known)})")
-    kind = data.get("type", "AFGS-ISMC")
-    if kind not in CONTROLLER_TYPES:
-        raise ConfigError(f"controller.type = {kind!r}: must be one of {CONTROLLER_TYPES}")
-    if "orientation" in data and kind != "AFGS-ISMC":
-        raise ConfigError(f"controller.orientation is only for AFGS-ISMC, not {kind!r}")
-    nominal = QuadrotorParams.from_dict(data["vehicle"]) if "vehicle" in data else params
-    config = ControllerConfig.from_dict(data.get("config", {}))
-    switching = data.get("switching", "sgn")
-    if kind == "SMC":
-        return SMC(nominal, config, switching=switching)
-    if kind == "ISMC":
-        return ISMC(nominal, switching=switching, config=config)
-    return AFGSISMC(nominal, orientation=data.get("orientation", "text"), config=config,
-                    switching=switching)
+            others = sorted(c for c, k in classes.items()
+                            if key in inspect.signature(k.__init__).parameters)
+            if others:
+                raise ConfigError(f"{where}.{key} is only for {', '.join(others)}, not "
+                                  f"{name!r}")
+            raise ConfigError(f"{where}.{key}: unknown field for {name} (known: "
+                              f"{sorted(known)})")
+    kwargs: dict[str, Any] = {}
+    for arg in arguments:
+        if arg == "params":
+            if "params" in data and "vehicle" in data:
+                raise ConfigError(f"{where}: give the nominal model as params or vehicle, not "
+                                  "both")
+            table = data.get("params", data.get("vehicle"))
+            key = "params" if "params" in data else "vehicle"
+            kwargs["params"] = (QuadrotorParams.from_dict(_table(f"{where}.{key}", table))
+                                if table is not None else (params or QuadrotorParams()))
+        elif arg == "config":
+            kwargs["config"] = ControllerConfig.from_dict(
+                dict(_table(f"{where}.config", data.get("config", {}))))
+        elif arg in data:
+            kwargs[arg] = data[arg]
+        elif signature.parameters[arg].default is inspect.Parameter.empty:
+            raise ConfigError(f"{where}.{arg}: required for {name}")
+    try:
+        controller = cls(**kwargs)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:  # a value of the wrong kind for the constructor
+        raise ConfigError(f"{where}: {exc}") from None
+    _check_derived(where, data, controller)
+    return controller
 
 
-def scenario_from_dict(data: dict[str, Any]) -> Scenario:
-    """Build a scenario from the ``[scenario]`` table; ``preset = "paper"`` starts from
-    :meth:`Scenario.paper` and the other keys override its fields."""
-    data = dict(data)
-    preset = data.pop("preset", None)
-    if preset is None:
+def _check_derived(where: str, data: Mapping[str, Any], controller: Controller) -> None:
+    """``name`` and ``fixed_gains`` are outputs of the description; a table that holds them
+    (a sidecar) must hold what this controller derives, or it describes another flight."""
+    if "name" in data and data["name"] != controller.name:
+        raise ConfigError(f"{where}.name = {_short(data['name'])}: this description gives a "
+                          f"controller named {controller.name!r} (name is derived; remove it "
+                          "or fix type, switching, orientation)")
+    if "fixed_gains" in data:
+        gains = getattr(controller, "gains", None)
+        derived = gains() if callable(gains) else None
+        given = data["fixed_gains"]
+        if derived is None or json.loads(json.dumps(given, default=str)) != derived:
+            raise ConfigError(f"{where}.fixed_gains = {_short(given)}: differs from the gains "
+                              f"this configuration gives ({_short(derived)}); fixed gains are "
+                              "derived: set them as config.<channel>.lambda_, beta, K")
+
+
+def _merge_references(base: Any, override: Any) -> Any:
+    if isinstance(base, Mapping) and isinstance(override, Mapping):
+        merged = dict(base)
+        merged.update(override)
+        return merged
+    return override
+
+
+def scenario_from_dict(data: Mapping[str, Any], where: str = "scenario") -> Scenario:
+    """Build a scenario from the ``[scenario]`` table: fields on top of ``preset`` (``"paper"``,
+    the default: :meth:`Scenario.paper`; ``"empty"``: :class:`Scenario` defaults, at rest with
+    zero references and no disturbances). ``references`` is merged channel by channel."""
+    data = dict(_table(where, data))
+    preset = data.pop("preset", "paper")
+    if preset not in SCENARIO_PRESETS:
+        raise ConfigError(f"{where}.preset = {_short(preset)}: must be one of "
+                          f"{list(SCENARIO_PRESETS)}")
+    if preset == "empty":
         return Scenario.from_dict(data)
-    if preset != "paper":
-        raise ConfigError(f"scenario.preset = {preset!r}: the only preset is 'paper'")
     base = Scenario.paper().to_dict()
-    base.update(data)
+    for key, value in data.items():
+        base[key] = _merge_references(base[key], value) if key == "references" and key in base \
+            else value
     return Scenario.from_dict(base)
 
 
-def load_run_config(path: str | Path) -> tuple[QuadrotorParams, SlidingModeController, Scenario]:
+def _read_text(path: Path, what: str) -> str:
+    try:
+        size = path.stat().st_size
+        if size > MAX_CONFIG_BYTES:
+            raise FileFormatError(f"{path}: {size} bytes, more than {MAX_CONFIG_BYTES // 2**20} "
+                                  f"MiB: not {what}")
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise FileFormatError(f"{path}: cannot read (no such file)") from None
+    except IsADirectoryError:
+        raise FileFormatError(f"{path}: cannot read (a folder, not {what})") from None
+    except OSError as exc:
+        raise FileFormatError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    return decode_text(path, raw, what)
+
+
+def run_config_from_dict(data: Mapping[str, Any], where: str = "flight"
+                         ) -> tuple[QuadrotorParams, Controller, Scenario]:
+    """(plant, controller, scenario) from a mapping with the tables ``vehicle``,
+    ``controller`` and ``scenario`` (each optional)."""
+    data = _table(where, data)
+    for key in data:
+        if key not in _TOP_LEVEL:
+            raise ConfigError(f"unknown table [{key}] (known: {sorted(_TOP_LEVEL)})")
+    for key in _TOP_LEVEL:
+        if key in data and not isinstance(data[key], Mapping):
+            raise ConfigError(f"{key} = {_short(data[key])}: expected a table [{key}] with "
+                              "key = value lines")
+    params = QuadrotorParams.from_dict(data.get("vehicle", {}))
+    controller = controller_from_dict(data.get("controller", {}), params)
+    scenario = scenario_from_dict(data.get("scenario", {}))
+    return params, controller, scenario
+
+
+def load_run_config(path: str | Path) -> tuple[QuadrotorParams, Controller, Scenario]:
     """Read a flight description (see the module docstring) from a TOML file.
 
     Returns
@@ -96,23 +258,152 @@ def load_run_config(path: str | Path) -> tuple[QuadrotorParams, SlidingModeContr
     Raises
     ------
     FileFormatError
-        The file cannot be read or is not valid TOML (the message gives the line).
+        The file cannot be read, is not UTF-8 text or is not valid TOML (the message gives the
+        line).
     ConfigError
-        A field is unknown or has an invalid value (the message names it).
+        A table or field is unknown or has an invalid value (the message names the file, the
+        field and the value).
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise FileFormatError(f"{p}: cannot read ({exc.strerror})") from None
+    text = _read_text(p, "a TOML flight description")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
-    for key in data:
-        if key not in _TOP_LEVEL:
-            raise ConfigError(f"{p}: unknown table [{key}] (known: {sorted(_TOP_LEVEL)})")
-    params = QuadrotorParams.from_dict(data.get("vehicle", {}))
-    controller = controller_from_dict(data.get("controller", {}), params)
-    scenario = scenario_from_dict(data.get("scenario", {"preset": "paper"}))
-    return params, controller, scenario
+    try:
+        return run_config_from_dict(data)
+    except FileFormatError:
+        raise
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
+
+
+# ======================================================================== replaying a run
+@dataclass(frozen=True)
+class Replay:
+    """Everything needed to fly a saved run again (:func:`load_replay`).
+
+    Attributes
+    ----------
+    params, controller, scenario : the flight
+    decimation : int
+        Every how many samples the run was recorded.
+    label : str
+        The run's label.
+    sidecar : Path
+        The sidecar the configuration came from.
+    data_file : Path or None
+        The saved CSV to compare with (None when it is not there).
+    format_version : int
+        1 for the old ``run.json`` sidecars (no checksums: the data cannot be verified).
+    fuzzysmc_version : str or None
+        The version that wrote the run; fields added since then take today's defaults.
+    """
+
+    params: QuadrotorParams
+    controller: Controller
+    scenario: Scenario
+    decimation: int
+    label: str
+    sidecar: Path
+    data_file: Path | None
+    format_version: int
+    fuzzysmc_version: str | None
+
+
+def _replay_sidecar(path: Path) -> Path:
+    """The sidecar for a path naming a CSV, its sidecar or an old-format ``run.json``."""
+    if path.name.lower().endswith(".json"):
+        return path
+    side = sidecar_path(path)
+    if not side.exists() and path.with_suffix(".json").exists():
+        return path.with_suffix(".json")
+    return side
+
+
+def load_replay(path: str | Path) -> Replay:
+    """Read the configuration of a saved run (its CSV, its sidecar ``run.csv.json``, or an old
+    ``run.json``) to fly it again.
+
+    Raises
+    ------
+    FileFormatError
+        The sidecar is missing, unreadable or inconsistent (format 2 is verified as by
+        :meth:`fuzzysmc.Result.load`), or its configuration is invalid (the message names the
+        sidecar and the field).
+    """
+    side = _replay_sidecar(Path(path))
+    if not side.is_file():
+        raise FileFormatError(f"{side}: no such file (--replay takes a result CSV or its "
+                              "sidecar)")
+    text = _read_text(side, "a result sidecar")
+    try:
+        head = json.loads(text)
+    except ValueError as exc:
+        raise FileFormatError(f"{side}: invalid JSON ({exc})") from None
+    if not isinstance(head, dict) or head.get("format") != FORMAT_NAME:
+        raise FileFormatError(f"{side}: not a fuzzysmc result sidecar")
+    version = head.get("format_version")
+    if version == 1:  # the old sidecar: nothing to verify, only its configuration to read
+        csv_path = side.with_suffix(".csv")
+        meta = head
+        if len(text) > MAX_SIDECAR_BYTES or not isinstance(meta.get("config"), dict):
+            raise FileFormatError(f"{side}: config = {_short(meta.get('config'))}: must be a "
+                                  "table")
+    else:
+        csv_path = side.with_name(side.name[:-5])
+        meta = read_sidecar(side, csv_path)
+    config = meta["config"]
+    missing = [k for k in ("params", "controller", "scenario") if k not in config]
+    if missing:
+        raise FileFormatError(f"{side}: config has no {', '.join(missing)}: not a run of "
+                              "fuzzysmc.simulate, nothing to replay")
+    try:
+        params = QuadrotorParams.from_dict(_table("config.params", config["params"]))
+        controller = controller_from_dict(config["controller"], params,
+                                          where="config.controller")
+        scenario = Scenario.from_dict(_table("config.scenario", config["scenario"]))
+    except ConfigError as exc:
+        raise FileFormatError(f"{side}: {exc}") from None
+    decimation = config.get("decimation", 1)
+    if isinstance(decimation, bool) or not isinstance(decimation, int) or decimation < 1:
+        raise FileFormatError(f"{side}: config.decimation = {_short(decimation)}: must be an "
+                              "integer >= 1")
+    label = meta.get("label", controller.name)
+    if not isinstance(label, str):
+        raise FileFormatError(f"{side}: label = {_short(label)}: must be a string")
+    return Replay(params, controller, scenario, decimation, label, side,
+                  csv_path if csv_path.is_file() else None, int(version),
+                  config.get("fuzzysmc_version"))
+
+
+def first_difference(a: Any, b: Any) -> str:
+    """Where two results first differ, for a one-line message (``""`` when identical)."""
+    if a.identical(b):
+        return ""
+    if a.status != b.status:
+        return f"status {a.status!r} vs {b.status!r}"
+    if a.label != b.label:
+        return f"label {a.label!r} vs {b.label!r}"
+    names, x = a.table()
+    _, y = b.table()
+    if x.shape != y.shape:
+        return f"{x.shape[0]} rows vs {y.shape[0]}"
+    same = (x.view("u8") == y.view("u8")) | (x != x) & (y != y)
+    k, j = (int(v) for v in next(iter(zip(*(~same).nonzero(), strict=True))))
+    return (f"{names[j]} at t = {float(x[k, 0]):.6g} s: {float(x[k, j])!r} vs "
+            f"{float(y[k, j])!r}")
+
+
+__all__ = [
+    "ABSTRACT_CONTROLLERS",
+    "CONTROLLER_ALIASES",
+    "Replay",
+    "controller_classes",
+    "controller_from_dict",
+    "first_difference",
+    "load_replay",
+    "load_run_config",
+    "run_config_from_dict",
+    "scenario_from_dict",
+]

@@ -45,10 +45,22 @@ PAPER_DISTURBANCE_DURATION = 0.3  # s
 
 
 
+#: Field metadata: the field must be given when the object is read from a table (a TOML file or
+#: a sidecar), because its default would silently fly something else (a step to 0).
+REQUIRED = {"required": True}
+#: Bounds on the work one scenario may ask for (a typo in duration or Ts must not exhaust the
+#: memory: the simulator keeps ~100 B of references per sample, ~360 B per recorded sample).
+MAX_SAMPLES = 10_000_000
+MAX_PLANT_STEPS = 1_000_000_000
+
+
 def _real(owner: str, name: str, value: Any, *, allow_inf: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ConfigError(f"{owner}.{name} = {value!r}: must be a real number")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:
+        raise ConfigError(f"{owner}.{name} = {value!r}: too large for a float") from None
     require(not math.isnan(v), owner, name, value, "must not be NaN")
     if not allow_inf:
         require(math.isfinite(v), owner, name, value, "must be finite")
@@ -70,6 +82,14 @@ def _check_keys(owner: str, data: Mapping[str, Any], known: Iterable[str]) -> No
     for key in data:
         if key not in known:
             raise ConfigError(f"{owner}.{key}: unknown field (known: {sorted(known)})")
+
+
+def _check_required(owner: str, cls: type, data: Mapping[str, Any], what: str) -> None:
+    """Fields marked :data:`REQUIRED` must be in a table that describes a ``cls``."""
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        if f.metadata.get("required") and f.name not in data:
+            raise ConfigError(f"{owner}.{f.name}: missing; {what} needs it (its default "
+                              f"{f.default!r} would fly something else silently)")
 
 
 # ===================================================================================== references
@@ -103,7 +123,7 @@ class Reference:
 class Constant(Reference):
     """A constant reference ``value`` (rad or m)."""
 
-    value: float = 0.0
+    value: float = field(default=0.0, metadata=REQUIRED)
     type_name: ClassVar[str] = "constant"
 
     def __post_init__(self) -> None:
@@ -123,7 +143,7 @@ class Step(Reference):
 
     time: float = 0.0
     initial: float = 0.0
-    final: float = 0.0
+    final: float = field(default=0.0, metadata=REQUIRED)
     type_name: ClassVar[str] = "step"
 
     def __post_init__(self) -> None:
@@ -144,7 +164,7 @@ class SmoothStep(Reference):
 
     time: float = 0.0
     initial: float = 0.0
-    final: float = 0.0
+    final: float = field(default=0.0, metadata=REQUIRED)
     duration: float = 1.0
     type_name: ClassVar[str] = "smooth_step"
 
@@ -168,8 +188,8 @@ class Sinusoid(Reference):
     """``offset + amplitude sin(2 pi frequency t + phase)``; frequency in Hz, phase in rad."""
 
     offset: float = 0.0
-    amplitude: float = 0.0
-    frequency: float = 0.0
+    amplitude: float = field(default=0.0, metadata=REQUIRED)
+    frequency: float = field(default=0.0, metadata=REQUIRED)
     phase: float = 0.0
     type_name: ClassVar[str] = "sinusoid"
 
@@ -234,13 +254,21 @@ def as_reference_signal(value: Any, where: str = "reference") -> Reference:
                 raise ConfigError(f"{where}.terms = {terms!r}: expected a list of references")
             return Sum(tuple(as_reference_signal(r, f"{where}.terms[{i}]")
                              for i, r in enumerate(terms)))
-        return cls(**args)
+        ref = cls(**args)  # the given values first: a wrong one is the clearer message
+        _check_required(where, cls, value, f"a {kind!r} reference")
+        return ref
     raise ConfigError(f"{where} = {value!r}: expected a number, a reference object or a table "
                       "with a 'type' key")
 
 
 # ================================================================================== disturbances
 DISTURBANCE_KINDS = ("step", "pulse", "sinusoid", "noise")
+#: The fields each kind of disturbance uses besides channel and kind; the others must keep their
+#: defaults (a frequency given to a step would be ignored silently).
+DISTURBANCE_FIELDS = {"step": ("magnitude", "start"),
+                      "pulse": ("magnitude", "start", "duration"),
+                      "sinusoid": ("magnitude", "start", "duration", "frequency", "phase"),
+                      "noise": ("magnitude", "start", "duration", "seed")}
 
 
 @dataclass(frozen=True)
@@ -271,9 +299,9 @@ class Disturbance:
         Noise seed (runs are reproducible).
     """
 
-    channel: str = "z"
-    kind: str = "step"
-    magnitude: float = 0.0
+    channel: str = field(default="z", metadata=REQUIRED)
+    kind: str = field(default="step", metadata=REQUIRED)
+    magnitude: float = field(default=0.0, metadata=REQUIRED)
     start: float = 0.0
     duration: float = math.inf
     frequency: float = 0.0
@@ -301,7 +329,15 @@ class Disturbance:
             require(self.magnitude >= 0, o, "magnitude", self.magnitude,
                     "the standard deviation of noise must be >= 0")
         require(isinstance(self.seed, (int, np.integer)) and not isinstance(self.seed, bool)
-                and self.seed >= 0, o, "seed", self.seed, "must be an integer >= 0")
+                and 0 <= self.seed < 2**63, o, "seed", self.seed, "must be an integer in "
+                "[0, 2**63)")
+        used = DISTURBANCE_FIELDS[self.kind]
+        for f in dataclasses.fields(self):
+            if f.name in used or f.name in ("channel", "kind"):
+                continue
+            value = getattr(self, f.name)
+            require(value == f.default, o, f.name, value,
+                    f"not used by a {self.kind!r} disturbance (it uses {', '.join(used)})")
 
     # --- constructors ---------------------------------------------------------------------
     @classmethod
@@ -328,9 +364,7 @@ class Disturbance:
 
     # --- serialisation --------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        keys = {"step": ("magnitude", "start"), "pulse": ("magnitude", "start", "duration"),
-                "sinusoid": ("magnitude", "start", "duration", "frequency", "phase"),
-                "noise": ("magnitude", "start", "duration", "seed")}[self.kind]
+        keys = DISTURBANCE_FIELDS[self.kind]
         out: dict[str, Any] = {"channel": self.channel, "kind": self.kind}
         for k in keys:
             out[k] = _inf_out(getattr(self, k))
@@ -339,7 +373,9 @@ class Disturbance:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], where: str = "Disturbance") -> Disturbance:
         _check_keys(where, data, (f.name for f in dataclasses.fields(cls)))
-        return cls(**{k: _inf_in(v) for k, v in data.items()})
+        disturbance = cls(**{k: _inf_in(v) for k, v in data.items()})
+        _check_required(where, cls, data, "a disturbance")
+        return disturbance
 
     @property
     def end(self) -> float:
@@ -409,14 +445,18 @@ class Scenario:
         steps = duration / ts
         require(abs(steps - round(steps)) <= 1e-6 * max(1.0, steps), o, "duration",
                 self.duration, f"must be a whole number of samples Ts = {ts!r} s")
-        require(round(steps) <= 100_000_000, o, "duration", self.duration,
-                "more than 1e8 samples; increase Ts")
+        require(round(steps) + 1 <= MAX_SAMPLES, o, "duration", self.duration,
+                f"{round(steps) + 1} samples of Ts = {ts!r} s, more than {MAX_SAMPLES:.0e} "
+                "(the bound on one flight: shorten it or increase Ts)")
         object.__setattr__(self, "duration", duration)
         object.__setattr__(self, "Ts", ts)
         require(isinstance(self.substeps, (int, np.integer)) and not isinstance(self.substeps, bool)
                 and 1 <= self.substeps <= 10_000, o, "substeps", self.substeps,
                 "must be an integer in [1, 10000]")
         object.__setattr__(self, "substeps", int(self.substeps))
+        require(self.substeps * round(steps) <= MAX_PLANT_STEPS, o, "substeps", self.substeps,
+                f"{self.substeps} RK4 steps x {round(steps)} samples is more than "
+                f"{MAX_PLANT_STEPS:.0e} plant steps (the bound on one flight)")
         x0 = self.x0
         if isinstance(x0, (str, bytes)) or not isinstance(x0, (Sequence, np.ndarray)) \
                 or len(x0) != 12:

@@ -43,7 +43,7 @@ from .loop_metrics import (
     new_accumulators,
 )
 from .result import Result
-from .scenario import Scenario
+from .scenario import REFERENCE_CHANNELS, Scenario
 
 # Status codes of the compiled loop.
 STATUS_OK = 0
@@ -267,14 +267,24 @@ def _check_inputs(params: Any, controller: Any, scenario: Any) -> Scenario:
         return Scenario.paper()
     if not isinstance(scenario, Scenario):
         raise ConfigError(f"scenario = {scenario!r}: expected a fuzzysmc.Scenario")
+    z0, dz0 = scenario.x0[10], scenario.x0[11]
+    if params.ground and (z0 < 0.0 or (z0 == 0.0 and dz0 < 0.0)):
+        # The ground projection would silently move the start onto the ground.
+        raise ConfigError(f"Scenario.x0 = (..., z = {z0!r}, dz = {dz0!r}): "
+                          + ("below" if z0 < 0.0 else "moving into") + " the ground at z = 0 "
+                          "while QuadrotorParams.ground is on (start at z >= 0, or set "
+                          "ground = false)")
     return scenario
 
 
-def _check_decimation(decimation: Any) -> int:
+def _check_decimation(decimation: Any, samples: int | None = None) -> int:
     if isinstance(decimation, bool) or not isinstance(decimation, (int, np.integer)) \
             or decimation < 1:
         raise ConfigError(f"decimation = {decimation!r}: must be an integer >= 1 (record every "
                           "decimation-th controller sample)")
+    if samples is not None and decimation > max(samples - 1, 1):
+        raise ConfigError(f"decimation = {decimation!r}: must be <= {max(samples - 1, 1)}, the "
+                          "number of samples after t = 0 (a larger one records t = 0 only)")
     return int(decimation)
 
 
@@ -316,7 +326,7 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     ('ok', 1001, 1.0)
     """
     sc = _check_inputs(params, controller, scenario)
-    decimation = _check_decimation(decimation)
+    decimation = _check_decimation(decimation, sc.n_samples)
     flight = _flight(sc)
     refs = flight.refs
     n = (refs.shape[1] - 1) // decimation + 1  # rows recorded
@@ -358,9 +368,15 @@ def _plant(params: QuadrotorParams) -> Plant:
 
 def _flight(sc: Scenario) -> Flight:
     t = sc.times()
+    refs = sc.reference_rows(t)  # (3, N, 4): value, rate, acceleration rows
+    if not np.isfinite(refs).all():
+        row, k, j = (int(v) for v in np.argwhere(~np.isfinite(refs))[0])
+        what = ("value", "first derivative", "second derivative")[row]
+        raise ConfigError(f"Scenario.references.{REFERENCE_CHANNELS[j]}: its {what} is "
+                          f"{refs[row, k, j]!r} at t = {t[k]!r} s (it must stay finite)")
     has_noise = any(d.kind == "noise" for d in sc.disturbances)
     return Flight(x0=np.array(sc.x0, dtype=np.float64), ts=float(sc.Ts),
-                  substeps=int(sc.substeps), refs=sc.reference_rows(t),
+                  substeps=int(sc.substeps), refs=refs,
                   disturbances=sc.disturbance_table(),
                   noise=sc.noise_samples() if has_noise else np.zeros((1, 4)),
                   max_rate=float(sc.max_rate), max_speed=float(sc.max_speed))

@@ -1,24 +1,87 @@
-"""Keep numba's on-disk caches honest.
+"""Keep numba's on-disk caches honest, and work without them.
 
 numba validates a cached function against the modification time and size of its *own* source
 file only, yet the cached machine code contains every jitted function it calls (plant, mixer,
 controller laws, fuzzy inference live in different files). An edit to a callee would then
 silently run stale code. :func:`stamp_package_kernels` adds a hash of all of fuzzysmc's sources
 to the cache stamp of every cached kernel, so any source change triggers one recompilation and
-an unchanged installation keeps its cache. It relies on numba internals; if they change, it
-degrades to numba's own behaviour.
+an unchanged installation keeps its cache.
+
+Without a writable cache location (a read-only installation and no writable user cache folder,
+e.g. no HOME) numba refuses to even define a ``cache=True`` function. Importing this module
+registers a last-resort cache locator for fuzzysmc's own files, so the kernels are defined, and
+:func:`stamp_package_kernels` then switches those kernels to no caching with a one-line
+:class:`CacheWarning`: they compile in every process. Setting ``NUMBA_CACHE_DIR`` to a writable
+folder restores caching.
+
+Both rely on numba internals; if they change, fuzzysmc degrades to numba's own behaviour.
 """
 
 from __future__ import annotations
 
+import atexit
 import hashlib
+import shutil
 import sys
+import tempfile
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
 from numba.core.registry import CPUDispatcher
 
 _ROOT = Path(__file__).resolve().parent
+
+
+class CacheWarning(UserWarning):
+    """numba cannot cache fuzzysmc's compiled kernels: they compile in every process."""
+
+
+try:  # numba internals: if they move, numba's own behaviour applies
+    from numba.core import caching as _caching
+except ImportError:  # pragma: no cover
+    _caching = None
+
+
+def _is_package_file(path: str) -> bool:
+    try:
+        return Path(path).resolve().is_relative_to(_ROOT)
+    except (OSError, ValueError):  # pragma: no cover
+        return False
+
+
+if _caching is not None:
+    class _NoCacheLocator(_caching.InTreeCacheLocator):  # type: ignore[misc, name-defined]
+        """The locator of last resort, for fuzzysmc's files only. Kernels that get it are
+        switched to no caching by :func:`stamp_package_kernels`; until then (and for a kernel
+        it does not reach) it caches into a private temporary folder removed at exit."""
+
+        _folder: str | None = None
+
+        def __init__(self, py_func, py_file):  # noqa: ANN001 - numba's signature
+            super().__init__(py_func, py_file)
+            self._cache_path = ""
+
+        def get_cache_path(self) -> str:
+            if _NoCacheLocator._folder is None:
+                _NoCacheLocator._folder = tempfile.mkdtemp(prefix="fuzzysmc-numba-")
+                atexit.register(shutil.rmtree, _NoCacheLocator._folder, True)
+            return _NoCacheLocator._folder
+
+        def ensure_cache_path(self) -> None:
+            self.get_cache_path()
+
+        @classmethod
+        def from_function(cls, py_func, py_file):  # noqa: ANN001, ANN206
+            return cls(py_func, py_file) if _is_package_file(py_file) else None
+
+    _impl = _caching.CacheImpl
+    if not any(c.__name__ == "_NoCacheLocator" for c in _impl._locator_classes):
+        _impl._locator_classes = [*_impl._locator_classes, _NoCacheLocator]
+else:  # pragma: no cover
+    _NoCacheLocator = None  # type: ignore[assignment, misc]
+
+_warned = False
 
 
 @lru_cache(maxsize=1)
@@ -42,11 +105,36 @@ def stamp(dispatcher: CPUDispatcher) -> None:
     dispatcher._fuzzysmc_stamped = True
 
 
+def _without_cache(dispatcher: CPUDispatcher) -> bool:
+    """Switch a kernel that only found the last-resort locator to no caching."""
+    cache = getattr(dispatcher, "_cache", None)
+    impl = getattr(cache, "_impl", None)
+    locator = getattr(impl, "_locator", None)
+    if _NoCacheLocator is None or not isinstance(locator, _NoCacheLocator):
+        return False
+    dispatcher._cache = _caching.NullCache()
+    return True
+
+
 def stamp_package_kernels() -> None:
-    """Stamp every cached kernel in the fuzzysmc modules imported so far."""
+    """Stamp every cached kernel in the fuzzysmc modules imported so far; switch those without
+    a writable cache location to no caching (one :class:`CacheWarning` per process)."""
+    global _warned
+    uncached = []
     for name, module in list(sys.modules.items()):
         if module is None or not (name == "fuzzysmc" or name.startswith("fuzzysmc.")):
             continue
         for value in list(vars(module).values()):
             if isinstance(value, CPUDispatcher):
-                stamp(value)
+                if _without_cache(value):
+                    uncached.append(value)
+                else:
+                    stamp(value)
+    if uncached and not _warned:
+        _warned = True
+        # warn_explicit with line 0: the warning prints as one line, without a source line.
+        warnings.warn_explicit(
+            f"numba has no writable cache folder for fuzzysmc ({_ROOT} is read-only and the "
+            "user cache folder is not writable): the kernels compile in every process (about "
+            "30 s before the first flight); set NUMBA_CACHE_DIR to a writable folder to cache "
+            "them", CacheWarning, str(_ROOT / "_jit.py"), 0)

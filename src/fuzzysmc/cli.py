@@ -1,17 +1,52 @@
 """The ``fuzzysmc`` command. Thin: it parses arguments and calls the library.
 
-Every error a user can cause (bad value, bad file) is a :class:`fuzzysmc.FuzzysmcError`; it is
-printed as one line on stderr and the command exits with status 2.
+Exit status: 0 done; 1 the flight diverged (``simulate``) or a replay differs from the saved
+run; 2 an error the user can fix (a bad value, file or output path; argument errors too): one
+line on stderr naming the file, field and value; 3 an unexpected internal error: one line, and
+``fuzzysmc --debug ...`` shows its traceback; 130 interrupted (Ctrl-C); 141 the output pipe was
+closed (``fuzzysmc ... | head``), quietly.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from ._version import __version__
-from .errors import FuzzysmcError
+from .errors import ConfigError, FuzzysmcError
+
+EXIT_USAGE = 2
+EXIT_INTERNAL = 3
+EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141
+# Bounds on sizes a typo can make absurd (each message names its bound).
+MAX_SURFACE_POINTS = 401  # 401 x 401 = 160 801 evaluations and a plot that still draws
+MAX_BENCH_REPEATS = 100
+MAX_BENCH_BATCH = 256  # a 20 s flight at 1 kHz keeps ~8 MB: 256 flights ~ 2 GB
+
+
+class _UsageError(Exception):
+    """An argument error found by argparse, reported as one line by :func:`main`."""
+
+    def __init__(self, prog: str, message: str) -> None:
+        super().__init__(message)
+        self.prog = prog
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but an argument error is one line (with where to find help), not the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(self.prog, message)
+
+
+def _bounded(name: str, value: int, lo: int, hi: int, what: str) -> int:
+    if not lo <= value <= hi:
+        raise ConfigError(f"{name} {value}: must be an integer in [{lo}, {hi}] ({what})")
+    return value
 
 EPILOG_MAIN = """examples:
   fuzzysmc reproduce --out paper-results      reproduce the paper's figures, metrics and report
@@ -24,11 +59,13 @@ EPILOG_MAIN = """examples:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="fuzzysmc",
         description="Fuzzy gain-scheduled integral sliding mode control of a quadrotor.",
         epilog=EPILOG_MAIN, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"fuzzysmc {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the Python traceback of any error (for bug reports)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     # --- subcommands: each _add_* registers one and sets args.func ---
@@ -78,7 +115,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     import shlex
     import time
 
-    from .errors import ConfigError
+    from .files import INCOMPLETE_MARKER
     from .reproduce import reproduce_paper
 
     if args.workers is not None and args.workers < 1:
@@ -87,8 +124,16 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     command = " ".join(shlex.quote(a) for a in ["fuzzysmc", "reproduce", "--out", args.out]
                        + (["--quick"] if args.quick else []))
-    rep = reproduce_paper(args.out, quick=args.quick, progress=progress, workers=args.workers,
-                          command=command)
+    try:
+        rep = reproduce_paper(args.out, quick=args.quick, progress=progress,
+                              workers=args.workers, command=command)
+    except KeyboardInterrupt:
+        if os.path.isfile(os.path.join(args.out, INCOMPLETE_MARKER)):
+            print(f"fuzzysmc reproduce: interrupted; {args.out} is marked incomplete "
+                  f"({INCOMPLETE_MARKER}): run the command again to complete it",
+                  file=sys.stderr)
+            return EXIT_INTERRUPTED
+        raise
     n_fig = sum(len(v) for v in rep.figures.values())
     print(f"fuzzysmc reproduce: {rep.n_holding} of {len(rep.claims)} claim checks hold; "
           f"wrote {rep.out_dir / 'report.html'} ({n_fig} figure files, "
@@ -105,6 +150,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 EPILOG_SIMULATE = """examples:
   fuzzysmc simulate flight.toml --out run.csv    fly it, write the time series + JSON sidecar
   fuzzysmc simulate flight.toml                  fly it and print the summary only
+  fuzzysmc simulate --replay run.csv             fly a saved run again from its sidecar
+                                                 (run.csv.json) and check it is identical
 
 flight.toml (every table and field optional; defaults: the paper's vehicle and flight with
 AFGS-ISMC):
@@ -116,9 +163,13 @@ AFGS-ISMC):
   [controller.config.z]     # per-channel gains: lambda_range, beta_range, K_range, ...
   K_range = [1.0, 12.0]
   [scenario]
-  preset = "paper"          # start from the paper's flight, then override fields
-  duration = 15.0
+  preset = "paper"          # the default: the paper's flight, then override fields
+  duration = 15.0           # ("empty": at rest, zero references, no disturbances)
+The [controller] table may also be a saved run's controller description (to_dict()).
 See docs/controllers.md and docs/simulation.md for every field and its unit.
+
+exit status: 0 ok; 1 the flight diverged or the replay differs from the saved run;
+2 a bad file, value or --out (one line naming it).
 """
 
 
@@ -128,12 +179,17 @@ def _add_simulate(sub: argparse._SubParsersAction) -> None:
                                    "TOML file and print a summary of the tracking errors.",
                        epilog=EPILOG_SIMULATE,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("config", metavar="CONFIG.toml", help="flight description")
+    p.add_argument("config", metavar="CONFIG.toml", nargs="?", default=None,
+                   help="flight description (or give --replay)")
+    p.add_argument("--replay", metavar="RUN", default=None,
+                   help="fly a saved run again: its CSV or its sidecar RUN.csv.json (also the "
+                        "old RUN.json); the new flight is compared with the saved one")
     p.add_argument("--out", metavar="FILE.csv", default=None,
-                   help="write the time series (CSV, GUIDE column names) and a JSON sidecar")
-    p.add_argument("--decimation", type=int, default=1, metavar="N",
+                   help="write the time series (CSV, GUIDE column names) and its JSON sidecar "
+                        "FILE.csv.json")
+    p.add_argument("--decimation", type=int, default=None, metavar="N",
                    help="record every N-th controller sample; the flight still runs at every "
-                        "sample (default: %(default)s, every sample)")
+                        "sample (default: 1, every sample; a replay records as the saved run)")
     p.set_defaults(func=_cmd_simulate)
 
 
@@ -141,11 +197,33 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .control.laws import CHANNELS
-    from .runconfig import load_run_config
+    from .runconfig import first_difference, load_replay, load_run_config
+    from .sim.result import Result, check_result_path
     from .sim.simulate import simulate
 
-    params, controller, scenario = load_run_config(args.config)
-    result = simulate(params, controller, scenario, decimation=args.decimation)
+    if (args.config is None) == (args.replay is None):
+        raise ConfigError("give a flight description CONFIG.toml or --replay RUN (one of them)")
+    if args.out is not None:
+        check_result_path(args.out, label="--out")
+    replay = None
+    if args.replay is not None:
+        replay = load_replay(args.replay)
+        if args.decimation is not None and args.decimation != replay.decimation:
+            raise ConfigError(f"--decimation {args.decimation}: a replay records as the saved "
+                              f"run did (decimation {replay.decimation}); leave it out")
+        params, controller, scenario = replay.params, replay.controller, replay.scenario
+        decimation, label = replay.decimation, replay.label
+        if replay.fuzzysmc_version not in (None, __version__):
+            print(f"fuzzysmc simulate: note: {replay.sidecar} was written by fuzzysmc "
+                  f"{replay.fuzzysmc_version}, this is {__version__}; fields added since take "
+                  "their defaults", file=sys.stderr)
+    else:
+        params, controller, scenario = load_run_config(args.config)
+        decimation, label = (args.decimation if args.decimation is not None else 1), None
+    if args.out is not None:  # again, now that the size of the record is known
+        check_result_path(args.out, rows=(scenario.n_samples - 1) // max(decimation, 1) + 1,
+                          label="--out")
+    result = simulate(params, controller, scenario, decimation=decimation, label=label)
     print(f"{controller.name}: {result.status}, {result.t.size} samples, "
           f"t = 0 .. {result.t[-1]:.3f} s")
     units = {"z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}
@@ -155,10 +233,22 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(f"  {c:5s}  final error {e[-1]: .3e} {units[c]}   "
               f"max |e| over the last second {np.abs(e[last]).max():.3e} {units[c]}   "
               f"RMS error {np.sqrt(np.mean(e**2)):.3e} {units[c]}")
-    if args.out:
-        result.save(args.out)
-        print(f"wrote {args.out} and its JSON sidecar")
-    return 0 if result.ok else 1
+    same = True
+    if replay is not None:
+        if replay.data_file is None:
+            print(f"replay: {replay.sidecar.name} has no CSV beside it; nothing to compare")
+        elif replay.format_version < 2:
+            print(f"replay: not compared with {replay.data_file} (old sidecar format, its data "
+                  "cannot be verified)")
+        else:
+            difference = first_difference(result, Result.load(replay.data_file))
+            same = not difference
+            print(f"replay: identical to {replay.data_file} bit for bit" if same else
+                  f"replay: differs from {replay.data_file}: first at {difference}")
+    if args.out is not None:
+        path = result.save(args.out)
+        print(f"wrote {path} and its sidecar {path.name}.json")
+    return 0 if result.ok and same else 1
 
 
 def _add_bench(sub: argparse._SubParsersAction) -> None:
@@ -169,18 +259,20 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
                                    "peers, are the scripts in bench/.",
                        epilog="example:\n  fuzzysmc bench --repeats 11",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--repeats", type=int, default=7, help="timed runs (default: %(default)s)")
+    p.add_argument("--repeats", type=int, default=7,
+                   help=f"timed runs, 1 to {MAX_BENCH_REPEATS} (default: %(default)s)")
     p.add_argument("--batch", type=int, default=16,
-                   help="flights in the batch measurement (default: %(default)s)")
+                   help=f"flights in the batch measurement, 1 to {MAX_BENCH_BATCH} (default: "
+                        "%(default)s)")
     p.set_defaults(func=_cmd_bench)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .errors import ConfigError
     from .timing import cores, run_quick_bench
 
-    if args.repeats < 1 or args.batch < 1:
-        raise ConfigError(f"--repeats {args.repeats} --batch {args.batch}: both must be >= 1")
+    _bounded("--repeats", args.repeats, 1, MAX_BENCH_REPEATS, "each run is a 20 s flight")
+    _bounded("--batch", args.batch, 1, MAX_BENCH_BATCH,
+             "the batch keeps every flight's record, ~8 MB each")
     print(f"paper flight, 20 s at Ts = 1 ms, {cores()} cores (medians of {args.repeats})")
     for tm in run_quick_bench(args.repeats, args.batch):
         print(f"  {tm.label:34s} {1e3 * tm.median_run_s:8.2f} ms/run  "
@@ -282,15 +374,20 @@ def _add_surfaces(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--orientation", choices=("text", "paper", "both"), default="both",
                    help="Table III orientation(s) for K (default: %(default)s)")
     p.add_argument("--points", type=int, default=41, metavar="N",
-                   help="grid points per axis (default: %(default)s)")
+                   help=f"grid points per axis, 2 to {MAX_SURFACE_POINTS} (default: "
+                        "%(default)s)")
     p.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
                    help="figure format (default: %(default)s)")
     p.set_defaults(func=_cmd_surfaces)
 
 
 def _cmd_surfaces(args: argparse.Namespace) -> int:
+    from .files import OutputFolder
     from .fuzzy.surfaces import paper_surfaces
 
+    _bounded("--points", args.points, 2, MAX_SURFACE_POINTS,
+             "grid points per axis; the grid has N x N points")
+    OutputFolder(args.out, label="--out")  # validates the folder before any work
     orientations = ("text", "paper") if args.orientation == "both" else (args.orientation,)
     files = paper_surfaces(args.out, orientations, n=args.points, fmt=args.format)
     for f in files:
@@ -421,17 +518,77 @@ def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
 # --- end surfaces and fuzzy -----------------------------------------------------------------
 
 
+#: A message longer than this is cut (a value quoted in it may be a whole file).
+MAX_MESSAGE = 1000
+
+
+def _say(text: str) -> None:
+    """One line on stderr; nothing if stderr itself is gone."""
+    line = " ".join(text.splitlines())
+    if len(line) > MAX_MESSAGE:
+        line = line[:MAX_MESSAGE - 5] + " ..."
+    try:
+        print(line, file=sys.stderr)
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        pass
+
+
+def _silence_stdout() -> None:
+    """After a closed pipe: point stdout at /dev/null so the interpreter's final flush does not
+    complain."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``fuzzysmc`` command; return its exit status (see the module docstring)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as exc:
+        _say(f"{exc.prog}: error: {exc} (see {exc.prog} --help)")
+        return EXIT_USAGE
+    except SystemExit as exc:  # --help, --version
+        return exc.code if isinstance(exc.code, int) else 0
+    command, debug = f"fuzzysmc {args.command}", args.debug
     try:
         return int(args.func(args) or 0)
-    except FuzzysmcError as exc:
-        print(f"fuzzysmc {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
     except KeyboardInterrupt:
-        print(f"fuzzysmc {args.command}: interrupted", file=sys.stderr)
-        return 130
+        _say(f"{command}: interrupted")
+        return EXIT_INTERRUPTED
+    except FuzzysmcError as exc:
+        if debug:
+            raise
+        _say(f"{command}: error: {exc}")
+        return EXIT_USAGE
+    except OSError as exc:  # the environment (a full disk, permissions), not a bug
+        if debug:
+            raise
+        where = f"{exc.filename}: " if exc.filename else ""
+        _say(f"{command}: error: {where}{exc.strerror or exc}")
+        return EXIT_USAGE
+    except MemoryError:
+        if debug:
+            raise
+        _say(f"{command}: error: out of memory (a smaller flight, batch or grid fits)")
+        return EXIT_USAGE
+    except Exception as exc:
+        if debug:
+            raise
+        import shlex
+
+        _say(f"{command}: internal error: {type(exc).__name__}: {exc} -- please report it; "
+             f"`{shlex.join(['fuzzysmc', '--debug', *argv])}` shows the traceback")
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -34,6 +34,7 @@ import contextlib
 import errno
 import hashlib
 import json
+import math
 import os
 import secrets
 import shutil
@@ -55,6 +56,7 @@ __all__ = [
     "FolderCheck",
     "OutputFolder",
     "atomic_write",
+    "check_output_file",
     "check_output_folder",
     "commit_together",
     "file_sha256",
@@ -285,6 +287,54 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
     return digest.hexdigest()
 
 
+def check_output_file(path: str | os.PathLike[str], *, label: str = "output file",
+                      min_free_bytes: int = DEFAULT_MIN_FREE) -> Path:
+    """Check, before any work, that a file can be written at ``path``: not empty or ``-``, not
+    a folder, its folder creatable (it is created) and writable, with ``min_free_bytes`` free.
+
+    Raises
+    ------
+    OutputError
+        Naming ``label``, the path and the reason.
+    """
+    text = os.fspath(path)
+    where = f"{label} {text!r}"
+    if text.strip() == "":
+        raise OutputError(f"{where}: empty; give a file name")
+    if text == "-":
+        raise OutputError(f"{where}: a file name is needed here, not standard output")
+    target = Path(text)
+    if target.is_dir():
+        raise OutputError(f"{where}: is a folder; give a file name inside it")
+    folder = target.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        reason = "a part of the path is a file" if isinstance(exc, FileExistsError) \
+            else _reason(exc)
+        raise OutputError(f"{where}: cannot create its folder ({reason})") from None
+    _probe(folder, where)
+    _check_free(folder, where, min_free_bytes)
+    return target
+
+
+def _probe(folder: Path, where: str) -> None:
+    probe = folder / f".write-test.{secrets.token_hex(4)}{TEMP_SUFFIX}"
+    try:
+        fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        os.close(fd)
+        probe.unlink()
+    except OSError as exc:
+        raise OutputError(f"{where}: cannot write there ({_reason(exc)})") from None
+
+
+def _check_free(folder: Path, where: str, min_free_bytes: int) -> None:
+    free = shutil.disk_usage(folder).free
+    if free < min_free_bytes:
+        raise OutputError(f"{where}: only {free / 2**20:.1f} MiB free, about "
+                          f"{math.ceil(min_free_bytes / 2**20)} MiB needed")
+
+
 # ======================================================================== output folders
 def _safe_relative(name: Any) -> PurePosixPath | None:
     """A marker entry as a relative path inside the folder, or None when it is not one (an
@@ -450,21 +500,13 @@ class OutputFolder:
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except FileExistsError:
-            raise OutputError(f"{where}: cannot create it (a part of the path is a file)"
-                              ) from None
+            raise OutputError(f"{where}: cannot write there: cannot create it (a part of the "
+                              "path is a file)") from None
         except OSError as exc:
-            raise OutputError(f"{where}: cannot create it ({_reason(exc)})") from None
-        probe = folder / f".write-test.{secrets.token_hex(4)}{TEMP_SUFFIX}"
-        try:
-            fd = os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-            os.close(fd)
-            probe.unlink()
-        except OSError as exc:
-            raise OutputError(f"{where}: cannot write there ({_reason(exc)})") from None
-        free = shutil.disk_usage(folder).free
-        if free < min_free_bytes:
-            raise OutputError(f"{where}: only {free / 2**20:.1f} MiB free, about "
-                              f"{min_free_bytes / 2**20:.0f} MiB needed")
+            raise OutputError(f"{where}: cannot write there: cannot create it "
+                              f"({_reason(exc)})") from None
+        _probe(folder, where)
+        _check_free(folder, where, min_free_bytes)
         self.path = folder
         self.command = command
         self._files: list[str] = []

@@ -8,8 +8,11 @@ Outputs in ``out_dir`` (see docs/reproduce.md):
 * ``metrics.csv`` and ``metrics.md``: the metric table (docs/metrics.md);
 * ``claims.csv``: the paper's claims, verdicts and numbers;
 * ``report.md`` and ``report.html`` (self-contained: figures embedded as base64 PNG);
-* ``runs/<controller>.csv`` + ``.json``: every run's time series and configuration
-  (:meth:`fuzzysmc.Result.save`), to re-plot with any tool.
+* ``runs/<controller>.csv`` + ``.csv.json``: every run's time series and configuration
+  (:meth:`fuzzysmc.Result.save`), to re-plot with any tool;
+* ``fuzzysmc-complete.json``, written last: every file with its size and SHA-256. While the
+  folder is being written it holds ``fuzzysmc-incomplete.json`` instead
+  (:class:`fuzzysmc.files.OutputFolder`).
 """
 
 from __future__ import annotations
@@ -48,8 +51,10 @@ from .analysis.report import (
     write_claims_csv,
     write_metrics_csv,
 )
-from .errors import ConfigError, FuzzysmcError
+from .errors import ConfigError
+from .files import OutputFolder, output_error_from
 from .progress import ProgressBar
+from .sim.result import CSV_BYTES_PER_ROW, sidecar_path
 
 __all__ = [
     "FIGURES",
@@ -154,18 +159,8 @@ def _slug(label: str) -> str:
     return s or "run"
 
 
-def _prepare_dir(out_dir: str | Path) -> Path:
-    out = Path(out_dir)
-    try:
-        for sub in ("", "figures", "runs"):
-            (out / sub).mkdir(parents=True, exist_ok=True)
-        probe = out / ".fuzzysmc-write-test"
-        probe.write_text("ok")
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(f"--out {str(out)!r}: cannot write there ({exc.strerror or exc})"
-                          ) from exc
-    return out
+#: Bytes the figures, tables and report take, generously (the runs come on top).
+_FIGURE_BYTES = 40 * 2**20
 
 
 def _save_run(result: Any, path: Path) -> Path:
@@ -358,8 +353,16 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
 
     Raises
     ------
-    ConfigError
-        If ``out_dir`` cannot be written.
+    OutputError
+        ``out_dir`` cannot be written (checked before anything is flown), or writing failed
+        (the folder is then marked incomplete).
+
+    Notes
+    -----
+    ``out_dir`` is an :class:`fuzzysmc.files.OutputFolder`: while it is written it holds
+    ``fuzzysmc-incomplete.json``, and ``fuzzysmc-complete.json`` (every file, its size and
+    SHA-256) is written last. A rerun removes the files an earlier run recorded, and nothing
+    else.
     """
     import fuzzysmc as fs
 
@@ -367,9 +370,12 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
 
     t_start = time.perf_counter()
     timings: dict[str, float] = {}
-    out = _prepare_dir(out_dir)
     params = params if params is not None else fs.QuadrotorParams()
     scenario = scenario if scenario is not None else fs.Scenario.paper()
+    n_runs = len(controllers) if controllers is not None else len(PAPER_LABELS)
+    folder = OutputFolder(out_dir, label="output folder", min_free_bytes=_FIGURE_BYTES
+                          + n_runs * scenario.n_samples * CSV_BYTES_PER_ROW)
+    out = folder.path
     t_dist = disturbance_start(scenario)
     if quick:
         end = (t_dist if t_dist is not None else 0.5 * scenario.duration) + QUICK_AFTER_DISTURBANCE
@@ -387,6 +393,7 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
     settings = settings or MetricsSettings()
     command = command or (f"fuzzysmc.reproduce_paper({str(out)!r}"
                           + (", quick=True)" if quick else ")"))
+    folder.command = command
 
     n_units = len(ctrls) + len(FIGURES) + 2
     bar = ProgressBar(n_units, "reproduce", force=bool(progress), enabled=progress is not False)
@@ -406,13 +413,14 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         by_key = {(m.controller, m.channel): m for m in table}
         claims = evaluate_claims(by_key, roles, {r.label: r.status for r in results})
         files: dict[str, Path] = {}
-        files["metrics.csv"] = write_metrics_csv(out / "metrics.csv", table)
-        (out / "metrics.md").write_text(
+        # From here on the folder is marked incomplete until the completion marker is written.
+        folder.begin()
+        files["metrics.csv"] = write_metrics_csv(folder.file("metrics.csv"), table)
+        files["metrics.md"] = folder.write_text(
+            "metrics.md",
             "# Metrics\n\nDefinitions and units: docs/metrics.md. `never`: the band is not "
-            "reached; `n/a`: undefined.\n\n" + metrics_markdown(table, heading_level=2),
-            encoding="utf-8")
-        files["metrics.md"] = out / "metrics.md"
-        files["claims.csv"] = write_claims_csv(out / "claims.csv", claims)
+            "reached; `n/a`: undefined.\n\n" + metrics_markdown(table, heading_level=2))
+        files["claims.csv"] = write_claims_csv(folder.file("claims.csv"), claims)
         timings["metrics"] = time.perf_counter() - t0
         bar.advance()
 
@@ -432,7 +440,10 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         limits = (params.w_min, params.w_max) if getattr(params, "rotor_limits", True) else None
         makers["rotors"] = lambda: plots.rotor_speeds_figure(results, limits)
         makers["path"] = lambda: plots.flight_path_figure(results)
-        run_files = {r.label: out / "runs" / f"{_slug(r.label)}.csv" for r in results}
+        # Every file is recorded before it is written (the workers write them).
+        run_files = {r.label: folder.file(f"runs/{_slug(r.label)}.csv") for r in results}
+        folder.files([f"runs/{sidecar_path(p).name}" for p in run_files.values()])
+        folder.files([f"figures/{spec.stem}{ext}" for spec in FIGURES for ext in (".png", ".svg")])
         jobs: list[tuple[str, Callable[[], Any]]] = [
             (f"run:{r.label}", lambda r=r: _save_run(r, run_files[r.label])) for r in results]
         jobs += [(f"figure:{spec.id}", lambda spec=spec: plots.save_figure(
@@ -455,21 +466,25 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         timings["report"] = 0.0
         timings["total"] = time.perf_counter() - t_start
         md = _report_markdown(rep, scenario, params, quick, command, t_dist, settings)
-        (out / "report.md").write_text(md, encoding="utf-8")
+        files["report.md"] = folder.write_text("report.md", md)
 
         def embed(src: str) -> str:
             p = out / src
             return data_uri_png(p) if src.endswith(".png") and p.is_file() else src
 
         page = markdown_to_html(md, title="fuzzysmc: paper reproduction", image_src=embed)
-        (out / "report.html").write_text(page, encoding="utf-8")
-        files["report.md"] = out / "report.md"
-        files["report.html"] = out / "report.html"
+        files["report.html"] = folder.write_text("report.html", page)
         timings["report"] = time.perf_counter() - t0
         timings["total"] = time.perf_counter() - t_start
+        folder.finish({"claims_holding": rep.n_holding, "claims": len(claims),
+                       "runs": {r.label: r.status for r in results}, "quick": quick})
         bar.advance()
     except OSError as exc:
-        raise FuzzysmcError(f"cannot write the outputs into {str(out)!r}: {exc}") from exc
+        folder.abandon()
+        raise output_error_from(exc, getattr(exc, "filename", None) or out) from None
+    except BaseException:
+        folder.abandon()
+        raise
     finally:
         bar.close()
     return rep

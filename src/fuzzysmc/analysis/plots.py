@@ -16,6 +16,7 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
+from ..files import atomic_write
 from .metrics import CHANNEL_INPUT, CHANNEL_UNITS
 
 __all__ = [
@@ -44,14 +45,17 @@ def _colour(i: int) -> str:
 
 
 def save_figure(fig: Figure, base: str | Path) -> list[Path]:
-    """Write ``fig`` to ``base.png`` and ``base.svg``; return both paths."""
+    """Write ``fig`` to ``base.png`` and ``base.svg``, each atomically (drawn into a temporary
+    file, then renamed: an interrupted save leaves no half-written image); return both paths."""
     base = Path(base)
     out = []
     # A fixed salt makes the SVG element ids, hence the files, identical from run to run.
     with matplotlib.rc_context({"svg.hashsalt": "fuzzysmc"}):
         for ext in (".png", ".svg"):
             p = base.with_suffix(ext)
-            fig.savefig(p, dpi=DPI, metadata={"Date": None} if ext == ".svg" else None)
+            with atomic_write(p, "wb") as fh:
+                fig.savefig(fh, format=ext[1:], dpi=DPI,
+                            metadata={"Date": None} if ext == ".svg" else None)
             out.append(p)
     return out
 

@@ -1,5 +1,6 @@
 """Tables and reports: metrics.csv / metrics.md, the claims table, report.md and a
-self-contained report.html (figures embedded as base64 PNG, no external resources).
+self-contained report.html (figures embedded as base64 PNG, no external resources). Files are
+written atomically (:mod:`fuzzysmc.files`).
 
 The Markdown report is the single source: the HTML page is rendered from the very same text by
 the small Markdown renderer :func:`markdown_to_html` (headings, paragraphs, lists, tables, code,
@@ -17,6 +18,7 @@ import re
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
+from ..files import atomic_write
 from .claims import ClaimResult
 from .metrics import CHANNEL_INPUT, CHANNEL_UNITS, CHANNELS, METRICS, ChannelMetrics
 
@@ -69,7 +71,7 @@ def write_metrics_csv(path: str | Path, rows: Iterable[ChannelMetrics]) -> Path:
     """Write the metric table, one row per (controller, channel); columns
     :data:`METRIC_COLUMNS` (units of each column in docs/metrics.md)."""
     p = Path(path)
-    with p.open("w", newline="", encoding="utf-8") as fh:
+    with atomic_write(p, newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(METRIC_COLUMNS)
         for cm in rows:
@@ -126,7 +128,7 @@ def claims_markdown(claims: Sequence[ClaimResult], figure_links: dict[str, str] 
 def write_claims_csv(path: str | Path, claims: Iterable[ClaimResult]) -> Path:
     """Write the claims table (columns :data:`CLAIM_COLUMNS`; figures separated by spaces)."""
     p = Path(path)
-    with p.open("w", newline="", encoding="utf-8") as fh:
+    with atomic_write(p, newline="") as fh:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(CLAIM_COLUMNS)
         for c in claims:

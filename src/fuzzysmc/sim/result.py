@@ -14,7 +14,7 @@ import numpy as np
 from .._version import __version__
 from ..control.laws import CHANNELS, SIGNAL_NAMES
 from ..errors import ConfigError, FileFormatError, FuzzysmcError, OutputError
-from ..files import AtomicFile, commit_together, output_error_from
+from ..files import AtomicFile, check_output_file, commit_together, output_error_from
 from ..model import STATE_NAMES
 
 REFERENCE_CHANNELS = ("phi", "theta", "psi", "z")
@@ -258,19 +258,42 @@ def sidecar_path(csv_path: str | Path) -> Path:
     return p.with_name(p.name + ".json")
 
 
-def _csv_path_for_save(path: str | Path) -> Path:
+#: Bytes per row of a result CSV, generously (57 numbers of up to 24 characters).
+CSV_BYTES_PER_ROW = 57 * 25
+
+
+def check_result_path(path: str | Path, rows: int = 0, *, label: str = "path") -> Path:
+    """Check, before a flight, that :meth:`Result.save` can write ``path`` (and its sidecar)
+    with room for ``rows`` rows; return the CSV path.
+
+    Raises
+    ------
+    ConfigError
+        ``path`` ends in ``.json``.
+    OutputError
+        Empty, ``-``, a folder, not writable or too little free space (the message names
+        ``label`` and the path).
+    """
+    p = _csv_path_for_save(path, label)
+    check_output_file(p, label=label, min_free_bytes=(rows + 1) * CSV_BYTES_PER_ROW + 2**20)
+    return p
+
+
+def _csv_path_for_save(path: str | Path, label: str = "path") -> Path:
     text = os.fspath(path)
+    where = f"{label} {text!r}"
     if text.strip() in ("", "-"):
-        raise OutputError(f"path = {text!r}: give a CSV file name (the result is two files, the "
-                          "CSV and its sidecar, so standard output cannot hold it)")
+        raise OutputError(f"{where}: give a CSV file name (a result is two files, the CSV and "
+                          "its sidecar, so standard output cannot hold it)")
     p = Path(text)
     if p.suffix.lower() == ".json":
-        raise ConfigError(f"path = {text!r}: the CSV must not end in .json (that is the "
-                          "sidecar's name)")
+        raise ConfigError(f"{where}: the CSV must not end in .json (that is the sidecar's "
+                          "name)")
     if p.is_dir():
-        raise OutputError(f"{p}: is a folder; give a CSV file name such as {p / 'run.csv'}")
+        raise OutputError(f"{where}: is a folder; give a CSV file name such as "
+                          f"{p / 'run.csv'}")
     if sidecar_path(p).is_dir():
-        raise OutputError(f"{sidecar_path(p)}: is a folder, so the sidecar cannot be written")
+        raise OutputError(f"{where}: its sidecar {sidecar_path(p)} is a folder")
     return p
 
 

@@ -385,8 +385,9 @@ def _cmd_surfaces(args: argparse.Namespace) -> int:
     from .files import OutputFolder
     from .fuzzy.surfaces import paper_surfaces
 
-    _bounded("--points", args.points, 2, MAX_SURFACE_POINTS,
-             "grid points per axis; the grid has N x N points")
+    if args.points > MAX_SURFACE_POINTS:  # the lower bound is the library's (surface.n >= 2)
+        _bounded("--points", args.points, 2, MAX_SURFACE_POINTS,
+                 "grid points per axis; the grid has N x N points")
     OutputFolder(args.out, label="--out")  # validates the folder before any work
     orientations = ("text", "paper") if args.orientation == "both" else (args.orientation,)
     files = paper_surfaces(args.out, orientations, n=args.points, fmt=args.format)
@@ -554,8 +555,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _UsageError as exc:
         _say(f"{exc.prog}: error: {exc} (see {exc.prog} --help)")
         return EXIT_USAGE
-    except SystemExit as exc:  # --help, --version
-        return exc.code if isinstance(exc.code, int) else 0
     command, debug = f"fuzzysmc {args.command}", args.debug
     try:
         return int(args.func(args) or 0)

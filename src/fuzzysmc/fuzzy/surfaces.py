@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..files import atomic_write
 from .paper import ORIENTATIONS, fls1, fls2
 from .system import FuzzySystem
 
@@ -78,7 +79,8 @@ def plot_surface(system: FuzzySystem, output: str, path: str | Path, *,
     fig.tight_layout()
     p = Path(path)
     try:
-        fig.savefig(p, dpi=120)
+        with atomic_write(p, "wb") as fh:  # no half-written image if interrupted
+            fig.savefig(fh, format=p.suffix[1:].lower() or None, dpi=120)
     except OSError as exc:
         raise ConfigError(f"cannot write {p}: {exc.strerror}") from None
     finally:
@@ -91,7 +93,7 @@ def write_surface_csv(system: FuzzySystem, output: str, path: str | Path, n: int
     X, Y, Z = surface(system, output, n=n)
     p = Path(path)
     try:
-        with p.open("w", newline="") as fh:
+        with atomic_write(p, newline="") as fh:
             w = csv.writer(fh)
             w.writerow([system.input_names[0], system.input_names[1], output])
             for x, y, z in zip(X.ravel(), Y.ravel(), Z.ravel(), strict=True):

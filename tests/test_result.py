@@ -20,8 +20,8 @@ from fuzzysmc import (
     __version__,
     simulate,
 )
-from fuzzysmc.sim import Sinusoid, SmoothStep
 from fuzzysmc.errors import OutputError
+from fuzzysmc.sim import Sinusoid, SmoothStep
 from fuzzysmc.sim.result import csv_columns, sidecar_path
 
 GUIDE_COLUMNS = ("t phi dphi theta dtheta psi dpsi x dx y dy z dz phi_ref theta_ref psi_ref "

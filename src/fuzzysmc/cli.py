@@ -229,10 +229,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     units = {"z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}
     last = result.t >= result.t[-1] - 1.0
     for c in CHANNELS:
-        e = result.output(c) - result.reference(c)
+        with np.errstate(all="ignore"):  # a run far off gives inf, not a warning
+            e = result.output(c) - result.reference(c)
+            rms = np.sqrt(np.mean(e**2))
         print(f"  {c:5s}  final error {e[-1]: .3e} {units[c]}   "
               f"max |e| over the last second {np.abs(e[last]).max():.3e} {units[c]}   "
-              f"RMS error {np.sqrt(np.mean(e**2)):.3e} {units[c]}")
+              f"RMS error {rms:.3e} {units[c]}")
     same = True
     if replay is not None:
         if replay.data_file is None:

@@ -144,7 +144,7 @@ class QuadrotorParams:
         require(self.allocation in ALLOCATION_CHOICES, owner, "allocation", self.allocation,
                 f"must be one of {ALLOCATION_CHOICES}")
         if self.rotor_limits:
-            max_thrust = 4.0 * self.b * self.w_max**2
+            max_thrust = 4.0 * self.b * self.w_max * self.w_max  # inf, not OverflowError
             require(max_thrust > self.m * self.g, owner, "w_max", self.w_max,
                     f"the four rotors at w_max give {max_thrust:.4g} N, which cannot carry the "
                     f"weight m g = {self.m * self.g:.4g} N")
@@ -160,7 +160,7 @@ class QuadrotorParams:
         """Maximum total thrust over weight, ``4 b w_max^2 / (m g)`` (inf when unlimited)."""
         if not self.rotor_limits:
             return math.inf
-        return 4.0 * self.b * self.w_max**2 / (self.m * self.g)
+        return 4.0 * self.b * self.w_max * self.w_max / (self.m * self.g)
 
     # ------------------------------------------------------------------ construction helpers
     def replace(self, **changes: Any) -> QuadrotorParams:

@@ -123,7 +123,7 @@ def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None
     classes = controller_classes()
     kind = data.get("type", DEFAULT_CONTROLLER)
     name = CONTROLLER_ALIASES.get(kind, kind) if isinstance(kind, str) else kind
-    if name not in classes:
+    if not isinstance(name, str) or name not in classes:
         choices = sorted(set(classes) | set(CONTROLLER_ALIASES))
         raise ConfigError(f"{where}.type = {_short(kind)}: must be one of {choices}")
     cls = classes[name]
@@ -140,8 +140,10 @@ def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None
             others = sorted(c for c, k in classes.items()
                             if key in inspect.signature(k.__init__).parameters)
             if others:
+                implied = "" if "type" in data else \
+                    f" (the type when {where}.type is not given)"
                 raise ConfigError(f"{where}.{key} is only for {', '.join(others)}, not "
-                                  f"{name!r}")
+                                  f"{name!r}{implied}")
             raise ConfigError(f"{where}.{key}: unknown field for {name} (known: "
                               f"{sorted(known)})")
     kwargs: dict[str, Any] = {}

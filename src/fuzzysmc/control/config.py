@@ -24,9 +24,20 @@ SWITCHINGS = ("sgn", "sat")
 SURFACE_FORMS = ("integral", "printed")
 
 
+def _number(owner: str, name: str, value: Any) -> float:
+    """``value`` as a float, or ConfigError naming the field (booleans, strings, lists and
+    integers too large for a float are not numbers here)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{owner}.{name} = {value!r}: must be a real number")
+    try:
+        return float(value)
+    except OverflowError:
+        raise ConfigError(f"{owner}.{name} = {value!r}: too large for a float") from None
+
+
 def _pair(owner: str, name: str, value: Any) -> tuple[float, float]:
     try:
-        lo, hi = (float(v) for v in value)
+        lo, hi = (_number(owner, name, v) for v in value)
     except (TypeError, ValueError):
         raise ConfigError(f"{owner}.{name} = {value!r}: expected [min, max]") from None
     require(math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo <= hi, owner, name, value,
@@ -75,15 +86,14 @@ class ChannelConfig:
             object.__setattr__(self, name, _pair(owner, name, getattr(self, name)))
         for name in ("boundary_layer", "e_scale", "de_scale", "s_scale", "ds_scale"):
             v = getattr(self, name)
-            require(isinstance(v, (int, float)) and not isinstance(v, bool)
-                    and math.isfinite(v) and v > 0, owner, name, v, "must be finite and > 0")
+            require(math.isfinite(_number(owner, name, v)) and v > 0, owner, name, v,
+                    "must be finite and > 0")
         require(self.lambda_range[1] > 0, owner, "lambda_range", self.lambda_range,
                 "max must be > 0")
         for name in ("lambda_", "beta", "K"):
             v = getattr(self, name)
             if v is not None:
-                require(isinstance(v, (int, float)) and not isinstance(v, bool)
-                        and math.isfinite(v) and v >= 0, owner, name, v,
+                require(math.isfinite(_number(owner, name, v)) and v >= 0, owner, name, v,
                         "must be finite and >= 0 (or omitted)")
 
     def to_dict(self) -> dict[str, Any]:
@@ -163,12 +173,13 @@ class ControllerConfig:
         for c in CHANNELS:
             v = getattr(self, c)
             require(isinstance(v, ChannelConfig), owner, c, v, "must be a ChannelConfig")
-        require(math.isfinite(self.ds_time_constant) and self.ds_time_constant >= 0, owner,
+        require(math.isfinite(_number(owner, "ds_time_constant", self.ds_time_constant))
+                and self.ds_time_constant >= 0, owner,
                 "ds_time_constant", self.ds_time_constant, "must be finite and >= 0 s")
         require(self.surface_form in SURFACE_FORMS, owner, "surface_form", self.surface_form,
                 f"must be one of {SURFACE_FORMS}")
-        require(0 < self.cos_floor <= 1, owner, "cos_floor", self.cos_floor,
-                "must be in (0, 1]")
+        require(0 < _number(owner, "cos_floor", self.cos_floor) <= 1, owner, "cos_floor",
+                self.cos_floor, "must be in (0, 1]")
         require(isinstance(self.anti_windup, bool), owner, "anti_windup", self.anti_windup,
                 "must be true or false")
         require(self.integral_init in INTEGRAL_INITS, owner, "integral_init",
@@ -222,4 +233,7 @@ def _replace_channel(base: ChannelConfig, changes: dict[str, Any], name: str) ->
     # "lambda" is accepted for lambda_ (TOML users write the paper's name).
     changes = {("lambda_" if k == "lambda" else k): v for k, v in changes.items()}
     _checked_keys(f"ControllerConfig.{name}", changes, known)
-    return dataclasses.replace(base, **changes)
+    try:
+        return dataclasses.replace(base, **changes)
+    except ConfigError as exc:  # say which channel
+        raise ConfigError(f"ControllerConfig.{name}: {exc}") from None

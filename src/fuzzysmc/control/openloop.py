@@ -18,7 +18,13 @@ from .laws import KIND_OPEN_LOOP, OPEN_LOOP_INPUT, ControllerKernel, empty_kerne
 
 
 def _four(name: str, value: Sequence[float]) -> tuple[float, float, float, float]:
-    v = tuple(float(a) for a in value)
+    try:
+        if isinstance(value, (str, bytes)) or any(isinstance(a, (bool, str, bytes))
+                                                  for a in value):
+            raise TypeError
+        v = tuple(float(a) for a in value)
+    except (TypeError, ValueError, OverflowError):
+        v = ()
     if len(v) != 4 or not all(math.isfinite(a) for a in v):
         raise ConfigError(f"OpenLoop.{name} = {value!r}: expected four finite numbers "
                           "(u1 in N, u2..u4 in N m)")

@@ -347,6 +347,10 @@ def decode_text(path: Path, raw: bytes, what: str) -> str:
                               f"{exc.start} is not UTF-8 text: not {what}") from None
 
 
+_SIDECAR_KEYS = ("format", "format_version", "data_file", "rows", "columns", "bytes", "sha256",
+                 "label", "status", "fuzzysmc_version", "config", "sidecar_sha256")
+
+
 def _reject_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a JSON number")
 
@@ -424,6 +428,14 @@ def read_sidecar(side: str | Path, csv_path: str | Path | None = None) -> dict[s
     if not isinstance(digest, str) or digest != _meta_digest(meta):
         raise FileFormatError(f"{side}: sidecar_sha256 does not match its content (the sidecar "
                               "was edited after Result.save wrote it)")
+    for key in meta:
+        if key not in _SIDECAR_KEYS:
+            raise FileFormatError(f"{side}: unknown key {_short(key)} (format {FORMAT_VERSION} "
+                                  f"has {', '.join(_SIDECAR_KEYS)})")
+    written_by = meta.get("fuzzysmc_version")
+    if written_by is not None and not isinstance(written_by, str):
+        raise FileFormatError(f"{side}: fuzzysmc_version = {_short(written_by)}: must be a "
+                              "version string")
     data_file = _require_key(side, meta, "data_file", (str,), "must be a file name")
     if data_file != csv_path.name:
         raise FileFormatError(f"{side}: the sidecar of {data_file!r}, not of {csv_path.name!r}")

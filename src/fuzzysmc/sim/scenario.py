@@ -84,12 +84,23 @@ def _check_keys(owner: str, data: Mapping[str, Any], known: Iterable[str]) -> No
             raise ConfigError(f"{owner}.{key}: unknown field (known: {sorted(known)})")
 
 
-def _check_required(owner: str, cls: type, data: Mapping[str, Any], what: str) -> None:
-    """Fields marked :data:`REQUIRED` must be in a table that describes a ``cls``."""
-    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
-        if f.metadata.get("required") and f.name not in data:
-            raise ConfigError(f"{owner}.{f.name}: missing; {what} needs it (its default "
-                              f"{f.default!r} would fly something else silently)")
+def _from_table(where: str, cls: type, data: Mapping[str, Any], kwargs: dict[str, Any],
+                what: str) -> Any:
+    """``cls(**kwargs)`` for a table ``data``: errors say where the table is, and fields marked
+    :data:`REQUIRED` must be in it (their defaults would fly something else silently)."""
+    missing = [f.name for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+               if f.metadata.get("required") and f.name not in data]
+    try:
+        obj = cls(**kwargs)
+    except ConfigError as exc:
+        prefix = "" if where == cls.__name__ else f"{where}: "
+        note = f" (and {', '.join(missing)}, which {what} needs, is missing)" if missing else ""
+        raise ConfigError(f"{prefix}{exc}{note}") from None
+    if missing:
+        f = next(f for f in dataclasses.fields(cls) if f.name == missing[0])  # type: ignore
+        raise ConfigError(f"{where}.{f.name}: missing; {what} needs it (its default "
+                          f"{f.default!r} would fly something else silently)")
+    return obj
 
 
 # ===================================================================================== references
@@ -172,6 +183,15 @@ class SmoothStep(Reference):
         for name in ("time", "initial", "final", "duration"):
             object.__setattr__(self, name, _real("SmoothStep", name, getattr(self, name)))
         require(self.duration > 0, "SmoothStep", "duration", self.duration, "must be > 0 s")
+        # The value and derivatives must stay finite: a huge step or duration overflows.
+        require(math.isfinite(self.final - self.initial), "SmoothStep", "final", self.final,
+                f"final - initial overflows (initial = {self.initial!r})")
+        try:
+            square = self.duration**2
+        except OverflowError:
+            square = math.inf
+        require(math.isfinite(square), "SmoothStep", "duration", self.duration,
+                "too long: its square overflows")
 
     def samples(self, t: np.ndarray) -> np.ndarray:
         s = np.clip((np.asarray(t, dtype=float) - self.time) / self.duration, 0.0, 1.0)
@@ -197,6 +217,13 @@ class Sinusoid(Reference):
         for name in ("offset", "amplitude", "frequency", "phase"):
             object.__setattr__(self, name, _real("Sinusoid", name, getattr(self, name)))
         require(self.frequency >= 0, "Sinusoid", "frequency", self.frequency, "must be >= 0 Hz")
+        w = 2.0 * math.pi * self.frequency
+        peak = abs(self.amplitude) * w * w  # the largest second derivative
+        require(math.isfinite(abs(self.offset) + abs(self.amplitude)), "Sinusoid", "amplitude",
+                self.amplitude, f"offset + amplitude overflows (offset = {self.offset!r})")
+        require(self.amplitude == 0 or math.isfinite(peak), "Sinusoid", "frequency",
+                self.frequency, f"its second derivative amplitude (2 pi frequency)^2 overflows "
+                f"(amplitude = {self.amplitude!r})")
 
     def samples(self, t: np.ndarray) -> np.ndarray:
         w = 2.0 * math.pi * self.frequency
@@ -238,10 +265,10 @@ def as_reference_signal(value: Any, where: str = "reference") -> Reference:
     if isinstance(value, Reference):
         return value
     if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
-        return Constant(float(value))
+        return _from_table(where, Constant, {"value": value}, {"value": value}, "a constant")
     if isinstance(value, Mapping):
         kind = value.get("type")
-        if kind not in _REFERENCE_TYPES:
+        if not isinstance(kind, str) or kind not in _REFERENCE_TYPES:
             raise ConfigError(f"{where}.type = {kind!r}: must be one of "
                               f"{sorted(_REFERENCE_TYPES)}")
         cls = _REFERENCE_TYPES[kind]
@@ -254,9 +281,7 @@ def as_reference_signal(value: Any, where: str = "reference") -> Reference:
                 raise ConfigError(f"{where}.terms = {terms!r}: expected a list of references")
             return Sum(tuple(as_reference_signal(r, f"{where}.terms[{i}]")
                              for i, r in enumerate(terms)))
-        ref = cls(**args)  # the given values first: a wrong one is the clearer message
-        _check_required(where, cls, value, f"a {kind!r} reference")
-        return ref
+        return _from_table(where, cls, value, args, f"a {kind!r} reference")
     raise ConfigError(f"{where} = {value!r}: expected a number, a reference object or a table "
                       "with a 'type' key")
 
@@ -373,9 +398,8 @@ class Disturbance:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], where: str = "Disturbance") -> Disturbance:
         _check_keys(where, data, (f.name for f in dataclasses.fields(cls)))
-        disturbance = cls(**{k: _inf_in(v) for k, v in data.items()})
-        _check_required(where, cls, data, "a disturbance")
-        return disturbance
+        return _from_table(where, cls, data, {k: _inf_in(v) for k, v in data.items()},
+                           "a disturbance")
 
     @property
     def end(self) -> float:
@@ -523,8 +547,9 @@ class Scenario:
         second derivatives, each a contiguous (N, 4) block (the simulator's layout)."""
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
         out = np.empty((3, len(tt), 4))
-        for j, r in enumerate(self.references):
-            out[:, :, j] = r.samples(tt)
+        with np.errstate(over="ignore", invalid="ignore"):  # simulate() rejects non-finite
+            for j, r in enumerate(self.references):
+                out[:, :, j] = r.samples(tt)
         return out
 
     def disturbance_table(self) -> np.ndarray:

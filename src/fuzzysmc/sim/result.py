@@ -221,7 +221,8 @@ class Result:
         raw = _read_bytes(csv_path, what="the result CSV")
         if len(raw) != meta["bytes"]:
             raise FileFormatError(f"{csv_path}: {len(raw)} bytes, its sidecar {side.name} says "
-                                  f"{meta['bytes']} (truncated or changed after it was written)")
+                                  f"{_short(meta['bytes'])} (truncated or changed after it was "
+                                  "written)")
         if hashlib.sha256(raw).hexdigest() != meta["sha256"]:
             raise FileFormatError(f"{csv_path}: content differs from the SHA-256 in its sidecar "
                                   f"{side.name} (changed after it was written)")
@@ -493,7 +494,8 @@ def _parse_csv(path: Path, raw: bytes, rows: int) -> np.ndarray:
                               f"expected {expected!r})")
     body = lines[1:]
     if len(body) != rows:
-        raise FileFormatError(f"{path}: {len(body)} data rows, its sidecar says {rows}")
+        raise FileFormatError(f"{path}: {len(body)} data rows, its sidecar "
+                              f"{sidecar_path(path).name} says {_short(rows)}")
     if rows == 0:
         return np.empty((0, len(names)))
     try:

@@ -57,6 +57,7 @@ from .sim.result import (
     sidecar_path,
 )
 from .sim.scenario import Scenario
+from .sim.simulate import _check_inputs as check_case
 
 #: Spellings of ``controller.type`` besides the class names.
 CONTROLLER_ALIASES = {"AFGS-ISMC": "AFGSISMC", "open-loop": "OpenLoop"}
@@ -273,11 +274,13 @@ def load_run_config(path: str | Path) -> tuple[QuadrotorParams, Controller, Scen
     except tomllib.TOMLDecodeError as exc:
         raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
     try:
-        return run_config_from_dict(data)
+        params, controller, scenario = run_config_from_dict(data)
+        check_case(params, controller, scenario)  # what only the whole flight can tell
     except FileFormatError:
         raise
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
+    return params, controller, scenario
 
 
 # ======================================================================== replaying a run

@@ -283,9 +283,11 @@ def check_result_path(path: str | Path, rows: int = 0, *, label: str = "path") -
 def _csv_path_for_save(path: str | Path, label: str = "path") -> Path:
     text = os.fspath(path)
     where = f"{label} {text!r}"
-    if text.strip() in ("", "-"):
-        raise OutputError(f"{where}: give a CSV file name (a result is two files, the CSV and "
-                          "its sidecar, so standard output cannot hold it)")
+    if text.strip() == "":
+        raise OutputError(f"{where}: empty; give a CSV file name")
+    if text == "-":
+        raise OutputError(f"{where}: give a CSV file name, not standard output (a result is two "
+                          "files, the CSV and its sidecar)")
     p = Path(text)
     if p.suffix.lower() == ".json":
         raise ConfigError(f"{where}: the CSV must not end in .json (that is the sidecar's "

@@ -158,6 +158,19 @@ def test_save_replaces_the_pair_or_nothing(tmp_path, flight, monkeypatch):
     assert Result.load(shorter.save(path)).identical(shorter)
 
 
+def test_save_refuses_what_load_would_refuse(tmp_path, flight):
+    bad = Result(**{k: getattr(flight, k) for k in (
+        "t", "ref", "ref_rate", "ref_accel", "u_cmd", "u", "rotor_speeds", "signals", "status",
+        "label", "config")}, x=flight.x.copy())
+    bad.x[4, 2] = np.nan
+    with pytest.raises(ConfigError, match=r"line 6: theta = nan: time, state and references"):
+        bad.save(tmp_path / "bad.csv")
+    for name, needle in (("", "empty"), ("-", "not standard output"), (".", "is a folder")):
+        with pytest.raises(OutputError, match=needle):
+            flight.save(name)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_old_sidecar_name_is_refused_with_the_replay_command(tmp_path, flight):
     path = flight.save(tmp_path / "run.csv")
     meta = json.loads(sidecar_path(path).read_text())

@@ -86,7 +86,9 @@ EPILOG_REPRODUCE = """examples:
                                                   is not a terminal)
 
 writes into DIR: figures/figNN_*.png|svg (Figs 4-18, rotor speeds, 3D path), metrics.csv,
-metrics.md, claims.csv, report.md, report.html (self-contained) and runs/*.csv + .json.
+metrics.md, claims.csv, report.md, report.html (self-contained), runs/*.csv + .csv.json, and
+last fuzzysmc-complete.json (every file with its SHA-256). While it runs DIR holds
+fuzzysmc-incomplete.jsonl; a rerun after Ctrl-C replaces what fuzzysmc wrote, nothing else.
 """
 
 

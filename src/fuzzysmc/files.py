@@ -13,10 +13,10 @@ its sidecar). Temporary files are named ``.NAME.RANDOM.fuzzysmc-tmp``.
 
 Output folders
 --------------
-:class:`OutputFolder` is a folder of files written by one command (``fuzzysmc reproduce``,
-``surfaces``, ``envelope``, campaigns). It is validated before any work starts (see
+:class:`OutputFolder` is a folder of files written by one command (``fuzzysmc reproduce``;
+later ``envelope`` and campaigns). It is validated before any work starts (see
 :meth:`OutputFolder.__init__`). While it is being written, the folder holds the journal
-``fuzzysmc-incomplete.json``, which lists every file the command is going to write *before* it
+``fuzzysmc-incomplete.jsonl``, which lists every file the command is going to write *before* it
 writes it; the completion marker ``fuzzysmc-complete.json`` is written last and lists every file
 with its size and SHA-256, the command and the package version. :func:`check_output_folder`
 tells whether a folder is complete and intact.
@@ -66,7 +66,7 @@ __all__ = [
 ]
 
 COMPLETE_MARKER = "fuzzysmc-complete.json"
-INCOMPLETE_MARKER = "fuzzysmc-incomplete.json"
+INCOMPLETE_MARKER = "fuzzysmc-incomplete.jsonl"
 MARKER_FORMAT = "fuzzysmc-output"
 MARKER_VERSION = 1
 TEMP_SUFFIX = ".fuzzysmc-tmp"

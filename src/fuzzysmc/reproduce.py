@@ -11,7 +11,7 @@ Outputs in ``out_dir`` (see docs/reproduce.md):
 * ``runs/<controller>.csv`` + ``.csv.json``: every run's time series and configuration
   (:meth:`fuzzysmc.Result.save`), to re-plot with any tool;
 * ``fuzzysmc-complete.json``, written last: every file with its size and SHA-256. While the
-  folder is being written it holds ``fuzzysmc-incomplete.json`` instead
+  folder is being written it holds ``fuzzysmc-incomplete.jsonl`` instead
   (:class:`fuzzysmc.files.OutputFolder`).
 """
 
@@ -360,7 +360,7 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
     Notes
     -----
     ``out_dir`` is an :class:`fuzzysmc.files.OutputFolder`: while it is written it holds
-    ``fuzzysmc-incomplete.json``, and ``fuzzysmc-complete.json`` (every file, its size and
+    ``fuzzysmc-incomplete.jsonl``, and ``fuzzysmc-complete.json`` (every file, its size and
     SHA-256) is written last. A rerun removes the files an earlier run recorded, and nothing
     else.
     """

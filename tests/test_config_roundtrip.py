@@ -34,12 +34,24 @@ def _json(d):
     return json.loads(json.dumps(d, allow_nan=False))
 
 
+def _same_arrays(a, b, where="kernel"):
+    """Two kernel descriptions (named tuples of arrays, records and numbers) equal bit for
+    bit."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), where
+    elif isinstance(a, tuple):
+        assert type(a) is type(b) and len(a) == len(b), where
+        names = getattr(a, "_fields", range(len(a)))
+        for name, x, y in zip(names, a, b, strict=True):
+            _same_arrays(x, y, f"{where}.{name}")
+    else:
+        assert a == b, where
+
+
 def _same_kernel(a: Controller, b: Controller) -> None:
-    ka, kb = a.kernel(), b.kernel()
-    assert ka.kind == kb.kind and ka.state_size == kb.state_size
-    for name in ("cfg", "fis1_i", "fis1_f", "fis2_i", "fis2_f"):
-        x, y = getattr(ka, name), getattr(kb, name)
-        assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), name
+    _same_arrays(a.kernel(), b.kernel())
+    _same_arrays(a.new_state(), b.new_state(), "state")
 
 
 PLANT = fs.QuadrotorParams(m=1.2, friction="physical", gyro_pitch="paper", kappa3=1e-3)

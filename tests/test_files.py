@@ -274,3 +274,49 @@ def test_an_edited_marker_cannot_delete_outside_the_folder(tmp_path):
     assert outside.read_text() == "precious"
     with pytest.raises(OutputError, match="not a file name inside"):
         OutputFolder(inner).file("../x")
+
+
+# --- a real full disk (a 2 MiB tmpfs; needs root and mount, else skipped) -------------------
+@pytest.fixture
+def small_disk(tmp_path):
+    import shutil
+    import subprocess
+
+    mount = tmp_path / "small"
+    mount.mkdir()
+    if os.geteuid() != 0 or shutil.which("mount") is None or subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(mount)],
+            capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here")
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", str(mount)], check=False)
+
+
+def _fill(folder, leave):
+    import shutil
+
+    free = shutil.disk_usage(folder).free
+    (folder / "filler").write_bytes(b"x" * max(free - leave, 0))
+
+
+def test_a_real_full_disk_keeps_the_old_files(small_disk):
+    import fuzzysmc as fs
+
+    p = fs.QuadrotorParams()
+    sc = fs.Scenario.paper().replace(duration=0.3)
+    old = fs.simulate(p, fs.ISMC(p), sc)
+    old.save(small_disk / "run.csv")
+    write_text(small_disk / "notes.md", "old notes")
+    _fill(small_disk, 300 * 1024)
+    longer = fs.simulate(p, fs.ISMC(p), sc.replace(duration=0.6))   # ~460 kB of CSV
+    with pytest.raises(OutputError, match=r"run.csv: cannot write \(No space left"):
+        longer.save(small_disk / "run.csv")
+    with pytest.raises(OutputError, match="notes.md: cannot write"):
+        write_text(small_disk / "notes.md", "y" * 400_000)
+    assert fs.Result.load(small_disk / "run.csv").identical(old)
+    assert (small_disk / "notes.md").read_text() == "old notes"
+    assert _temps(small_disk) == []
+    with pytest.raises(OutputError, match=r"MiB free, about \d+ MiB needed"):
+        OutputFolder(small_disk / "out")

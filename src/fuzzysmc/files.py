@@ -31,7 +31,6 @@ without markers) is left alone, or replaced if the new run writes a file of the 
 from __future__ import annotations
 
 import contextlib
-import errno
 import hashlib
 import json
 import math
@@ -179,7 +178,7 @@ class AtomicFile:
                 os.fsync(self.file.fileno())
             except OSError as exc:
                 self.discard()
-                raise OutputError(f"{self.path}: cannot write ({_reason(exc)})") from None
+                raise output_error_from(exc, self.path) from None
             self._synced = True
 
     def commit(self) -> Path:
@@ -192,7 +191,7 @@ class AtomicFile:
             os.replace(self.temp_path, self.path)
         except OSError as exc:
             self.discard()
-            raise OutputError(f"{self.path}: cannot write ({_reason(exc)})") from None
+            raise output_error_from(exc, self.path) from None
         self._done = True
         _fsync_dir(self.path.parent)
         return self.path
@@ -258,6 +257,11 @@ def atomic_write(path: str | os.PathLike[str], mode: str = "w", *,
     af = AtomicFile(path, mode, encoding=encoding, newline=newline)
     try:
         yield af.file
+    except OSError as exc:
+        af.discard()
+        if exc.filename is None:  # a write to the file itself failed (a full disk)
+            raise output_error_from(exc, path) from None
+        raise
     except BaseException:
         af.discard()
         raise
@@ -660,7 +664,5 @@ def _now() -> str:
 
 def output_error_from(exc: OSError, path: str | os.PathLike[str]) -> OutputError:
     """An :class:`OutputError` for an ``OSError`` met while writing ``path``."""
-    if exc.errno == errno.ENOSPC:
-        return OutputError(f"{os.fspath(path)}: cannot write (no space left on the device)")
     return OutputError(f"{os.fspath(path)}: cannot write ({_reason(exc)})")
 

@@ -372,16 +372,17 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
     timings: dict[str, float] = {}
     params = params if params is not None else fs.QuadrotorParams()
     scenario = scenario if scenario is not None else fs.Scenario.paper()
-    n_runs = len(controllers) if controllers is not None else len(PAPER_LABELS)
-    folder = OutputFolder(out_dir, label="output folder", min_free_bytes=_FIGURE_BYTES
-                          + n_runs * scenario.n_samples * CSV_BYTES_PER_ROW)
-    out = folder.path
     t_dist = disturbance_start(scenario)
     if quick:
         end = (t_dist if t_dist is not None else 0.5 * scenario.duration) + QUICK_AFTER_DISTURBANCE
         end = round(end / scenario.Ts) * scenario.Ts
         if end < scenario.duration:
             scenario = scenario.replace(duration=end)
+    # The output folder is checked before anything is flown.
+    n_runs = len(controllers) if controllers is not None else len(PAPER_LABELS)
+    folder = OutputFolder(out_dir, label="output folder", min_free_bytes=_FIGURE_BYTES
+                          + n_runs * scenario.n_samples * CSV_BYTES_PER_ROW)
+    out = folder.path
     ctrls = list(controllers) if controllers is not None else paper_controllers(params)
     if not ctrls:
         raise ConfigError("controllers is empty: nothing to reproduce")

@@ -160,7 +160,7 @@ AFGS-ISMC):
   [vehicle]                 # QuadrotorParams fields, SI units
   m = 1.2
   [controller]
-  type = "ISMC"             # SMC | ISMC | AFGS-ISMC
+  type = "ISMC"             # SMC | ISMC | AFGS-ISMC | OpenLoop
   switching = "sat"         # sgn | sat
   [controller.config.z]     # per-channel gains: lambda_range, beta_range, K_range, ...
   K_range = [1.0, 12.0]

@@ -317,10 +317,10 @@ def _resolve_pair(path: str | Path) -> tuple[Path, Path]:
         old = p.with_suffix(".json")
         if old != side and old.is_file():
             raise FileFormatError(
-                f"{p}: no sidecar {side.name}; {old.name} beside it is the sidecar format of "
-                "fuzzysmc < 0.2 (shared by every file named like it, no row count or checksum), "
-                f"which cannot be verified: re-fly it with `fuzzysmc simulate --replay {old} "
-                f"--out {p}`")
+                f"{p}: no sidecar {side.name}; {old.name} beside it is the sidecar format 1 of "
+                "earlier versions (shared by every file named like it, no row count or "
+                f"checksum), which cannot be verified: re-fly it with `fuzzysmc simulate "
+                f"--replay {old} --out {p}`")
         raise FileFormatError(f"{p}: its sidecar {side.name} is missing (Result.load needs the "
                               "CSV and its JSON sidecar)")
     return p, side
@@ -424,9 +424,9 @@ def read_sidecar(side: str | Path, csv_path: str | Path | None = None) -> dict[s
                               f"({__version__}) reads format {FORMAT_VERSION}: upgrade fuzzysmc")
     if version < FORMAT_VERSION:
         raise FileFormatError(
-            f"{side}: format_version = {version}: the sidecar format of fuzzysmc < 0.2 (no row "
-            f"count or checksum), which cannot be verified: re-fly it with `fuzzysmc simulate "
-            f"--replay {side} --out NEW.csv`")
+            f"{side}: format_version = {version}: the sidecar format of earlier versions (no "
+            "row count or checksum), which cannot be verified: re-fly it with `fuzzysmc "
+            f"simulate --replay {side} --out NEW.csv`")
     digest = meta.get("sidecar_sha256")
     if not isinstance(digest, str) or digest != _meta_digest(meta):
         raise FileFormatError(f"{side}: sidecar_sha256 does not match its content (the sidecar "

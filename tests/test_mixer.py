@@ -161,8 +161,11 @@ def test_priority_allocation_against_lp_oracles(u, w_min):
     else:
         # Roll/pitch beyond the rotors at any thrust: same direction, scaled down.
         assert abs(applied[1]) < abs(u[1]) + scale_rp and abs(applied[2]) < abs(u[2]) + scale_rp
-        k = max(abs(applied[1]) / max(abs(u[1]), 1e-300), abs(applied[2]) / max(abs(u[2]), 1e-300))
-        np.testing.assert_allclose(applied[1:3], k * np.array(u[1:3]), rtol=1e-9, atol=1e-12)
+        # The scale factor from the larger component (a tiny one carries only rounding).
+        big = 1 if abs(u[1]) >= abs(u[2]) else 2
+        k = abs(applied[big]) / abs(u[big])
+        np.testing.assert_allclose(applied[1:3], k * np.array(u[1:3]), rtol=1e-9,
+                                   atol=1e-9 * abs(applied[big]))
         assert applied[0] == pytest.approx(2 * params.b * (params.w_min**2 + params.w_max**2),
                                            rel=1e-12)
     # Yaw gets what is left with thrust, roll and pitch as applied: the command clipped to the

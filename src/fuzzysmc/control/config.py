@@ -17,6 +17,7 @@ from typing import Any
 
 from ..channels import CHANNELS
 from ..errors import ConfigError, require
+from ..validation import check_keys, real
 
 INTEGRAL_INITS = ("zero", "no-reaching")
 FLS1_ERRORS = ("x - x_d", "x_d - x")
@@ -25,14 +26,8 @@ SURFACE_FORMS = ("integral", "printed")
 
 
 def _number(owner: str, name: str, value: Any) -> float:
-    """``value`` as a float, or ConfigError naming the field (booleans, strings, lists and
-    integers too large for a float are not numbers here)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{owner}.{name} = {value!r}: must be a real number")
-    try:
-        return float(value)
-    except OverflowError:
-        raise ConfigError(f"{owner}.{name} = {value!r}: too large for a float") from None
+    """``value`` as a float, or ConfigError naming the field (inf allowed: ranges check it)."""
+    return real(owner, name, value, allow_inf=True)
 
 
 def _pair(owner: str, name: str, value: Any) -> tuple[float, float]:
@@ -222,9 +217,7 @@ class ControllerConfig:
 
 
 def _checked_keys(owner: str, data: dict[str, Any], known: set[str]) -> dict[str, Any]:
-    for key in data:
-        if key not in known:
-            raise ConfigError(f"{owner}.{key}: unknown field (known: {sorted(known)})")
+    check_keys(owner, data, known)
     return dict(data)
 
 

@@ -38,6 +38,8 @@ from pathlib import Path
 from typing import Any
 
 import fuzzysmc as fs
+from fuzzysmc.plants.rotors import RotorFault
+from fuzzysmc.plants.wind import Gust, Turbulence, Wind
 from fuzzysmc.runconfig import controller_from_dict
 from fuzzysmc.sim import Constant, Sinusoid, SmoothStep, Step, Sum
 
@@ -73,7 +75,8 @@ class Mutation:
 
 # ------------------------------------------------------------------------------ documents
 def rich_scenario() -> fs.Scenario:
-    """A scenario with every reference type and every disturbance kind."""
+    """A scenario with every reference type, every disturbance kind, wind with a gust and
+    turbulence, both rotor faults and the optional fields set."""
     return fs.Scenario(
         duration=0.02, Ts=1e-3, substeps=2, x0=[0.0] * 10 + [1.0, 0.0],
         references={"phi": Step(0.0, 0.0, 0.1), "theta": SmoothStep(0.0, 0.0, 0.1, 0.5),
@@ -83,7 +86,12 @@ def rich_scenario() -> fs.Scenario:
                       fs.Disturbance.pulse("phi", 0.01, 0.005, 0.01),
                       fs.Disturbance.sinusoid("theta", 0.01, 2.0, 0.1, 0.0, 1.0),
                       fs.Disturbance.noise("psi", 1e-3, seed=3)),
-        max_rate=50.0, max_speed="inf", name="rich")
+        max_rate=50.0, max_speed="inf", name="rich",
+        wind=Wind(mean=(1.0, 0.5, 0.0), gusts=(Gust(0.005, 0.01, (0.0, 2.0, 0.0)),),
+                  turbulence=Turbulence("light", w20=5.0, altitude=10.0, airspeed=3.0,
+                                             seed=2)),
+        faults=(RotorFault.loss(2, 0.9, 0.01), RotorFault.stuck(4, 300.0, 0.24)),
+        sensor_seed=4, rotor_speeds0=(300.0, 300.0, 300.0, 300.0))
 
 
 def example_config() -> fs.ControllerConfig:

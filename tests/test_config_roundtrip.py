@@ -106,9 +106,12 @@ def test_every_reference_class_and_disturbance_kind_round_trips():
 
 
 def test_params_and_config_round_trip_with_every_field_changed():
-    p = fs.QuadrotorParams(**{**fs.QuadrotorParams().to_dict(), "rotor_limits": False,
-                              "ground": False, "friction": "physical", "gyro_pitch": "paper",
-                              "w_max": math.inf, "kappa1": 1e-3})
+    p = fs.QuadrotorParams.from_dict({
+        **fs.QuadrotorParams().to_dict(), "rotor_limits": False, "ground": False,
+        "friction": "paper", "gyro_pitch": "paper", "w_max": math.inf, "kappa1": 1e-3,
+        "allocation": "clip", "model": "rigid-body", "motor_time_constant": 0.02,
+        "motor_rate_limit": 5e4, "sensor_noise": [0.01] * 12, "sensor_bias": [0.001] * 12,
+        "sensor_quantisation": [1e-4] * 12, "sensor_delay": 3})
     assert fs.QuadrotorParams.from_dict(_json(p.to_dict())) == p
     cfg = bi.example_config().replace(anti_windup=False, integral_init="zero",
                                       fls1_error="x_d - x", ds_time_constant=0.0)

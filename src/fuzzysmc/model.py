@@ -94,7 +94,8 @@ def model_coefficients(params: QuadrotorParams, ground: bool | None = None
 
 
 @njit(cache=True, nogil=True, inline="always")
-def rates(c, x, u1, u2, u3, u4, omega_r, d_z, d_phi, d_theta, d_psi):
+def rates(c, x, u1, u2, u3, u4, omega_r, d_z, d_phi, d_theta, d_psi, wind_x=0.0, wind_y=0.0,
+          wind_z=0.0):
     """The time derivative of the state as a 12-tuple: eq. (6) with the corrections of
     docs/paper-notes.md. This is the one implementation of the model; :func:`derivatives` wraps
     it for arrays.
@@ -114,6 +115,9 @@ def rates(c, x, u1, u2, u3, u4, omega_r, d_z, d_phi, d_theta, d_psi):
         Residual rotor speed, rad/s.
     d_z, d_phi, d_theta, d_psi : float
         Disturbance: earth-frame vertical force N, body torques N m.
+    wind_x, wind_y, wind_z : float
+        Wind velocity in the earth frame, m/s: the drag of eq. (3) acts on the air-relative
+        velocity (fuzzysmc.plants.wind).
     """
     physical_friction = c.physical_friction
     phi = x[X_PHI]
@@ -151,9 +155,9 @@ def rates(c, x, u1, u2, u3, u4, omega_r, d_z, d_phi, d_theta, d_psi):
     vx = x[X_DX]
     vy = x[X_DY]
     vz = x[X_DZ]
-    ddx = c.a9 * vx + (cphi * cpsi * sth + sphi * spsi) * thrust
-    ddy = c.a10 * vy + (cphi * spsi * sth - sphi * cpsi) * thrust
-    ddz = c.a11 * vz + cphi * cth * thrust - c.g + d_z * c.inv_m
+    ddx = c.a9 * (vx - wind_x) + (cphi * cpsi * sth + sphi * spsi) * thrust
+    ddy = c.a10 * (vy - wind_y) + (cphi * spsi * sth - sphi * cpsi) * thrust
+    ddz = c.a11 * (vz - wind_z) + cphi * cth * thrust - c.g + d_z * c.inv_m
     if c.ground and x[X_Z] <= 0.0 and vz <= 0.0 and ddz < 0.0:
         # Normal force of the ground: it pushes, never pulls.
         ddz = 0.0

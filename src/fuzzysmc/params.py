@@ -17,10 +17,23 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError, require
+from .validation import real, vector
 
 GYRO_PITCH_CHOICES = ("physical", "paper")
 FRICTION_CHOICES = ("physical", "paper")
 ALLOCATION_CHOICES = ("priority", "clip")
+MODEL_CHOICES = ("reduced", "rigid-body")
+
+
+def _twelve(owner: str, name: str, value: Any, *, non_negative: bool
+            ) -> tuple[float, ...]:
+    """Twelve finite numbers, one per component of the paper-order state."""
+    out = vector(owner, name, value, 12, what="numbers, one per state component in paper "
+                 "order (phi, dphi, theta, dtheta, psi, dpsi, x, dx, y, dy, z, dz)")
+    if non_negative:
+        for i, f in enumerate(out):
+            require(f >= 0.0, owner, f"{name}[{i}]", f, "must be >= 0")
+    return out
 
 
 def hover_rotor_speed_for(m: float, g: float, b: float) -> float:
@@ -75,6 +88,25 @@ class QuadrotorParams:
         double the thrust).
     ground : bool
         Model the ground at ``z = 0``: the vehicle rests on it and cannot sink below it.
+    model : {"reduced", "rigid-body"}
+        The plant. ``"reduced"`` (default): the paper's eq. (6), Euler-angle rates standing in
+        for the body rates. ``"rigid-body"``: Newton-Euler with body rates and a unit
+        quaternion (:mod:`fuzzysmc.plants.rigid_body`); the controllers receive Euler angles
+        and Euler-angle rates converted from it.
+    motor_time_constant : float
+        First-order lag of each rotor's speed behind its command, s (0, the default: the speed
+        follows instantly). With a lag the rotor speeds are integrated states.
+    motor_rate_limit : float
+        Bound on ``|dw/dt|`` of each rotor, rad/s^2 (``inf``, the default: none); with a lag.
+    sensor_noise : 12 floats
+        Standard deviation of the Gaussian measurement noise on each component of the
+        paper-order state (rad, rad/s, m, m/s); zeros (default): none.
+    sensor_bias : 12 floats
+        Constant measurement bias per state component (same units); zeros by default.
+    sensor_quantisation : 12 floats
+        Measurement quantisation step per state component (same units); 0: none (default).
+    sensor_delay : int
+        Samples between a measurement and the controller sample that receives it (0 default).
 
     Examples
     --------
@@ -108,6 +140,13 @@ class QuadrotorParams:
     friction: str = "physical"
     ground: bool = True
     allocation: str = "priority"
+    model: str = "reduced"
+    motor_time_constant: float = 0.0
+    motor_rate_limit: float = math.inf
+    sensor_noise: tuple[float, ...] = (0.0,) * 12
+    sensor_bias: tuple[float, ...] = (0.0,) * 12
+    sensor_quantisation: tuple[float, ...] = (0.0,) * 12
+    sensor_delay: int = 0
 
     def __post_init__(self) -> None:
         owner = "QuadrotorParams"
@@ -143,6 +182,26 @@ class QuadrotorParams:
                 f"must be one of {FRICTION_CHOICES}")
         require(self.allocation in ALLOCATION_CHOICES, owner, "allocation", self.allocation,
                 f"must be one of {ALLOCATION_CHOICES}")
+        require(self.model in MODEL_CHOICES, owner, "model", self.model,
+                f"must be one of {MODEL_CHOICES}")
+        object.__setattr__(self, "motor_time_constant",
+                           real(owner, "motor_time_constant", self.motor_time_constant))
+        object.__setattr__(self, "motor_rate_limit",
+                           real(owner, "motor_rate_limit", self.motor_rate_limit,
+                                allow_inf=True))
+        require(math.isfinite(self.motor_time_constant) and self.motor_time_constant >= 0.0,
+                owner, "motor_time_constant", self.motor_time_constant,
+                "must be finite and >= 0 s (0: no lag)")
+        require(not math.isnan(self.motor_rate_limit) and self.motor_rate_limit > 0.0, owner,
+                "motor_rate_limit", self.motor_rate_limit, "must be > 0 rad/s^2 (inf: none)")
+        for name in ("sensor_noise", "sensor_bias", "sensor_quantisation"):
+            object.__setattr__(self, name, _twelve(owner, name, getattr(self, name),
+                                                   non_negative=name != "sensor_bias"))
+        delay = self.sensor_delay
+        require(isinstance(delay, (int, np.integer)) and not isinstance(delay, bool)
+                and 0 <= delay <= 10_000, owner, "sensor_delay", delay,
+                "must be an integer number of samples in [0, 10000]")
+        object.__setattr__(self, "sensor_delay", int(delay))
         if self.rotor_limits:
             max_thrust = 4.0 * self.b * self.w_max * self.w_max  # inf, not OverflowError
             require(max_thrust > self.m * self.g, owner, "w_max", self.w_max,
@@ -182,6 +241,8 @@ class QuadrotorParams:
         out: dict[str, Any] = {}
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
+            if isinstance(value, tuple):
+                value = list(value)
             out[f.name] = "inf" if isinstance(value, float) and math.isinf(value) else value
         return out
 

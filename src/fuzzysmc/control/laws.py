@@ -60,6 +60,8 @@ class ControllerKernel(NamedTuple):
     """What the compiled loop needs to run a controller."""
 
     kind: int                   # KIND_*
+    has_allocation: bool        # the controller brings its flight computer's rotor allocation
+    allocation: MixerCoefficients  # it (the nominal model's); else the simulator uses the plant's
     sliding: SlidingConfig      # SMC / ISMC / AFGS-ISMC configuration
     open_loop: np.ndarray       # four OPEN_LOOP_INPUT records (u1..u4)
     fis1_i: np.ndarray          # compiled FLS1 (int64 and float64 parts; empty when unused)
@@ -83,18 +85,22 @@ _EMPTY_I = np.zeros(0, dtype=np.int64)
 _EMPTY_F = np.zeros(0, dtype=np.float64)
 
 
+def _unused_mixer() -> MixerCoefficients:
+    return MixerCoefficients(*([0.0] * 8), rotor_limits=False, priority=False)
+
+
 def _unused_sliding() -> SlidingConfig:
     model = ModelCoefficients(*([0.0] * 16), physical_friction=False, ground=False)
-    mixer = MixerCoefficients(*([0.0] * 8), rotor_limits=False, priority=False)
-    return SlidingConfig(False, False, False, False, 0.0, 1.0, 1.0, model, mixer,
+    return SlidingConfig(False, False, False, False, 0.0, 1.0, 1.0, model, _unused_mixer(),
                          np.zeros(4, dtype=CHANNEL_CONFIG))
 
 
 def empty_kernel(kind: int) -> ControllerKernel:
     """A :class:`ControllerKernel` of ``kind`` with every field a neutral placeholder; a
     controller replaces the fields its law reads (``kernel._replace(...)``)."""
-    return ControllerKernel(kind, _unused_sliding(), np.zeros(4, dtype=OPEN_LOOP_INPUT),
-                            _EMPTY_I, _EMPTY_F, _EMPTY_I, _EMPTY_F)
+    return ControllerKernel(kind, False, _unused_mixer(), _unused_sliding(),
+                            np.zeros(4, dtype=OPEN_LOOP_INPUT), _EMPTY_I, _EMPTY_F, _EMPTY_I,
+                            _EMPTY_F)
 
 
 def new_state(work1: int = 0, work2: int = 0) -> ControllerState:

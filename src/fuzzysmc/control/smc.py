@@ -114,8 +114,12 @@ class SlidingModeController(Controller):
 
     def kernel(self) -> ControllerKernel:
         f1i, f1f, f2i, f2f = self._supervisors()
-        return empty_kernel(self.kind)._replace(sliding=self.sliding_config(), fis1_i=f1i,
-                                                fis1_f=f1f, fis2_i=f2i, fis2_f=f2f)
+        sliding = self.sliding_config()
+        # The flight computer's allocation is the nominal model's (it does not know the
+        # plant's true rotor constants, lag or faults).
+        return empty_kernel(self.kind)._replace(has_allocation=True, allocation=sliding.mixer,
+                                                sliding=sliding, fis1_i=f1i, fis1_f=f1f,
+                                                fis2_i=f2i, fis2_f=f2f)
 
     def to_dict(self) -> dict[str, Any]:
         return {"type": type(self).__name__, "name": self.name, "switching": self.switching,

@@ -140,10 +140,11 @@ def measure(params: QuadrotorParams, controller: Controller, scenario: Scenario 
     """
     sc = _check_inputs(params, controller, scenario)
     settings = settings or MetricsSettings()
-    flight = _flight(sc)
+    flight = _flight(sc, params)
     meas = _measurement(params, sc, flight.refs, settings)
+    kernel = controller.kernel()
     status, samples, index, value = _simulate_kernel(
-        _plant(params), controller.kernel(), controller.new_state(), flight, _no_recording(),
+        _plant(params, kernel, sc), kernel, controller.new_state(), flight, _no_recording(),
         meas)
     out = np.full((4, len(LOOP_METRICS)), np.nan)
     finish(meas.windows[0], meas.channels, meas.accumulators, meas.flight, out)

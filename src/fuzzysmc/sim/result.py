@@ -72,8 +72,9 @@ class Result:
     def __init__(self, *, t: np.ndarray, x: np.ndarray, ref: np.ndarray, ref_rate: np.ndarray,
                  ref_accel: np.ndarray, u_cmd: np.ndarray, u: np.ndarray,
                  rotor_speeds: np.ndarray, signals: dict[str, dict[str, np.ndarray]],
-                 status: str = "ok", label: str = "", config: dict[str, Any] | None = None
-                 ) -> None:
+                 status: str = "ok", label: str = "", config: dict[str, Any] | None = None,
+                 rotor_speeds_cmd: np.ndarray | None = None,
+                 x_measured: np.ndarray | None = None) -> None:
         self.t = t
         self.x = x
         self.ref = ref
@@ -82,6 +83,10 @@ class Result:
         self.u_cmd = u_cmd
         self.u = u
         self.rotor_speeds = rotor_speeds
+        # The allocation's rotor speed commands (equal to rotor_speeds without a motor lag or
+        # faults) and the state the controller saw (None: it saw the true state).
+        self.rotor_speeds_cmd = rotor_speeds if rotor_speeds_cmd is None else rotor_speeds_cmd
+        self.x_measured = x_measured
         self.signals = signals
         self.status = status
         self.label = label

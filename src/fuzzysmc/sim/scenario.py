@@ -25,6 +25,9 @@ import numpy as np
 
 from ..channels import CHANNELS, REFERENCE_ORDER
 from ..errors import ConfigError, require
+from ..plants.rotors import RotorFault
+from ..plants.wind import Wind
+from ..validation import check_keys, real
 from .disturbances import DISTURBANCE, SHAPE_SINUSOID, SHAPE_WINDOW
 
 #: Column order of the reference array (value, d/dt, d2/dt2 rows; these columns).
@@ -54,17 +57,7 @@ MAX_SAMPLES = 10_000_000
 MAX_PLANT_STEPS = 1_000_000_000
 
 
-def _real(owner: str, name: str, value: Any, *, allow_inf: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ConfigError(f"{owner}.{name} = {value!r}: must be a real number")
-    try:
-        v = float(value)
-    except OverflowError:
-        raise ConfigError(f"{owner}.{name} = {value!r}: too large for a float") from None
-    require(not math.isnan(v), owner, name, value, "must not be NaN")
-    if not allow_inf:
-        require(math.isfinite(v), owner, name, value, "must be finite")
-    return v
+_real = real
 
 
 def _inf_in(v: Any) -> Any:
@@ -75,13 +68,7 @@ def _inf_out(v: float) -> Any:
     return "inf" if isinstance(v, float) and math.isinf(v) and v > 0 else v
 
 
-def _check_keys(owner: str, data: Mapping[str, Any], known: Iterable[str]) -> None:
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"{owner}: expected a table/mapping, got {data!r}")
-    known = set(known)
-    for key in data:
-        if key not in known:
-            raise ConfigError(f"{owner}.{key}: unknown field (known: {sorted(known)})")
+_check_keys = check_keys
 
 
 def _from_table(where: str, cls: type, data: Mapping[str, Any], kwargs: dict[str, Any],
@@ -440,6 +427,16 @@ class Scenario:
         uncontrolled the paper's flight drifts by kilometres.
     name : str
         Free label.
+    wind : Wind, optional
+        Constant wind, 1-cosine gusts and Dryden turbulence (:mod:`fuzzysmc.plants.wind`),
+        acting through the translational drag on the air-relative velocity.
+    faults : sequence of RotorFault
+        Actuator faults (loss of effectiveness, a stuck rotor) from given times on
+        (:mod:`fuzzysmc.plants.rotors`); the allocation does not know about them.
+    sensor_seed : int
+        Seed of the sensor noise (``QuadrotorParams.sensor_noise``).
+    rotor_speeds0 : 4 floats, optional
+        Rotor speeds at t = 0 with a motor lag, rad/s (default: the first command).
 
     Examples
     --------
@@ -459,6 +456,10 @@ class Scenario:
     max_rate: float = 100.0
     max_speed: float = 1000.0
     name: str = ""
+    wind: Wind | None = None
+    faults: tuple[RotorFault, ...] = ()
+    sensor_seed: int = 0
+    rotor_speeds0: tuple[float, float, float, float] | None = None
 
     def __post_init__(self) -> None:
         o = "Scenario"
@@ -505,6 +506,36 @@ class Scenario:
             require(v > 0, o, name, v, "must be > 0 (inf for no bound)")
             object.__setattr__(self, name, v)
         require(isinstance(self.name, str), o, "name", self.name, "must be a string")
+        wind = self.wind
+        if isinstance(wind, Mapping):
+            wind = Wind.from_dict(wind, "Scenario.wind")
+        if wind is not None and not isinstance(wind, Wind):
+            raise ConfigError(f"Scenario.wind = {wind!r}: expected a Wind or nothing")
+        object.__setattr__(self, "wind", None if wind is not None and wind.is_calm else wind)
+        faults = self.faults
+        if isinstance(faults, (RotorFault, Mapping, str)) or not isinstance(faults, Iterable):
+            raise ConfigError(f"Scenario.faults = {faults!r}: expected a list of rotor faults")
+        items_f = []
+        for i, f in enumerate(faults):
+            if isinstance(f, Mapping):
+                f = RotorFault.from_dict(f, f"Scenario.faults[{i}]")
+            if not isinstance(f, RotorFault):
+                raise ConfigError(f"Scenario.faults[{i}] = {f!r}: expected a RotorFault")
+            items_f.append(f)
+        object.__setattr__(self, "faults", tuple(items_f))
+        require(isinstance(self.sensor_seed, (int, np.integer))
+                and not isinstance(self.sensor_seed, bool) and self.sensor_seed >= 0, o,
+                "sensor_seed", self.sensor_seed, "must be an integer >= 0")
+        if self.rotor_speeds0 is not None:
+            w0 = self.rotor_speeds0
+            if isinstance(w0, (str, bytes)) or not isinstance(w0, (Sequence, np.ndarray)) \
+                    or len(w0) != 4:
+                raise ConfigError(f"Scenario.rotor_speeds0 = {w0!r}: expected four rotor speeds "
+                                  "in rad/s (or nothing: the first command)")
+            speeds = tuple(_real(o, f"rotor_speeds0[{i}]", v) for i, v in enumerate(w0))
+            for i, v in enumerate(speeds):
+                require(v >= 0.0, o, f"rotor_speeds0[{i}]", v, "must be >= 0 rad/s")
+            object.__setattr__(self, "rotor_speeds0", speeds)
 
     @staticmethod
     def _normalise_references(refs: Any) -> tuple[Reference, ...]:
@@ -641,6 +672,11 @@ class Scenario:
             "disturbances": [d.to_dict() for d in self.disturbances],
             "max_rate": _inf_out(self.max_rate), "max_speed": _inf_out(self.max_speed),
             "name": self.name,
+            **({"wind": self.wind.to_dict()} if self.wind is not None else {}),
+            **({"faults": [f.to_dict() for f in self.faults]} if self.faults else {}),
+            **({"sensor_seed": int(self.sensor_seed)} if self.sensor_seed else {}),
+            **({"rotor_speeds0": list(self.rotor_speeds0)}
+               if self.rotor_speeds0 is not None else {}),
         }
 
     @classmethod
@@ -652,4 +688,6 @@ class Scenario:
             values["x0"] = tuple(values["x0"])
         if "disturbances" in values and isinstance(values["disturbances"], list):
             values["disturbances"] = tuple(values["disturbances"])
+        if "faults" in values and isinstance(values["faults"], list):
+            values["faults"] = tuple(values["faults"])
         return cls(**values)

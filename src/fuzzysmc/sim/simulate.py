@@ -29,11 +29,31 @@ from ..channels import (
     STATE_NAMES,
 )
 from ..control.base import Controller
-from ..control.laws import controller_update
+from ..control.laws import ControllerKernel, controller_update
 from ..errors import ConfigError
 from ..mixer import MixerCoefficients, mix_rotors, mixer_coefficients
 from ..model import ModelCoefficients, ground_projection, model_coefficients, rates
 from ..params import QuadrotorParams
+from ..plants.rigid_body import (
+    RigidBodyCoefficients,
+    ground_projected,
+    normalised,
+    paper_state,
+    rigid_body_coefficients,
+    rigid_rates,
+    rigid_state,
+)
+from ..plants.rotors import (
+    RotorPhysics,
+    clamp_speed,
+    fault_table,
+    motor_rate,
+    rotor_condition,
+    rotor_inputs,
+    rotor_physics,
+)
+from ..plants.sensors import SensorModel, measure_state, sensor_model
+from ..plants.wind import Wind, gusts_at
 from .disturbances import disturbance_at
 from .loop_metrics import (
     CHANNEL_WINDOWS,
@@ -57,17 +77,27 @@ STATUS_NONFINITE_INPUT = 4
 _EDGE_INSET = 1e-6
 
 
+# --- the plant state of the loop --------------------------------------------------------------
+# One 17-value tuple for both plants, so that one compiled loop flies them: the four rotor
+# speeds (rad/s), then the reduced model's paper-order 12-state and a spare slot, or the rigid
+# body's 13 values (fuzzysmc.plants.rigid_body).
+N_PLANT = 17
+S_W1 = 0
+S_BODY = 4
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _axpy(x, a, k):
-    """The 12-tuple ``x + a k`` (RK4 stage states)."""
-    return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3],
-            x[4] + a * k[4], x[5] + a * k[5], x[6] + a * k[6], x[7] + a * k[7],
-            x[8] + a * k[8], x[9] + a * k[9], x[10] + a * k[10], x[11] + a * k[11])
+    """The 17-tuple ``x + a k`` (RK4 stage states)."""
+    return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3], x[4] + a * k[4],
+            x[5] + a * k[5], x[6] + a * k[6], x[7] + a * k[7], x[8] + a * k[8], x[9] + a * k[9],
+            x[10] + a * k[10], x[11] + a * k[11], x[12] + a * k[12], x[13] + a * k[13],
+            x[14] + a * k[14], x[15] + a * k[15], x[16] + a * k[16])
 
 
 @njit(cache=True, nogil=True, inline="always")
 def _rk4_combine(x, h6, k1, k2, k3, k4):
-    """The classical RK4 update ``x + h/6 (k1 + 2 k2 + 2 k3 + k4)`` on 12-tuples."""
+    """The classical RK4 update ``x + h/6 (k1 + 2 k2 + 2 k3 + k4)`` on 17-tuples."""
     return (x[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
             x[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
             x[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
@@ -79,25 +109,42 @@ def _rk4_combine(x, h6, k1, k2, k3, k4):
             x[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
             x[9] + h6 * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
             x[10] + h6 * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]),
-            x[11] + h6 * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]))
+            x[11] + h6 * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]),
+            x[12] + h6 * (k1[12] + 2.0 * k2[12] + 2.0 * k3[12] + k4[12]),
+            x[13] + h6 * (k1[13] + 2.0 * k2[13] + 2.0 * k3[13] + k4[13]),
+            x[14] + h6 * (k1[14] + 2.0 * k2[14] + 2.0 * k3[14] + k4[14]),
+            x[15] + h6 * (k1[15] + 2.0 * k2[15] + 2.0 * k3[15] + k4[15]),
+            x[16] + h6 * (k1[16] + 2.0 * k2[16] + 2.0 * k3[16] + k4[16]))
 
 
 class Plant(NamedTuple):
     """The simulated vehicle as the compiled loop reads it."""
 
+    rigid: bool                 # the rigid-body plant (else the paper's reduced model)
     model: ModelCoefficients    # eq. (6) coefficients, ground contact as configured
-    mixer: MixerCoefficients    # eq. (5) and the rotor limits and allocation
+    body: RigidBodyCoefficients  # the rigid body's constants
+    rotors: RotorPhysics        # what the rotors produce: constants, limits, motor lag
+    mixer: MixerCoefficients    # the plant's own allocation, for controllers without one
+    exact_rotors: bool          # no lag, no faults, rotor constants equal to the allocation's:
+    #                             the rotors produce exactly what the allocation computes
 
 
 class Flight(NamedTuple):
     """One flight's arrays and options (from a :class:`fuzzysmc.Scenario`)."""
 
     x0: np.ndarray              # (12,) initial state, paper order
+    rotor_speeds0: np.ndarray   # (4,) initial rotor speeds with a motor lag, rad/s; NaN: the
+    #                             first command
     ts: float                   # controller sample period, s
     substeps: int               # RK4 steps per sample
-    refs: np.ndarray            # (3, N, 4) reference rows (value, rate, acceleration)
+    refs: np.ndarray            # (rows, N, 4) reference rows (value, rate, acceleration, ...)
     disturbances: np.ndarray    # DISTURBANCE records
     noise: np.ndarray           # (N, 4) held noise per sample in channel order, or (1, 4) zeros
+    faults: np.ndarray          # FAULT records
+    wind_mean: np.ndarray       # (3,) constant wind, earth frame, m/s
+    gusts: np.ndarray           # GUST records
+    turbulence: np.ndarray      # (N, 3) turbulence per sample, or (1, 3) zeros
+    sensors: SensorModel        # what the controller sees
     max_rate: float             # divergence bounds, rad/s and m/s
     max_speed: float
 
@@ -108,10 +155,12 @@ class Recording(NamedTuple):
     enabled: bool
     decimation: int             # record samples k = 0, d, 2d, ...
     t: np.ndarray               # (rows,)
-    x: np.ndarray               # (rows, 12)
+    x: np.ndarray               # (rows, 12) true state, paper order
     u_cmd: np.ndarray           # (rows, 4)
-    u: np.ndarray               # (rows, 4)
-    w: np.ndarray               # (rows, 4)
+    u: np.ndarray               # (rows, 4) what the rotors produce at the sample
+    w: np.ndarray               # (rows, 4) rotor speeds
+    w_cmd: np.ndarray           # (rows, 4) rotor speed commands of the allocation
+    x_measured: np.ndarray      # (rows, 12) what the controller saw (0 rows without sensors)
     signals: np.ndarray         # (4, N_SIGNALS, rows)
 
 
@@ -123,6 +172,45 @@ class Measurement(NamedTuple):
     channels: np.ndarray        # four CHANNEL_WINDOWS records
     accumulators: np.ndarray    # four ACCUMULATOR records
     flight: np.ndarray          # one FLIGHT_ACCUMULATOR record
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _plant_rates(plant, s, lag, c1, c2, c3, c4, e1, e2, e3, e4, u1, u2, u3, u4, omega_r,
+                 d0, d1, d2, d3, wx, wy, wz):
+    """d/dt of the 17-value plant state ``s``: the rotor speeds follow their commands
+    ``c1..c4`` through the motor lag (``lag``; a stuck rotor's command is its stuck speed),
+    and then produce the inputs with effectiveness ``e1..e4``; without a lag the rotors hold
+    their speeds over the sample and ``u1..u4``, ``omega_r`` are what they produce."""
+    if lag:
+        rp = plant.rotors
+        r1 = motor_rate(rp, s[0], c1)
+        r2 = motor_rate(rp, s[1], c2)
+        r3 = motor_rate(rp, s[2], c3)
+        r4 = motor_rate(rp, s[3], c4)
+        u1, u2, u3, u4, omega_r = rotor_inputs(rp, s[0], s[1], s[2], s[3], e1, e2, e3, e4)
+    else:
+        r1 = r2 = r3 = r4 = 0.0
+    if plant.rigid:
+        b = rigid_rates(plant.body, s[4:17], u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy,
+                        wz)
+        return (r1, r2, r3, r4) + b
+    b = rates(plant.model, s[4:16], u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
+    return (r1, r2, r3, r4) + b + (0.0,)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _after_step(plant, s, lag):
+    """Constraints after an integration step: rotor speeds within their limits, the ground, a
+    unit quaternion."""
+    if lag:
+        rp = plant.rotors
+        w = (clamp_speed(rp, s[0]), clamp_speed(rp, s[1]), clamp_speed(rp, s[2]),
+             clamp_speed(rp, s[3]))
+    else:
+        w = (s[0], s[1], s[2], s[3])
+    if plant.rigid:
+        return w + ground_projected(plant.body, normalised(s[4:17]))
+    return w + ground_projection(plant.model, s[4:16]) + (0.0,)
 
 
 @njit(cache=True, nogil=True)
@@ -138,15 +226,28 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
     tuples, not arrays: numba reference-counts arrays passed into the inlined helpers, which
     doubled the cost of a step.
     """
-    coef = plant.model
-    mc = plant.mixer
     ts = flight.ts
     refs = flight.refs
     table = flight.disturbances
     noise = flight.noise
     x0 = flight.x0
     n = refs.shape[1]
-    x = (x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7], x0[8], x0[9], x0[10], x0[11])
+    lag = plant.rotors.time_constant > 0.0
+    has_faults = flight.faults.shape[0] > 0
+    exact = plant.exact_rotors and not has_faults
+    alloc = ctrl.allocation if ctrl.has_allocation else plant.mixer
+    has_gusts = flight.gusts.shape[0] > 0
+    has_turbulence = flight.turbulence.shape[0] > 1
+    wm0 = flight.wind_mean[0]
+    wm1 = flight.wind_mean[1]
+    wm2 = flight.wind_mean[2]
+    if plant.rigid:
+        body = rigid_state(x0)
+        s = (0.0, 0.0, 0.0, 0.0) + body
+    else:
+        s = (0.0, 0.0, 0.0, 0.0, x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7],
+             x0[8], x0[9], x0[10], x0[11], 0.0)
+    psi_cont = x0[4]
     xa = np.empty(N_STATES)  # the measured state handed to the controller
     u_cmd = np.zeros(4)
     sig = np.full((4, N_SIGNALS), np.nan)
@@ -158,27 +259,73 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
     decimation = rec.decimation
     for k in range(n):
         t = k * ts
-        for i in range(N_STATES):
-            xa[i] = x[i]
+        # The true state in the paper's order (the rigid body's Euler angles and their rates).
+        if plant.rigid:
+            x = paper_state(s[4:17], psi_cont)
+            psi_cont = x[4]
+        else:
+            x = s[4:16]
+        if flight.sensors.enabled:
+            measure_state(flight.sensors, k, x, xa)
+        else:
+            for i in range(N_STATES):
+                xa[i] = x[i]
         for a in range(refs.shape[0]):
             for c in range(4):
                 ref[a, c] = refs[a, k, c]
         controller_update(ctrl, ctrl_state, t, xa, ref, u_cmd, sig)
-        w1, w2, w3, w4, u1, u2, u3, u4, omega_r = mix_rotors(mc, u_cmd[0], u_cmd[1],
+        # The flight computer's allocation: rotor speed commands, and what it expects them to
+        # produce (eq. 5).
+        c1, c2, c3, c4, u1, u2, u3, u4, omega_r = mix_rotors(alloc, u_cmd[0], u_cmd[1],
                                                              u_cmd[2], u_cmd[3])
+        e1 = e2 = e3 = e4 = 1.0
+        k1s = k2s = k3s = k4s = -1.0
+        if has_faults:
+            e1, e2, e3, e4, k1s, k2s, k3s, k4s = rotor_condition(flight.faults, t)
+            # A stuck rotor turns at its stuck speed whatever the allocation commands.
+            c1 = k1s if k1s >= 0.0 else c1
+            c2 = k2s if k2s >= 0.0 else c2
+            c3 = k3s if k3s >= 0.0 else c3
+            c4 = k4s if k4s >= 0.0 else c4
+        if lag:
+            if k == 0:
+                w0 = flight.rotor_speeds0
+                if math.isnan(w0[0]):
+                    s = (c1, c2, c3, c4) + s[4:17]
+                else:
+                    s = (w0[0], w0[1], w0[2], w0[3]) + s[4:17]
+            if has_faults:
+                # Stuck rotors do not follow the lag either.
+                s = ((c1 if k1s >= 0.0 else s[0]), (c2 if k2s >= 0.0 else s[1]),
+                     (c3 if k3s >= 0.0 else s[2]), (c4 if k4s >= 0.0 else s[3])) + s[4:17]
+        else:
+            rp = plant.rotors
+            s = (clamp_speed(rp, c1), clamp_speed(rp, c2), clamp_speed(rp, c3),
+                 clamp_speed(rp, c4)) + s[4:17]
+        if not exact:
+            # What the plant's rotors produce at this sample (with a lag: at its start).
+            u1, u2, u3, u4, omega_r = rotor_inputs(plant.rotors, s[0], s[1], s[2], s[3], e1, e2,
+                                                   e3, e4)
         if rec.enabled and k % decimation == 0:
             row = k // decimation
             rec.t[row] = t
             for i in range(N_STATES):
                 rec.x[row, i] = x[i]
+            if rec.x_measured.shape[0] > 0:
+                for i in range(N_STATES):
+                    rec.x_measured[row, i] = xa[i]
             rec.u[row, 0] = u1
             rec.u[row, 1] = u2
             rec.u[row, 2] = u3
             rec.u[row, 3] = u4
-            rec.w[row, 0] = w1
-            rec.w[row, 1] = w2
-            rec.w[row, 2] = w3
-            rec.w[row, 3] = w4
+            rec.w[row, 0] = s[0]
+            rec.w[row, 1] = s[1]
+            rec.w[row, 2] = s[2]
+            rec.w[row, 3] = s[3]
+            rec.w_cmd[row, 0] = c1
+            rec.w_cmd[row, 1] = c2
+            rec.w_cmd[row, 2] = c3
+            rec.w_cmd[row, 3] = c4
             for i in range(4):
                 rec.u_cmd[row, i] = u_cmd[i]
                 for j in range(N_SIGNALS):
@@ -189,7 +336,7 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
             for c in range(4):
                 accumulate(win, meas.channels, meas.accumulators, c, k, t, x[OUTPUT_INDEX[c]],
                            ref[0, REFERENCE_COLUMN[c]], applied[c])
-            count_saturation(win, meas.flight, w1, w2, w3, w4)
+            count_saturation(win, meas.flight, s[0], s[1], s[2], s[3])
             meas.flight[0].samples = k + 1
             meas.flight[0].t_last = t
         finite = (math.isfinite(u1) and math.isfinite(u2) and math.isfinite(u3)
@@ -199,33 +346,68 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
             return STATUS_NONFINITE_INPUT, k + 1, -1, np.nan
         if k == n - 1:
             break
-        # Noise held over the sample; u and omega_r held (zero-order hold).
+        # Noise held over the sample; the inputs (without a lag) and omega_r held (zero-order
+        # hold), the commands held (with a lag).
         kn = k if noise.shape[0] > 1 else 0  # a single zero row when there is no noise
         n0 = noise[kn, 0]
         n1 = noise[kn, 1]
         n2 = noise[kn, 2]
         n3 = noise[kn, 3]
+        # Wind: the mean and the turbulence held over the sample, the gusts at the stage times.
+        wx0 = wm0
+        wy0 = wm1
+        wz0 = wm2
+        if has_turbulence:
+            wx0 += flight.turbulence[k, 0]
+            wy0 += flight.turbulence[k, 1]
+            wz0 += flight.turbulence[k, 2]
+        wx = wx0
+        wy = wy0
+        wz = wz0
         for j in range(flight.substeps):
             ta = t + j * h
-            # Disturbances at the RK4 stage times (windows tested just inside the sub-step).
+            # Disturbances and gusts at the RK4 stage times (windows tested just inside the
+            # sub-step), turbulence held over the sample.
             d0, d1, d2, d3 = disturbance_at(table, ta, ta + inset, n0, n1, n2, n3)
-            k1 = rates(coef, x, u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
+            if has_gusts:
+                gx, gy, gz = gusts_at(flight.gusts, ta)
+                wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
+            k1 = _plant_rates(plant, s, lag, c1, c2, c3, c4, e1, e2, e3, e4, u1, u2, u3, u4,
+                              omega_r, d0, d1, d2, d3, wx, wy, wz)
             d0, d1, d2, d3 = disturbance_at(table, ta + half, ta + half, n0, n1, n2, n3)
-            k2 = rates(coef, _axpy(x, half, k1), u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
-            k3 = rates(coef, _axpy(x, half, k2), u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
+            if has_gusts:
+                gx, gy, gz = gusts_at(flight.gusts, ta + half)
+                wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
+            k2 = _plant_rates(plant, _axpy(s, half, k1), lag, c1, c2, c3, c4, e1, e2, e3, e4,
+                              u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
+            k3 = _plant_rates(plant, _axpy(s, half, k2), lag, c1, c2, c3, c4, e1, e2, e3, e4,
+                              u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
             d0, d1, d2, d3 = disturbance_at(table, ta + h, ta + h - inset, n0, n1, n2, n3)
-            k4 = rates(coef, _axpy(x, h, k3), u1, u2, u3, u4, omega_r, d0, d1, d2, d3)
-            x = ground_projection(coef, _rk4_combine(x, h6, k1, k2, k3, k4))
-        # Divergence check on the new state x(t_{k+1}); rows 0..k stay recorded.
-        for i in range(N_STATES):
-            if not math.isfinite(x[i]):
-                return STATUS_NONFINITE_STATE, k + 1, i, x[i]
-        for i in (1, 3, 5):
-            if abs(x[i]) > flight.max_rate:
-                return STATUS_RATE, k + 1, i, x[i]
-        for i in (7, 9, 11):
-            if abs(x[i]) > flight.max_speed:
-                return STATUS_SPEED, k + 1, i, x[i]
+            if has_gusts:
+                gx, gy, gz = gusts_at(flight.gusts, ta + h)
+                wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
+            k4 = _plant_rates(plant, _axpy(s, h, k3), lag, c1, c2, c3, c4, e1, e2, e3, e4,
+                              u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
+            s = _after_step(plant, _rk4_combine(s, h6, k1, k2, k3, k4), lag)
+        # Divergence check on the new state x(t_{k+1}); rows 0..k stay recorded. The rigid
+        # body is checked on its body rates and earth-frame velocity.
+        for i in range(S_BODY, N_PLANT):
+            if not math.isfinite(s[i]):
+                # The paper-order index for the reduced model; -2 for a rigid-body component.
+                return STATUS_NONFINITE_STATE, k + 1, -2 if plant.rigid else i - S_BODY, s[i]
+        if plant.rigid:
+            for i in range(3):
+                if abs(s[S_BODY + 10 + i]) > flight.max_rate:
+                    return STATUS_RATE, k + 1, 2 * i + 1, s[S_BODY + 10 + i]
+                if abs(s[S_BODY + 3 + i]) > flight.max_speed:
+                    return STATUS_SPEED, k + 1, 7 + 2 * i, s[S_BODY + 3 + i]
+        else:
+            for i in (1, 3, 5):
+                if abs(s[S_BODY + i]) > flight.max_rate:
+                    return STATUS_RATE, k + 1, i, s[S_BODY + i]
+            for i in (7, 9, 11):
+                if abs(s[S_BODY + i]) > flight.max_speed:
+                    return STATUS_SPEED, k + 1, i, s[S_BODY + i]
     return STATUS_OK, n, -1, 0.0
 
 
@@ -234,7 +416,8 @@ def _status_message(status: int, samples: int, index: int, value: float, sc: Sce
     if status == STATUS_OK:
         return "ok"
     if status == STATUS_NONFINITE_STATE:
-        return f"diverged: non-finite state {STATE_NAMES[index]} = {value} at t = {t_bad:.6g} s"
+        name = STATE_NAMES[index] if index >= 0 else "of the rigid body"
+        return f"diverged: non-finite state {name} = {value} at t = {t_bad:.6g} s"
     if status == STATUS_RATE:
         return (f"diverged: |{STATE_NAMES[index]}| = {abs(value):.6g} rad/s > max_rate = "
                 f"{sc.max_rate:g} rad/s at t = {t_bad:.6g} s")
@@ -327,22 +510,27 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     """
     sc = _check_inputs(params, controller, scenario)
     decimation = _check_decimation(decimation, sc.n_samples)
-    flight = _flight(sc)
+    flight = _flight(sc, params)
     refs = flight.refs
     n = (refs.shape[1] - 1) // decimation + 1  # rows recorded
+    measured_rows = n if flight.sensors.enabled else 0
     # One block for all outputs, from np.zeros (calloc): fresh memory without numpy's huge-page
     # advice, whose page compaction made a kept-alive 20 s result cost ~15 ms more here
     # (np.empty); see docs/performance.md.
-    block = np.zeros(n * (1 + N_STATES + 4 + 4 + 4 + 4 * N_SIGNALS))
-    sizes = (1, N_STATES, 4, 4, 4)
+    sizes = (1, N_STATES, 4, 4, 4, 4)
+    block = np.zeros(n * (sum(sizes) + 4 * N_SIGNALS) + measured_rows * N_STATES)
     offsets = np.cumsum((0,) + sizes) * n
     out_t = block[offsets[0]:offsets[1]]
-    out_x, out_ucmd, out_u, out_w = (block[offsets[i]:offsets[i + 1]].reshape(n, sizes[i])
-                                     for i in range(1, 5))
-    out_sig = block[offsets[5]:].reshape(4, N_SIGNALS, n)
-    rec = Recording(True, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_sig)
+    out_x, out_ucmd, out_u, out_w, out_wcmd = (
+        block[offsets[i]:offsets[i + 1]].reshape(n, sizes[i]) for i in range(1, 6))
+    sig_end = offsets[6] + 4 * N_SIGNALS * n
+    out_sig = block[offsets[6]:sig_end].reshape(4, N_SIGNALS, n)
+    out_meas = block[sig_end:].reshape(measured_rows, N_STATES)
+    rec = Recording(True, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_wcmd, out_meas,
+                    out_sig)
+    kernel = controller.kernel()
     status, samples, index, value = _simulate_kernel(
-        _plant(params), controller.kernel(), controller.new_state(), flight, rec,
+        _plant(params, kernel, sc), kernel, controller.new_state(), flight, rec,
         _NO_MEASUREMENT)
     rows = (samples - 1) // decimation + 1
     if decimation > 1:
@@ -357,16 +545,27 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
               "fuzzysmc_version": __version__}
     return Result(t=out_t[:rows], x=out_x[:rows], ref=refs[0, :rows], ref_rate=refs[1, :rows],
                   ref_accel=refs[2, :rows], u_cmd=out_ucmd[:rows], u=out_u[:rows],
-                  rotor_speeds=out_w[:rows], signals=signals,
+                  rotor_speeds=out_w[:rows], rotor_speeds_cmd=out_wcmd[:rows],
+                  x_measured=out_meas[:rows] if measured_rows else None, signals=signals,
                   status=_status_message(status, samples, index, value, sc),
                   label=label if label is not None else controller.name, config=config)
 
 
-def _plant(params: QuadrotorParams) -> Plant:
-    return Plant(model_coefficients(params), mixer_coefficients(params))
+def _plant(params: QuadrotorParams, kernel: ControllerKernel, sc: Scenario) -> Plant:
+    rotors = rotor_physics(params)
+    own = mixer_coefficients(params)
+    alloc = kernel.allocation if kernel.has_allocation else own
+    # The rotors produce exactly what the allocation computes when nothing lies between them:
+    # no motor lag, no faults and the same rotor constants and limits (bit for bit).
+    exact = (rotors.time_constant == 0.0 and not sc.faults
+             and (alloc.b, alloc.lb, alloc.d, alloc.s_min, alloc.s_max, alloc.rotor_limits)
+             == (own.b, own.lb, own.d, own.s_min, own.s_max, own.rotor_limits))
+    return Plant(rigid=params.model == "rigid-body", model=model_coefficients(params),
+                 body=rigid_body_coefficients(params), rotors=rotors, mixer=own,
+                 exact_rotors=bool(exact))
 
 
-def _flight(sc: Scenario) -> Flight:
+def _flight(sc: Scenario, params: QuadrotorParams) -> Flight:
     t = sc.times()
     refs = sc.reference_rows(t)  # (3, N, 4): value, rate, acceleration rows
     if not np.isfinite(refs).all():
@@ -375,18 +574,26 @@ def _flight(sc: Scenario) -> Flight:
         raise ConfigError(f"Scenario.references.{REFERENCE_CHANNELS[j]}: its {what} is "
                           f"{refs[row, k, j]!r} at t = {t[k]!r} s (it must stay finite)")
     has_noise = any(d.kind == "noise" for d in sc.disturbances)
-    return Flight(x0=np.array(sc.x0, dtype=np.float64), ts=float(sc.Ts),
+    wind = sc.wind
+    w0 = np.full(4, np.nan) if sc.rotor_speeds0 is None else np.array(sc.rotor_speeds0)
+    return Flight(x0=np.array(sc.x0, dtype=np.float64), rotor_speeds0=w0, ts=float(sc.Ts),
                   substeps=int(sc.substeps), refs=refs,
                   disturbances=sc.disturbance_table(),
                   noise=sc.noise_samples() if has_noise else np.zeros((1, 4)),
+                  faults=fault_table(sc.faults),
+                  wind_mean=np.array(wind.mean if wind is not None else (0.0, 0.0, 0.0)),
+                  gusts=wind.gust_table() if wind is not None else Wind().gust_table(),
+                  turbulence=(wind.turbulence_series(len(t), sc.Ts) if wind is not None
+                              else np.zeros((1, 3))),
+                  sensors=sensor_model(params, len(t), sc.sensor_seed),
                   max_rate=float(sc.max_rate), max_speed=float(sc.max_speed))
 
 
 def _no_recording() -> Recording:
     z1 = np.zeros(0)
     z2 = np.zeros((0, 4))
-    return Recording(False, 1, z1, np.zeros((0, N_STATES)), z2, z2, z2,
-                     np.zeros((4, N_SIGNALS, 0)))
+    return Recording(False, 1, z1, np.zeros((0, N_STATES)), z2, z2, z2, z2,
+                     np.zeros((0, N_STATES)), np.zeros((4, N_SIGNALS, 0)))
 
 
 def _no_measurement() -> Measurement:

@@ -84,6 +84,13 @@ EPILOG_REPRODUCE = """examples:
   fuzzysmc reproduce --out /tmp/smoke --quick     a shorter flight for smoke tests
   fuzzysmc reproduce --out results --no-progress  no progress bar (it is off anyway when stderr
                                                   is not a terminal)
+  fuzzysmc reproduce --realistic --out realistic  the same comparison on the paper's plant, on a
+                                                  realistic plant, and with a rotor fault
+
+--realistic writes DIR/paper, DIR/realistic and DIR/realistic-fault (each a full reproduction:
+rigid-body plant, 30 ms rotor lag, sensor noise and delay, drag, wind with moderate Dryden
+turbulence; the last with rotor 1 at 70 % from t = 12 s) and DIR/comparison.md|html|csv, the
+verdicts side by side (docs/reproduce.md, "Realistic conditions").
 
 writes into DIR: figures/figNN_*.png|svg (Figs 4-18, rotor speeds, 3D path), metrics.csv,
 metrics.md, claims.csv, report.md, report.html (self-contained), runs/*.csv + .csv.json, and
@@ -103,6 +110,9 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> None:
                    help="output folder, created if needed (default: %(default)s)")
     p.add_argument("--quick", action="store_true",
                    help="shorter flight (ends 4 s after the disturbance) for smoke tests")
+    p.add_argument("--realistic", action="store_true",
+                   help="also fly realistic conditions and a rotor fault; write a comparison of "
+                        "the verdicts")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--no-progress", action="store_true", help="never draw the progress bar")
     g.add_argument("--progress", action="store_true",
@@ -125,7 +135,19 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     progress = False if args.no_progress else (True if args.progress else None)
     t0 = time.perf_counter()
     command = " ".join(shlex.quote(a) for a in ["fuzzysmc", "reproduce", "--out", args.out]
-                       + (["--quick"] if args.quick else []))
+                       + (["--quick"] if args.quick else [])
+                       + (["--realistic"] if args.realistic else []))
+    if args.realistic:
+        from .realistic import reproduce_realistic
+
+        real = reproduce_realistic(args.out, quick=args.quick, progress=progress,
+                                   workers=args.workers, command=command)
+        for cond, rp in real.reproductions.items():
+            print(f"fuzzysmc reproduce: {cond}: {rp.n_holding} of {len(rp.claims)} claim checks "
+                  f"hold ({rp.out_dir / 'report.html'})")
+        print(f"fuzzysmc reproduce: wrote {real.out_dir / 'comparison.html'} in "
+              f"{time.perf_counter() - t0:.1f} s")
+        return 0
     try:
         rep = reproduce_paper(args.out, quick=args.quick, progress=progress,
                               workers=args.workers, command=command)

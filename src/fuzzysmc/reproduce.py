@@ -234,6 +234,19 @@ def _scenario_markdown(scenario: Any, params: Any, quick: bool) -> str:
                      "below): " + "; ".join(items))
     else:
         lines.append("- Disturbances: none")
+    wind = getattr(scenario, "wind", None)
+    if wind is not None:
+        t = wind.turbulence
+        turb = ("no turbulence" if t is None else
+                f"Dryden turbulence ({t.intensity if t.w20 is None else f'W20 = {t.w20:g} m/s'}"
+                f", altitude {t.altitude:g} m, seed {t.seed})")
+        lines.append(f"- Wind: mean {list(wind.mean)} m/s (earth frame), {len(wind.gusts)} "
+                     f"gust(s), {turb}.")
+    for f in getattr(scenario, "faults", ()):
+        what = (f"keeps {100 * f.value:g} % of its thrust and drag torque" if f.kind == "loss"
+                else f"is stuck at {f.value:g} rad/s")
+        lines.append(f"- Fault: rotor {f.rotor} {what} from t = {f.start:g} s (the allocation "
+                     "does not know).")
     pd = params.to_dict() if hasattr(params, "to_dict") else {}
     if pd:
         lines.append("- Vehicle: " + ", ".join(f"{k} = {v}" for k, v in pd.items()))

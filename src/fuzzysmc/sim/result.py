@@ -27,8 +27,13 @@ FORMAT_NAME = "fuzzysmc-result"
 FORMAT_VERSION = 2
 
 
-def csv_columns() -> list[str]:
-    """The CSV columns of :meth:`Result.save`, in file order (see docs/simulation.md)."""
+#: Columns of the state the controller measured (a flight with sensor effects only).
+MEASURED_COLUMNS = [f"{n}_meas" for n in STATE_NAMES]
+
+
+def csv_columns(measured: bool = False) -> list[str]:
+    """The CSV columns of :meth:`Result.save`, in file order (see docs/simulation.md); with
+    ``measured`` the measured state's columns ``phi_meas ... dz_meas`` follow."""
     cols = ["t", *STATE_NAMES]
     cols += [f"{c}_ref" for c in REFERENCE_CHANNELS]
     cols += ["u1", "u2", "u3", "u4", "w1", "w2", "w3", "w4"]
@@ -37,7 +42,17 @@ def csv_columns() -> list[str]:
     cols += [f"ds_{c}" for c in CHANNELS]
     cols += [f"{c}_ref_rate" for c in REFERENCE_CHANNELS]
     cols += [f"{c}_ref_accel" for c in REFERENCE_CHANNELS]
+    cols += ["w1_cmd", "w2_cmd", "w3_cmd", "w4_cmd"]
+    if measured:
+        cols += MEASURED_COLUMNS
     return cols
+
+
+def _columns_of(columns: Any) -> list[str]:
+    """The column list of this version that a sidecar's ``columns`` claims (with or without
+    the measured state)."""
+    measured = isinstance(columns, list) and MEASURED_COLUMNS[0] in columns
+    return csv_columns(measured)
 
 
 def _json_default(obj: Any) -> Any:
@@ -129,8 +144,10 @@ class Result:
         cols += [self.signals[c][n][:, None] for c in CHANNELS for n in _CSV_SIGNALS]
         cols += [self.u_cmd]
         cols += [self.signals[c]["ds"][:, None] for c in CHANNELS]
-        cols += [self.ref_rate, self.ref_accel]
-        return csv_columns(), np.hstack(cols)
+        cols += [self.ref_rate, self.ref_accel, self.rotor_speeds_cmd]
+        if self.x_measured is not None:
+            cols += [self.x_measured]
+        return csv_columns(self.x_measured is not None), np.hstack(cols)
 
     def to_dataframe(self) -> Any:
         """A pandas DataFrame with the CSV columns (pandas is optional)."""
@@ -176,7 +193,7 @@ class Result:
         """
         path = _csv_path_for_save(path)
         names, data = self.table()
-        _check_rows(data, self.status, f"Result {self.label!r}", ConfigError)
+        _check_rows(data, self.status, f"Result {self.label!r}", ConfigError, names)
         buf = io.StringIO()
         np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(names), comments="")
         csv_bytes = buf.getvalue().encode("ascii")
@@ -231,9 +248,9 @@ class Result:
         if hashlib.sha256(raw).hexdigest() != meta["sha256"]:
             raise FileFormatError(f"{csv_path}: content differs from the SHA-256 in its sidecar "
                                   f"{side.name} (changed after it was written)")
-        data = _parse_csv(csv_path, raw, meta["rows"])
-        _check_rows(data, meta["status"], str(csv_path), FileFormatError)
-        names = csv_columns()
+        names = _columns_of(meta["columns"])
+        data = _parse_csv(csv_path, raw, meta["rows"], names)
+        _check_rows(data, meta["status"], str(csv_path), FileFormatError, names)
         col = {n: i for i, n in enumerate(names)}
 
         def block(keys: list[str]) -> np.ndarray:
@@ -248,6 +265,8 @@ class Result:
                    u_cmd=block([f"u{i}_cmd" for i in range(1, 5)]),
                    u=block([f"u{i}" for i in range(1, 5)]),
                    rotor_speeds=block([f"w{i}" for i in range(1, 5)]),
+                   rotor_speeds_cmd=block([f"w{i}_cmd" for i in range(1, 5)]),
+                   x_measured=block(MEASURED_COLUMNS) if MEASURED_COLUMNS[0] in col else None,
                    signals=signals, status=meta["status"], label=meta["label"],
                    config=meta["config"])
 
@@ -264,8 +283,8 @@ def sidecar_path(csv_path: str | Path) -> Path:
     return p.with_name(p.name + ".json")
 
 
-#: Bytes per row of a result CSV, generously (57 numbers of up to 24 characters).
-CSV_BYTES_PER_ROW = 57 * 25
+#: Bytes per row of a result CSV, generously (every column, up to 24 characters each).
+CSV_BYTES_PER_ROW = len(csv_columns(measured=True)) * 25
 
 
 def check_result_path(path: str | Path, rows: int = 0, *, label: str = "path") -> Path:
@@ -451,7 +470,7 @@ def read_sidecar(side: str | Path, csv_path: str | Path | None = None) -> dict[s
     if rows < 0:
         raise FileFormatError(f"{side}: rows = {rows}: must be >= 0")
     columns = _require_key(side, meta, "columns", (list,), "must be the list of CSV columns")
-    if columns != csv_columns():
+    if columns != _columns_of(columns):
         raise FileFormatError(f"{side}: columns differ from the result columns of this version "
                               f"(first difference: {_first_difference(columns)})")
     nbytes = _require_key(side, meta, "bytes", (int,), "must be the CSV size in bytes")
@@ -478,15 +497,14 @@ def read_sidecar(side: str | Path, csv_path: str | Path | None = None) -> dict[s
 
 
 def _first_difference(columns: list[Any]) -> str:
-    names = csv_columns()
+    names = _columns_of(columns)
     for i, (a, b) in enumerate(zip(columns, names, strict=False)):
         if a != b:
             return f"column {i + 1} is {_short(a)}, expected {b!r}"
     return f"{len(columns)} columns, expected {len(names)}"
 
 
-def _parse_csv(path: Path, raw: bytes, rows: int) -> np.ndarray:
-    names = csv_columns()
+def _parse_csv(path: Path, raw: bytes, rows: int, names: list[str]) -> np.ndarray:
     text = decode_text(path, raw, "a result CSV")
     lines = text.split("\n")
     if lines and lines[-1] == "":
@@ -525,26 +543,25 @@ def _parse_csv(path: Path, raw: bytes, rows: int) -> np.ndarray:
     return data
 
 
-def _column_groups() -> tuple[np.ndarray, np.ndarray]:
+def _column_groups(names: list[str]) -> tuple[np.ndarray, np.ndarray]:
     """Indices of the columns that must be finite in every row (time, state, references and
     their derivatives) and of the inputs (applied, commanded, rotor speeds)."""
-    names = csv_columns()
     always = ["t", *STATE_NAMES] + [f"{c}_ref{d}" for d in ("", "_rate", "_accel")
                                     for c in REFERENCE_CHANNELS]
     inputs = [f"u{i}{k}" for k in ("", "_cmd") for i in range(1, 5)] + \
-        [f"w{i}" for i in range(1, 5)]
+        [f"w{i}{k}" for k in ("", "_cmd") for i in range(1, 5)]
     return (np.array([names.index(n) for n in always]),
             np.array([names.index(n) for n in inputs]))
 
 
-def _check_rows(data: np.ndarray, status: str, where: str, error: type[Exception]) -> None:
+def _check_rows(data: np.ndarray, status: str, where: str, error: type[Exception],
+                names: list[str]) -> None:
     """The consistency a result file promises: finite, strictly increasing time from t >= 0;
     finite states and references; finite inputs except in the last row of a run that stopped
     on a non-finite input. Signals may be NaN (controllers without them)."""
     if data.shape[0] == 0:
         return
-    names = csv_columns()
-    always, inputs = _column_groups()
+    always, inputs = _column_groups(names)
     bad = ~np.isfinite(data[:, always])
     if bad.any():
         k, j = (int(v) for v in np.argwhere(bad)[0])

@@ -5,6 +5,7 @@ The public API is re-exported here; see the README and docs/ for a tour.
 
 from __future__ import annotations
 
+from . import trajectories
 from ._jit import stamp_package_kernels
 from ._version import __version__
 from .analysis.metrics import ChannelMetrics, MetricsSettings, result_metrics
@@ -12,6 +13,7 @@ from .control.afgs import AFGSISMC
 from .control.base import Controller
 from .control.config import ChannelConfig, ControllerConfig
 from .control.openloop import OpenLoop
+from .control.position import PositionController
 from .control.smc import ISMC, SMC
 from .errors import ConfigError, FileFormatError, FuzzysmcError, OutputError
 from .fuzzy import (
@@ -93,4 +95,7 @@ __all__ = [
     "paper_controllers",
     "reproduce_paper",
     "result_metrics",
+    # position control and trajectories (issue 13)
+    "PositionController",
+    "trajectories",
 ]

@@ -64,6 +64,19 @@ class Controller:
         """The full configuration as plain values (written to the JSON sidecar of a run)."""
         raise NotImplementedError
 
+    def check_scenario(self, scenario: Any) -> None:
+        """Raise :class:`ConfigError` if this controller cannot fly ``scenario`` (called by
+        :func:`fuzzysmc.simulate`). Attitude and altitude controllers track references, not
+        trajectories."""
+        if getattr(scenario, "trajectory", None) is not None:
+            raise ConfigError(f"{self.name} tracks attitude and altitude references; a scenario "
+                              "with a trajectory needs fs.PositionController(params, "
+                              "inner=...)")
+
+    def _as_reference(self, ref: Any) -> np.ndarray:
+        """The ``ref`` of :meth:`update` as the array the kernel takes."""
+        return as_reference(ref)
+
     # --- standalone API ---------------------------------------------------------------------
     def reset(self) -> None:
         """Forget all memory (integrals, previous samples); call before a new flight."""
@@ -83,7 +96,9 @@ class Controller:
             dz), rad, rad/s, m, m/s.
         ref : array_like, shape (4,) or (3, 4)
             ``(phi_d, theta_d, psi_d, z_d)`` in rad and m, optionally with their first and second
-            derivatives as rows 1 and 2 (zeros when omitted).
+            derivatives as rows 1 and 2 (zeros when omitted). A
+            :class:`fuzzysmc.PositionController` takes a trajectory sample instead (see its
+            documentation).
 
         Returns
         -------
@@ -98,7 +113,7 @@ class Controller:
             raise ConfigError(f"x has shape {xs.shape}: expected the 12-state in paper order")
         u = np.zeros(4)
         controller_update(self._kernel, self._state, float(t), np.ascontiguousarray(xs),
-                          as_reference(ref), u, self._signals)
+                          self._as_reference(ref), u, self._signals)
         return u
 
     @property

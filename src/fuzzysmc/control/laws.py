@@ -12,9 +12,12 @@ Array conventions shared with the simulator
 -------------------------------------------
 x : (12,)
     Plant state in the paper's order (phi, dphi, theta, dtheta, psi, dpsi, x, dx, y, dy, z, dz).
-ref : (3, 4)
+ref : (3, 4) or (5, 4)
     References; row 0 value, row 1 first and row 2 second time derivative; columns in the
-    reference order (phi_d, theta_d, psi_d, z_d) of :mod:`fuzzysmc.channels`.
+    reference order (phi_d, theta_d, psi_d, z_d) of :mod:`fuzzysmc.channels`. For a position
+    controller (``KIND_POSITION``) a trajectory sample instead: rows the derivatives 0..4 of the
+    flat outputs (x, y, z, yaw); its outer loop writes the (3, 4) references of the inner law into
+    ``state.reference``.
 u_cmd : (4,)
     Commanded inputs (u1 thrust in N, u2..u4 torques in N m), written by the kernel.
 signals : (4, N_SIGNALS)
@@ -34,6 +37,12 @@ from numba import njit
 from ..channels import CHANNELS, N_SIGNALS, SIGNAL_NAMES
 from ..mixer import MixerCoefficients
 from ..model import ModelCoefficients
+from .position_law import (
+    POSITION_MEMORY,
+    PositionConfig,
+    position_update,
+    unused_position_config,
+)
 from .sliding import (
     CHANNEL_CONFIG,
     CHANNEL_STATE,
@@ -45,9 +54,11 @@ from .sliding import (
     sliding_mode_update,
 )
 
-# Controller kinds understood by controller_update.
+# Controller kinds understood by controller_update (1..3: the sliding mode laws).
 KIND_OPEN_LOOP = 0
-__all__ = ["CHANNELS", "KIND_AFGS", "KIND_ISMC", "KIND_OPEN_LOOP", "KIND_SMC", "N_SIGNALS",
+KIND_POSITION = 4  # an outer position loop around one of the sliding mode laws
+__all__ = ["CHANNELS", "KIND_AFGS", "KIND_ISMC", "KIND_OPEN_LOOP", "KIND_POSITION", "KIND_SMC",
+           "N_SIGNALS",
            "SIGNAL_NAMES", "ControllerKernel", "ControllerState", "controller_update",
            "empty_kernel", "new_state"]
 
@@ -66,6 +77,8 @@ class ControllerKernel(NamedTuple):
     fis1_f: np.ndarray
     fis2_i: np.ndarray          # compiled FLS2
     fis2_f: np.ndarray
+    inner_kind: int             # KIND_POSITION: the kind of the inner sliding mode law
+    position: PositionConfig    # KIND_POSITION: the outer loop
 
 
 class ControllerState(NamedTuple):
@@ -77,6 +90,8 @@ class ControllerState(NamedTuple):
     fuzzy_out: np.ndarray       # (2,) its outputs
     work1: np.ndarray           # FLS1 scratch
     work2: np.ndarray           # FLS2 scratch
+    position: np.ndarray        # one POSITION_MEMORY record (outer loop)
+    reference: np.ndarray       # (3, 4) references the outer loop hands to the inner law
 
 
 _EMPTY_I = np.zeros(0, dtype=np.int64)
@@ -94,13 +109,14 @@ def empty_kernel(kind: int) -> ControllerKernel:
     """A :class:`ControllerKernel` of ``kind`` with every field a neutral placeholder; a
     controller replaces the fields its law reads (``kernel._replace(...)``)."""
     return ControllerKernel(kind, _unused_sliding(), np.zeros(4, dtype=OPEN_LOOP_INPUT),
-                            _EMPTY_I, _EMPTY_F, _EMPTY_I, _EMPTY_F)
+                            _EMPTY_I, _EMPTY_F, _EMPTY_I, _EMPTY_F, 0, unused_position_config())
 
 
 def new_state(work1: int = 0, work2: int = 0) -> ControllerState:
     """Fresh controller memory, with fuzzy scratch of ``work1`` and ``work2`` floats."""
     return ControllerState(np.zeros(1, dtype=SLIDING_MEMORY), np.zeros(4, dtype=CHANNEL_STATE),
-                           np.zeros(2), np.zeros(2), np.zeros(work1), np.zeros(work2))
+                           np.zeros(2), np.zeros(2), np.zeros(work1), np.zeros(work2),
+                           np.zeros(1, dtype=POSITION_MEMORY), np.zeros((3, 4)))
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -124,8 +140,9 @@ def controller_update(k, state, t, x, ref, u_cmd, signals):
         Sample time, s.
     x : float64[12]
         Measured state, paper order.
-    ref : float64[3, 4]
-        References and their first two derivatives.
+    ref : float64[3, 4] or float64[5, 4]
+        References and their first two derivatives, or (``KIND_POSITION``) a trajectory
+        sample, derivatives 0..4 of (x, y, z, yaw).
     u_cmd : float64[4]
         Output: commanded (u1 N, u2..u4 N m).
     signals : float64[4, N_SIGNALS]
@@ -136,6 +153,11 @@ def controller_update(k, state, t, x, ref, u_cmd, signals):
         for c in range(4):
             for j in range(N_SIGNALS):
                 signals[c, j] = np.nan
+    elif k.kind == KIND_POSITION:
+        position_update(k.position, state.position, t, x, ref, state.reference)
+        sliding_mode_update(k.inner_kind, k.sliding, k.fis1_i, k.fis1_f, k.fis2_i, k.fis2_f,
+                            state.memory, state.channels, state.fuzzy_in, state.fuzzy_out,
+                            state.work1, state.work2, t, x, state.reference, u_cmd, signals)
     else:
         sliding_mode_update(k.kind, k.sliding, k.fis1_i, k.fis1_f, k.fis2_i, k.fis2_f,
                             state.memory, state.channels, state.fuzzy_in, state.fuzzy_out,

@@ -37,6 +37,7 @@ def csv_columns() -> list[str]:
     cols += [f"ds_{c}" for c in CHANNELS]
     cols += [f"{c}_ref_rate" for c in REFERENCE_CHANNELS]
     cols += [f"{c}_ref_accel" for c in REFERENCE_CHANNELS]
+    cols += ["x_ref", "y_ref"]  # with z_ref: the position reference (NaN without a trajectory)
     return cols
 
 
@@ -64,6 +65,8 @@ class Result:
     rotor_speeds : (N, 4) rad/s
     signals : dict channel -> dict name -> (N,) array; channels ("z", "phi", "theta", "psi"),
         names ("s", "ds", "lambda", "beta", "K"); NaN where the controller has no such quantity
+    position_ref : (N, 3) position reference (x, y, z) in m: the trajectory of a position
+        flight; x and y NaN in a flight of attitude references (z is the altitude reference)
     status : "ok" or a "diverged: ..." message; ok : bool
     label : str
     config : dict with "params", "controller", "scenario" and "fuzzysmc_version"
@@ -72,8 +75,8 @@ class Result:
     def __init__(self, *, t: np.ndarray, x: np.ndarray, ref: np.ndarray, ref_rate: np.ndarray,
                  ref_accel: np.ndarray, u_cmd: np.ndarray, u: np.ndarray,
                  rotor_speeds: np.ndarray, signals: dict[str, dict[str, np.ndarray]],
-                 status: str = "ok", label: str = "", config: dict[str, Any] | None = None
-                 ) -> None:
+                 status: str = "ok", label: str = "", config: dict[str, Any] | None = None,
+                 position_ref: np.ndarray | None = None) -> None:
         self.t = t
         self.x = x
         self.ref = ref
@@ -86,6 +89,17 @@ class Result:
         self.status = status
         self.label = label
         self.config = config if config is not None else {}
+        self._position_ref = position_ref
+
+    @property
+    def position_ref(self) -> np.ndarray:
+        """Position reference (x, y, z), m, shape (N, 3): the trajectory of a position flight;
+        without one x and y are NaN and z is the altitude reference."""
+        if self._position_ref is None:
+            out = np.full((len(self.t), 3), np.nan)
+            out[:, 2] = self.ref[:, REFERENCE_CHANNELS.index("z")]
+            self._position_ref = out
+        return self._position_ref
 
     # --------------------------------------------------------------------------- access
     @property
@@ -124,7 +138,7 @@ class Result:
         cols += [self.signals[c][n][:, None] for c in CHANNELS for n in _CSV_SIGNALS]
         cols += [self.u_cmd]
         cols += [self.signals[c]["ds"][:, None] for c in CHANNELS]
-        cols += [self.ref_rate, self.ref_accel]
+        cols += [self.ref_rate, self.ref_accel, self.position_ref[:, :2]]
         return csv_columns(), np.hstack(cols)
 
     def to_dataframe(self) -> Any:
@@ -243,8 +257,8 @@ class Result:
                    u_cmd=block([f"u{i}_cmd" for i in range(1, 5)]),
                    u=block([f"u{i}" for i in range(1, 5)]),
                    rotor_speeds=block([f"w{i}" for i in range(1, 5)]),
-                   signals=signals, status=meta["status"], label=meta["label"],
-                   config=meta["config"])
+                   signals=signals, position_ref=block(["x_ref", "y_ref", "z_ref"]),
+                   status=meta["status"], label=meta["label"], config=meta["config"])
 
 
 # ================================================================================ file format

@@ -6,6 +6,10 @@ derivatives), the deterministic disturbance shapes as a flat table that the comp
 evaluates at every Runge-Kutta stage, and the seeded noise as a pre-drawn array held over each
 controller sample.
 
+A scenario flies either references of the attitude and altitude (``references``, for the
+paper's controllers) or a ``trajectory`` of the position and yaw (for
+:class:`fuzzysmc.PositionController`), never both.
+
 Channels
 --------
 References use the public order (phi, theta, psi, z) of the controllers' ``ref`` array;
@@ -19,12 +23,15 @@ import dataclasses
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 
 from ..channels import CHANNELS, REFERENCE_ORDER
 from ..errors import ConfigError, require
+from ..trajectories import Trajectory, as_trajectory, with_approach
 from .disturbances import DISTURBANCE, SHAPE_SINUSOID, SHAPE_WINDOW
 
 #: Column order of the reference array (value, d/dt, d2/dt2 rows; these columns).
@@ -440,6 +447,14 @@ class Scenario:
         uncontrolled the paper's flight drifts by kilometres.
     name : str
         Free label.
+    trajectory : Trajectory or mapping, optional
+        Instead of ``references``: the position and yaw to track (a
+        :mod:`fuzzysmc.trajectories` object or a table with a ``type`` key), flown with
+        :class:`fuzzysmc.PositionController`. Giving both is an error.
+    approach : bool
+        With a trajectory that does not start at rest where ``x0`` stands: start with the
+        smooth approach of :func:`fuzzysmc.trajectories.with_approach` from the position and yaw
+        of ``x0`` (default). ``False``: track the trajectory from t = 0 as it is.
 
     Examples
     --------
@@ -459,6 +474,8 @@ class Scenario:
     max_rate: float = 100.0
     max_speed: float = 1000.0
     name: str = ""
+    trajectory: Any = None
+    approach: bool = True
 
     def __post_init__(self) -> None:
         o = "Scenario"
@@ -505,6 +522,15 @@ class Scenario:
             require(v > 0, o, name, v, "must be > 0 (inf for no bound)")
             object.__setattr__(self, name, v)
         require(isinstance(self.name, str), o, "name", self.name, "must be a string")
+        require(isinstance(self.approach, bool), o, "approach", self.approach,
+                "must be true or false")
+        if self.trajectory is not None:
+            object.__setattr__(self, "trajectory",
+                               as_trajectory(self.trajectory, "Scenario.trajectory"))
+            if self.references != _default_references():
+                raise ConfigError("Scenario: give references (attitude and altitude, for SMC, "
+                                  "ISMC, AFGS-ISMC) or trajectory (position, for "
+                                  "PositionController), not both")
 
     @staticmethod
     def _normalise_references(refs: Any) -> tuple[Reference, ...]:
@@ -531,6 +557,18 @@ class Scenario:
         """The sample instants ``t_k = k Ts``, s (exactly the times the compiled loop uses)."""
         return np.arange(self.n_samples, dtype=np.float64) * self.Ts
 
+    @cached_property
+    def flight_trajectory(self) -> Trajectory | None:
+        """What the vehicle flies: ``trajectory``, after the smooth approach from the position
+        and yaw of ``x0`` when it does not start there at rest and ``approach`` is on (None
+        without a trajectory)."""
+        if self.trajectory is None:
+            return None
+        if not self.approach:
+            return self.trajectory
+        x0 = self.x0
+        return with_approach(self.trajectory, (x0[6], x0[8], x0[10]), x0[4])
+
     def reference(self, channel: str) -> Reference:
         """The reference of one channel ("phi", "theta", "psi" or "z")."""
         if channel not in REFERENCE_CHANNELS:
@@ -539,13 +577,18 @@ class Scenario:
 
     def reference_samples(self, t: Any) -> np.ndarray:
         """References at times ``t`` (s): shape (N, 3, 4), rows value, d/dt, d2/dt2, columns
-        (phi, theta, psi, z) -- the ``ref`` layout of :mod:`fuzzysmc.control.laws`."""
+        (phi, theta, psi, z) -- the ``ref`` layout of :mod:`fuzzysmc.control.laws`. With a
+        trajectory (N, 5, 4): derivatives 0..4 of (x, y, z, yaw)."""
         return np.ascontiguousarray(self.reference_rows(t).transpose(1, 0, 2))
 
     def reference_rows(self, t: Any) -> np.ndarray:
         """The same references laid out (3, N, 4): ``[0]`` values, ``[1]`` first and ``[2]``
-        second derivatives, each a contiguous (N, 4) block (the simulator's layout)."""
+        second derivatives, each a contiguous (N, 4) block (the simulator's layout). With a
+        trajectory (5, N, 4): :meth:`fuzzysmc.trajectories.Trajectory.flat_outputs` of
+        :attr:`flight_trajectory`."""
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        if self.flight_trajectory is not None:
+            return np.ascontiguousarray(self.flight_trajectory.flat_outputs(tt))
         out = np.empty((3, len(tt), 4))
         with np.errstate(over="ignore", invalid="ignore"):  # simulate() rejects non-finite
             for j, r in enumerate(self.references):
@@ -632,8 +675,10 @@ class Scenario:
                    name="paper")
 
     def to_dict(self) -> dict[str, Any]:
-        """All fields as plain values (JSON and TOML friendly; ``inf`` as the string "inf")."""
-        return {
+        """All fields as plain values (JSON and TOML friendly; ``inf`` as the string "inf").
+        A trajectory scenario gives ``trajectory`` and ``approach`` instead of
+        ``references``."""
+        out = {
             "duration": self.duration, "Ts": self.Ts, "substeps": self.substeps,
             "x0": list(self.x0),
             "references": {c: r.to_dict()
@@ -642,12 +687,22 @@ class Scenario:
             "max_rate": _inf_out(self.max_rate), "max_speed": _inf_out(self.max_speed),
             "name": self.name,
         }
+        if self.trajectory is not None:
+            del out["references"]
+            out["trajectory"] = self.trajectory.to_dict()
+            out["approach"] = self.approach
+        return out
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Scenario:
-        """Build from a mapping such as a TOML table; unknown keys are rejected by name."""
+    def from_dict(cls, data: Mapping[str, Any], base_dir: str | Path | None = None
+                  ) -> Scenario:
+        """Build from a mapping such as a TOML table; unknown keys are rejected by name.
+        ``base_dir`` is the folder a trajectory table's relative ``file`` is relative to."""
         _check_keys("Scenario", data, (f.name for f in dataclasses.fields(cls)))
         values = dict(data)
+        if values.get("trajectory") is not None:
+            values["trajectory"] = as_trajectory(values["trajectory"], "Scenario.trajectory",
+                                                 base_dir)
         if "x0" in values and isinstance(values["x0"], list):
             values["x0"] = tuple(values["x0"])
         if "disturbances" in values and isinstance(values["disturbances"], list):

@@ -29,7 +29,7 @@ from ..channels import (
     STATE_NAMES,
 )
 from ..control.base import Controller
-from ..control.laws import controller_update
+from ..control.laws import KIND_POSITION, controller_update
 from ..errors import ConfigError
 from ..mixer import MixerCoefficients, mix_rotors, mixer_coefficients
 from ..model import ModelCoefficients, ground_projection, model_coefficients, rates
@@ -95,7 +95,8 @@ class Flight(NamedTuple):
     x0: np.ndarray              # (12,) initial state, paper order
     ts: float                   # controller sample period, s
     substeps: int               # RK4 steps per sample
-    refs: np.ndarray            # (3, N, 4) reference rows (value, rate, acceleration)
+    refs: np.ndarray            # (3, N, 4) reference rows (value, rate, acceleration), or
+                                # (5, N, 4) trajectory rows (derivatives 0..4 of x, y, z, yaw)
     disturbances: np.ndarray    # DISTURBANCE records
     noise: np.ndarray           # (N, 4) held noise per sample in channel order, or (1, 4) zeros
     max_rate: float             # divergence bounds, rad/s and m/s
@@ -113,6 +114,8 @@ class Recording(NamedTuple):
     u: np.ndarray               # (rows, 4)
     w: np.ndarray               # (rows, 4)
     signals: np.ndarray         # (4, N_SIGNALS, rows)
+    ref: np.ndarray             # (3, rows, 4) references a position controller's outer loop
+                                # computed for the inner law, or (3, 0, 4) when not recorded
 
 
 class Measurement(NamedTuple):
@@ -164,6 +167,9 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
             for c in range(4):
                 ref[a, c] = refs[a, k, c]
         controller_update(ctrl, ctrl_state, t, xa, ref, u_cmd, sig)
+        # What the attitude and altitude laws tracked: the references, or those the outer loop
+        # of a position controller computed from the trajectory sample.
+        inner = ctrl_state.reference if ctrl.kind == KIND_POSITION else ref
         w1, w2, w3, w4, u1, u2, u3, u4, omega_r = mix_rotors(mc, u_cmd[0], u_cmd[1],
                                                              u_cmd[2], u_cmd[3])
         if rec.enabled and k % decimation == 0:
@@ -183,12 +189,16 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
                 rec.u_cmd[row, i] = u_cmd[i]
                 for j in range(N_SIGNALS):
                     rec.signals[i, j, row] = sig[i, j]
+            if rec.ref.shape[1] > 0:
+                for a in range(3):
+                    for c in range(4):
+                        rec.ref[a, row, c] = inner[a, c]
         if meas.enabled:
             win = meas.windows[0]
             applied = (u1, u2, u3, u4)
             for c in range(4):
                 accumulate(win, meas.channels, meas.accumulators, c, k, t, x[OUTPUT_INDEX[c]],
-                           ref[0, REFERENCE_COLUMN[c]], applied[c])
+                           inner[0, REFERENCE_COLUMN[c]], applied[c])
             count_saturation(win, meas.flight, w1, w2, w3, w4)
             meas.flight[0].samples = k + 1
             meas.flight[0].t_last = t
@@ -264,7 +274,7 @@ def _check_inputs(params: Any, controller: Any, scenario: Any) -> Scenario:
         raise ConfigError(f"controller = {controller!r}: expected a fuzzysmc controller "
                           "(fs.SMC, fs.ISMC, fs.AFGSISMC, fs.OpenLoop, ...)")
     if scenario is None:
-        return Scenario.paper()
+        scenario = Scenario.paper()
     if not isinstance(scenario, Scenario):
         raise ConfigError(f"scenario = {scenario!r}: expected a fuzzysmc.Scenario")
     z0, dz0 = scenario.x0[10], scenario.x0[11]
@@ -274,6 +284,7 @@ def _check_inputs(params: Any, controller: Any, scenario: Any) -> Scenario:
                           + ("below" if z0 < 0.0 else "moving into") + " the ground at z = 0 "
                           "while QuadrotorParams.ground is on (start at z >= 0, or set "
                           "ground = false)")
+    controller.check_scenario(scenario)
     return scenario
 
 
@@ -340,7 +351,9 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     out_x, out_ucmd, out_u, out_w = (block[offsets[i]:offsets[i + 1]].reshape(n, sizes[i])
                                      for i in range(1, 5))
     out_sig = block[offsets[5]:].reshape(4, N_SIGNALS, n)
-    rec = Recording(True, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_sig)
+    # A position flight records the attitude and altitude references its outer loop computed.
+    out_ref = np.zeros((3, n if sc.trajectory is not None else 0, 4))
+    rec = Recording(True, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_sig, out_ref)
     status, samples, index, value = _simulate_kernel(
         _plant(params), controller.kernel(), controller.new_state(), flight, rec,
         _NO_MEASUREMENT)
@@ -355,9 +368,14 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     config = {"params": params.to_dict(), "controller": controller.to_dict(),
               "scenario": sc.to_dict(), "decimation": decimation,
               "fuzzysmc_version": __version__}
-    return Result(t=out_t[:rows], x=out_x[:rows], ref=refs[0, :rows], ref_rate=refs[1, :rows],
-                  ref_accel=refs[2, :rows], u_cmd=out_ucmd[:rows], u=out_u[:rows],
-                  rotor_speeds=out_w[:rows], signals=signals,
+    if sc.trajectory is not None:
+        inner_refs, position_ref = out_ref, np.ascontiguousarray(refs[0, :rows, :3])
+    else:
+        inner_refs, position_ref = refs, None
+    return Result(t=out_t[:rows], x=out_x[:rows], ref=inner_refs[0, :rows],
+                  ref_rate=inner_refs[1, :rows], ref_accel=inner_refs[2, :rows],
+                  u_cmd=out_ucmd[:rows], u=out_u[:rows], rotor_speeds=out_w[:rows],
+                  signals=signals, position_ref=position_ref,
                   status=_status_message(status, samples, index, value, sc),
                   label=label if label is not None else controller.name, config=config)
 
@@ -386,7 +404,7 @@ def _no_recording() -> Recording:
     z1 = np.zeros(0)
     z2 = np.zeros((0, 4))
     return Recording(False, 1, z1, np.zeros((0, N_STATES)), z2, z2, z2,
-                     np.zeros((4, N_SIGNALS, 0)))
+                     np.zeros((4, N_SIGNALS, 0)), np.zeros((3, 0, 4)))
 
 
 def _no_measurement() -> Measurement:

@@ -139,6 +139,10 @@ def measure(params: QuadrotorParams, controller: Controller, scenario: Scenario 
     ('ok', 2.92)
     """
     sc = _check_inputs(params, controller, scenario)
+    if sc.trajectory is not None:
+        raise ConfigError("measure: the in-loop metrics are those of attitude and altitude "
+                          "steps (docs/metrics.md); fly a scenario with a trajectory with "
+                          "fs.simulate and score it with fuzzysmc.mission.tracking_metrics")
     settings = settings or MetricsSettings()
     flight = _flight(sc)
     meas = _measurement(params, sc, flight.refs, settings)

@@ -10,6 +10,7 @@ closed (``fuzzysmc ... | head``), quietly.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -52,6 +53,8 @@ EPILOG_MAIN = """examples:
   fuzzysmc reproduce --out paper-results      reproduce the paper's figures, metrics and report
   fuzzysmc simulate flight.toml --out run.csv  fly one configured scenario
   fuzzysmc envelope --out envelope            every controller on 200 random set-points
+  fuzzysmc fly --example circle > circle.toml  a ready mission (also lemniscate, waypoints)
+  fuzzysmc fly circle.toml --out circle-flight fly it: run CSV, metrics, 3D path, tracking
   fuzzysmc surfaces --out surfaces            plot the lambda, beta and K fuzzy surfaces
   fuzzysmc fuzzy export paper-fls1 --format fis --out fls1.fis
   fuzzysmc bench                              time the compiled simulator on this machine
@@ -75,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_bench(sub)
     _add_surfaces(sub)
     _add_fuzzy(sub)
+    _add_fly(sub)
     return parser
 
 
@@ -521,6 +525,80 @@ def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
         print(f"wrote {args.out} ({x.shape[0]} rows)", file=sys.stderr)
     return 0
 # --- end surfaces and fuzzy -----------------------------------------------------------------
+
+
+# --- fly (issue 13) --------------------------------------------------------------------------
+EPILOG_FLY = """examples:
+  fuzzysmc fly --example circle > circle.toml    print a ready mission (circle, lemniscate,
+                                                 waypoints)
+  fuzzysmc fly circle.toml --out circle-flight   fly it and write the results
+  fuzzysmc fly waypoints.toml                    fly it and print the metrics only
+
+MISSION.toml: [mission] (name, duration s, Ts s, start [x, y, z] m, start_yaw rad, approach,
+tolerance m, [[mission.disturbances]]), [trajectory] (type = hover | waypoints | circle |
+lemniscate | helix | table | approach and its fields; a table may be file = "log.csv"),
+[controller] (the inner law as in `fuzzysmc simulate`), [position] (kp 1/s^2, kd 1/s, ki 1/s^3,
+max_tilt rad, anti_windup), [vehicle] (the plant). See docs/position.md.
+
+writes into DIR: NAME.csv + NAME.csv.json (the run, as `fuzzysmc simulate --out`),
+metrics.json and metrics.md (RMS and maximum position error, per-axis RMS, yaw error, max
+tilt, time to finish), path_3d.png (the path with its reference), tracking.png and
+tracking_error.png (x, y, z, yaw over time), each atomically, and fuzzysmc-complete.json last.
+Exit status 0, 1 if the flight diverged, 2 on bad input.
+"""
+
+
+def _add_fly(sub: argparse._SubParsersAction) -> None:
+    from .mission import EXAMPLES
+
+    p = sub.add_parser("fly", help="fly a mission: a trajectory tracked by a position controller",
+                       description="Fly a trajectory (waypoints, circle, lemniscate, helix, "
+                                   "table) with a position controller around SMC, ISMC or "
+                                   "AFGS-ISMC, and report how well it tracked.",
+                       epilog=EPILOG_FLY, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("mission", metavar="MISSION.toml", nargs="?", help="the mission")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="folder for the run, metrics and figures (created if needed)")
+    p.add_argument("--example", choices=sorted(EXAMPLES), default=None,
+                   help="print a ready mission file and exit")
+    p.set_defaults(func=_cmd_fly)
+
+
+def _cmd_fly(args: argparse.Namespace) -> int:
+    import shlex
+
+    from .mission import example_mission, fly_mission, load_mission
+
+    if args.example is not None:
+        if args.mission is not None or args.out is not None:
+            raise ConfigError("--example prints a mission; give it alone (no MISSION.toml, "
+                              "no --out)")
+        sys.stdout.write(example_mission(args.example))
+        return 0
+    if args.mission is None:
+        raise ConfigError("MISSION.toml: missing (or --example circle | lemniscate | "
+                          "waypoints to print one)")
+    mission = load_mission(args.mission)
+    command = " ".join(shlex.quote(a) for a in ["fuzzysmc", "fly", args.mission]
+                       + (["--out", args.out] if args.out is not None else []))
+    rep = fly_mission(mission, args.out, command=command)   # checks --out before the flight
+    m = rep.metrics
+    print(f"{mission.name}: {mission.controller.name}: {m.status}, "
+          f"t = 0 .. {rep.result.t[-1]:.3f} s")
+    print(f"  position error from t = {m.from_time:.2f} s: RMS {m.rms_position_error:.3e} m, "
+          f"max {m.max_position_error:.3e} m (x {m.rms_x_error:.2e}, y {m.rms_y_error:.2e}, "
+          f"z {m.rms_z_error:.2e} m RMS)")
+    print(f"  yaw error: RMS {m.rms_yaw_error:.3e} rad, max {m.max_yaw_error:.3e} rad; "
+          f"max tilt {m.max_tilt:.3f} rad")
+    if math.isfinite(m.planned_end):
+        finish = (f"{m.time_to_finish:.3f} s" if math.isfinite(m.time_to_finish)
+                  else "not reached")
+        print(f"  trajectory ends at {m.planned_end:.3f} s; finished (within {m.tolerance:g} m "
+              f"for good) at {finish}; final distance {m.final_distance:.3e} m")
+    if rep.files:
+        print(f"wrote {len(rep.files)} files into {args.out}")
+    return 0 if rep.result.ok else 1
+# --- end fly ---------------------------------------------------------------------------------
 
 
 #: A message longer than this is cut (a value quoted in it may be a whole file).

@@ -34,8 +34,9 @@ DEFAULT_OUTER_BANDWIDTH = 1.0
 DEFAULT_MAX_TILT = 0.6
 #: Floor of the vertical specific thrust as a fraction of g: the thrust never points sideways.
 FZ_MIN_FRACTION = 0.1
-#: Fields of to_dict() besides the nominal model and the inner controller.
-_OPTIONS = ("kp", "kd", "ki", "max_tilt", "anti_windup")
+#: Options of the outer law (keyword arguments, to_dict() fields besides the nominal model and
+#: the inner controller).
+POSITION_OPTIONS = ("kp", "kd", "ki", "max_tilt", "anti_windup")
 
 
 def _number(name: str, value: Any, *, positive: bool) -> float:
@@ -164,7 +165,7 @@ class PositionController(Controller):
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {"type": "PositionController", "name": self.name,
                                "params": self.params.to_dict(), "inner": self.inner.to_dict()}
-        for key in _OPTIONS:
+        for key in POSITION_OPTIONS:
             out[key] = getattr(self, key)
         return out
 
@@ -179,7 +180,7 @@ class PositionController(Controller):
 
         if not isinstance(data, Mapping):
             raise ConfigError(f"PositionController: expected a table, got {data!r}")
-        known = {"type", "name", "params", "vehicle", "inner", *_OPTIONS}
+        known = {"type", "name", "params", "vehicle", "inner", *POSITION_OPTIONS}
         for key in data:
             if key not in known:
                 raise ConfigError(f"PositionController.{key}: unknown field (known: "
@@ -195,7 +196,7 @@ class PositionController(Controller):
             raise ConfigError(f"PositionController.inner = {inner_table!r}: expected a "
                               "controller table")
         inner = controller_from_dict(dict(inner_table), nominal)
-        ctrl = cls(nominal, inner, **{k: data[k] for k in _OPTIONS if k in data})
+        ctrl = cls(nominal, inner, **{k: data[k] for k in POSITION_OPTIONS if k in data})
         if "name" in data and data["name"] != ctrl.name:
             raise ConfigError(f"PositionController.name = {data['name']!r}: this description "
                               f"gives {ctrl.name!r} (the name is derived)")

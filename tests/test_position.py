@@ -315,7 +315,8 @@ def test_bad_input_names_the_field():
 def test_unreachable_trajectories_are_refused_before_the_flight():
     tight = Waypoints([(0, 0, 1), (4, 0, 1)], speed=1.0, durations=[1.0])    # 4 m in 1 s
     sc = fs.Scenario(trajectory=tight, duration=3.0, x0=[0] * 10 + [1.0, 0])
-    with pytest.raises(fs.ConfigError, match=r"unreachable tilt: at t = .*PositionController.max_tilt = 0.6 rad"):
+    with pytest.raises(fs.ConfigError,
+                       match=r"unreachable tilt: at t = .*PositionController.max_tilt = 0.6 rad"):
         fs.simulate(P, fs.PositionController(P), sc)
     drop = Waypoints([(0, 0, 5), (0, 0, 1)], speed=1.0, durations=[0.8])     # faster than g
     sc = fs.Scenario(trajectory=drop, duration=2.0, x0=[0] * 10 + [5.0, 0])

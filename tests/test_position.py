@@ -335,3 +335,22 @@ def test_flies_the_rigid_body_plant():  # pragma: no cover - enabled by issue 12
     assert r.ok
     err = np.linalg.norm(r.x[:, [6, 8, 10]] - r.position_ref, axis=1)
     assert np.sqrt(np.mean(err[r.t > 20] ** 2)) < 0.05
+
+
+def test_docs_examples_run_and_print_what_they_say(tmp_path, monkeypatch, capsys):
+    """Every python block of docs/position.md runs (in order, one namespace) and each
+    ``print(...)  # text`` prints a line that starts with the text's first two words."""
+    import re
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs" / "position.md"
+    blocks = re.findall(r"```python\n(.*?)```", docs.read_text(encoding="utf-8"), flags=re.S)
+    assert len(blocks) >= 2
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    for block in blocks:
+        exec(compile(block, str(docs), "exec"), namespace)  # noqa: S102
+        printed = capsys.readouterr().out.splitlines()
+        expected = [line.split("#", 1)[1].split(":")[0].split()[:2]
+                    for line in block.splitlines() if line.startswith("print(") and "#" in line]
+        assert [line.split()[:2] for line in printed] == expected

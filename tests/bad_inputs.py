@@ -99,7 +99,26 @@ def example_controllers(p: fs.QuadrotorParams | None = None) -> dict[str, fs.Con
     return {"SMC": fs.SMC(p, switching="sat"), "ISMC": fs.ISMC(p, switching="sgn"),
             "AFGSISMC": fs.AFGSISMC(p, orientation="paper"),
             "OpenLoop": fs.OpenLoop((p.m * p.g, 0.0, 0.0, 0.0), amplitude=(0.1, 0, 0, 0),
-                                    frequency=(1.0, 0, 0, 0), phase=(0, 0, 0, 0.5))}
+                                    frequency=(1.0, 0, 0, 0), phase=(0, 0, 0, 0.5)),
+            "PositionController": fs.PositionController(
+                p, fs.ISMC(p, switching="sat"), kp=2.0, kd=3.0, ki=0.1, max_tilt=0.5,
+                anti_windup=False)}
+
+
+def trajectory_scenario() -> fs.Scenario:
+    """A short scenario with a trajectory (for fs.PositionController)."""
+    from fuzzysmc.trajectories import Circle
+
+    return fs.Scenario(duration=0.02, Ts=1e-3, x0=[0.0] * 10 + [1.0, 0.0],
+                       trajectory=Circle(radius=1.0, speed=0.5, center=(0.0, 0.0, 1.0),
+                                         ramp_time=1.0),
+                       approach=False, disturbances=(fs.Disturbance.step("z", -0.5, 0.01),),
+                       name="circle")
+
+
+def scenario_for(ctrl: fs.Controller) -> fs.Scenario:
+    """rich_scenario(), or trajectory_scenario() for a position controller."""
+    return trajectory_scenario() if isinstance(ctrl, fs.PositionController) else rich_scenario()
 
 
 def api_targets() -> dict[str, tuple[dict[str, Any], Callable[[dict[str, Any]], Any],
@@ -109,10 +128,12 @@ def api_targets() -> dict[str, tuple[dict[str, Any], Callable[[dict[str, Any]], 
         "QuadrotorParams": (fs.QuadrotorParams().to_dict(), fs.QuadrotorParams.from_dict, ()),
         "ControllerConfig": (example_config().to_dict(), fs.ControllerConfig.from_dict, ()),
         "Scenario": (rich_scenario().to_dict(), fs.Scenario.from_dict, ()),
+        "Scenario (trajectory)": (trajectory_scenario().to_dict(), fs.Scenario.from_dict, ()),
     }
     for name, ctrl in example_controllers().items():
         # params and config are the two documents above; here only the controller's own keys.
-        out[name] = (ctrl.to_dict(), controller_from_dict, ("params", "config", "fixed_gains"))
+        out[name] = (ctrl.to_dict(), controller_from_dict,
+                     ("params", "config", "fixed_gains", "inner"))
     return out
 
 

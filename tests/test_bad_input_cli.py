@@ -221,7 +221,7 @@ def test_scenario_bounds_through_the_api():
 # --- argument errors -----------------------------------------------------------------------
 ARGUMENTS = {
     "no command": ([], "fuzzysmc: error: the following arguments are required: COMMAND"),
-    "unknown command": (["fly"], "invalid choice: 'fly'"),
+    "unknown command": (["fli"], "invalid choice: 'fli'"),
     "unknown option": (["simulate", "f.toml", "--outt", "x"], "unrecognized arguments"),
     "not an integer": (["surfaces", "--points", "many"], "invalid int value: 'many'"),
     "missing value": (["reproduce", "--out"], "expected one argument"),

@@ -74,8 +74,10 @@ def test_every_controller_class_round_trips():
 
 
 def test_the_sidecar_controller_description_flies_the_same_run():
-    sc = fs.Scenario.paper().replace(duration=0.3)
     for name, ctrl in bi.example_controllers(PLANT).items():
+        sc = bi.scenario_for(ctrl).replace(duration=0.3)
+        if sc.trajectory is None:
+            sc = fs.Scenario.paper().replace(duration=0.3)
         a = fs.simulate(PLANT, ctrl, sc)
         b = fs.simulate(PLANT, controller_from_dict(_json(ctrl.to_dict())), sc)
         assert a.identical(b), name
@@ -117,14 +119,14 @@ def test_params_and_config_round_trip_with_every_field_changed():
 
 def _toml_doc(params, ctrl, sc):
     return {"vehicle": _json(params.to_dict()), "controller": _json(ctrl.to_dict()),
-            "scenario": _json(sc.to_dict())}
+            "scenario": {"preset": "empty", **_json(sc.to_dict())}}
 
 
 @pytest.mark.parametrize("name", sorted(bi.example_controllers()))
 def test_toml_accepts_what_to_dict_writes(tmp_path, name):
     """A sidecar's configuration, written as a TOML flight, is the same flight."""
     ctrl = bi.example_controllers(fs.QuadrotorParams())[name]
-    sc = bi.rich_scenario()
+    sc = bi.scenario_for(ctrl)
     path = tmp_path / "flight.toml"
     path.write_text(bi.toml_dumps(_toml_doc(PLANT, ctrl, sc)), encoding="utf-8")
     plant, back, scenario = load_run_config(path)

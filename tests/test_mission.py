@@ -12,6 +12,7 @@ import pytest
 
 import fuzzysmc as fs
 from fuzzysmc.cli import main
+from fuzzysmc.files import check_output_folder
 from fuzzysmc.mission import (
     EXAMPLES,
     example_mission,
@@ -74,8 +75,10 @@ def test_fly_writes_the_run_metrics_and_figures(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "RMS" in printed and "yaw error" in printed
     names = {p.name for p in out.iterdir()}
-    assert names == {"circle.csv", "circle.json", "metrics.json", "metrics.md", "path_3d.png",
-                     "tracking.png", "tracking_error.png"}
+    assert names == {"circle.csv", "circle.csv.json", "metrics.json", "metrics.md",
+                     "path_3d.png", "tracking.png", "tracking_error.png",
+                     "fuzzysmc-complete.json"}
+    assert check_output_folder(out).complete
     r = fs.Result.load(out / "circle.csv")
     assert r.ok and r.position_ref.shape == (len(r.t), 3)
     sc = fs.Scenario.from_dict(r.config["scenario"])
@@ -151,3 +154,28 @@ def test_bad_command_lines_exit_2(tmp_path, capsys):
     assert main(["fly", str(mission), "--example", "circle"]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 4 and all(line.startswith("fuzzysmc fly: error:") for line in lines)
+
+
+def test_a_flown_mission_replays_bit_for_bit(tmp_path, capsys):
+    mission = tmp_path / "l.toml"
+    mission.write_text(example_mission("lemniscate").replace("duration = 45.0",
+                                                             "duration = 4.0"))
+    assert main(["fly", str(mission), "--out", str(tmp_path / "out")]) == 0
+    assert main(["simulate", "--replay", str(tmp_path / "out" / "lemniscate.csv.json")]) == 0
+    assert "identical to" in capsys.readouterr().out
+
+
+def test_simulate_flies_a_position_controller_from_toml(tmp_path):
+    """`fuzzysmc simulate` reads a PositionController and a [scenario] with a trajectory (the
+    paper preset's attitude references make way for it)."""
+    from fuzzysmc.runconfig import load_run_config
+
+    (tmp_path / "f.toml").write_text(
+        '[controller]\ntype = "PositionController"\nkp = 2.0\n'
+        '[controller.inner]\ntype = "ISMC"\nswitching = "sat"\n'
+        '[scenario]\nduration = 2.0\n[scenario.trajectory]\ntype = "hover"\n'
+        'position = [0.5, 0.0, 1.0]\n')
+    plant, ctrl, sc = load_run_config(tmp_path / "f.toml")
+    assert isinstance(ctrl, fs.PositionController) and ctrl.kp == 2.0
+    assert ctrl.inner.name == "ISMC-sat" and sc.trajectory is not None
+    assert fs.simulate(plant, ctrl, sc).ok

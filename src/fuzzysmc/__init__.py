@@ -5,7 +5,6 @@ The public API is re-exported here; see the README and docs/ for a tour.
 
 from __future__ import annotations
 
-from . import trajectories
 from ._jit import stamp_package_kernels
 from ._version import __version__
 from .analysis.metrics import ChannelMetrics, MetricsSettings, result_metrics
@@ -45,6 +44,10 @@ from .sim import (
     simulate,
     simulate_many,
 )
+
+# isort: off
+from . import trajectories  # after _jit, which sets up numba's cache first
+# isort: on
 
 # Every cached kernel is now imported: tie its cache to the package sources (see _jit.py).
 stamp_package_kernels()

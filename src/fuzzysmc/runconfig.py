@@ -211,6 +211,8 @@ def scenario_from_dict(data: Mapping[str, Any], where: str = "scenario") -> Scen
     if preset == "empty":
         return Scenario.from_dict(data)
     base = Scenario.paper().to_dict()
+    if "trajectory" in data:  # a position flight: the preset's attitude references go
+        base.pop("references", None)
     for key, value in data.items():
         base[key] = _merge_references(base[key], value) if key == "references" and key in base \
             else value

@@ -42,7 +42,10 @@ POSITION_OPTIONS = ("kp", "kd", "ki", "max_tilt", "anti_windup")
 def _number(name: str, value: Any, *, positive: bool) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ConfigError(f"PositionController.{name} = {value!r}: must be a real number")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond the float range
+        v = math.inf
     rule = "> 0" if positive else ">= 0"
     require(math.isfinite(v) and (v > 0 if positive else v >= 0), "PositionController", name,
             value, f"must be finite and {rule}")
@@ -188,8 +191,15 @@ class PositionController(Controller):
         if data.get("type", "PositionController") != "PositionController":
             raise ConfigError(f"PositionController.type = {data['type']!r}: must be "
                               "'PositionController'")
-        table = data.get("params", data.get("vehicle"))
-        nominal = QuadrotorParams.from_dict(table) if table is not None else (
+        if "params" in data and "vehicle" in data:
+            raise ConfigError("PositionController: give the nominal model as params or "
+                              "vehicle, not both")
+        key = "params" if "params" in data else "vehicle"
+        table = data.get(key)
+        if table is not None and not isinstance(table, Mapping):
+            raise ConfigError(f"PositionController.{key} = {table!r}: expected a table of "
+                              "QuadrotorParams fields")
+        nominal = QuadrotorParams.from_dict(dict(table)) if table is not None else (
             params or QuadrotorParams())
         inner_table = data.get("inner", {})
         if not isinstance(inner_table, Mapping):
@@ -199,7 +209,8 @@ class PositionController(Controller):
         ctrl = cls(nominal, inner, **{k: data[k] for k in POSITION_OPTIONS if k in data})
         if "name" in data and data["name"] != ctrl.name:
             raise ConfigError(f"PositionController.name = {data['name']!r}: this description "
-                              f"gives {ctrl.name!r} (the name is derived)")
+                              f"gives {ctrl.name!r} (the name is derived from the inner law: "
+                              "remove it or fix inner)")
         return ctrl
 
 

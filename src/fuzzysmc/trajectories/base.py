@@ -66,7 +66,11 @@ def real(owner: str, name: str, value: Any) -> float:
     """``value`` as a finite float, else ConfigError naming ``owner.name`` and the value."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ConfigError(f"{owner}.{name} = {value!r}: must be a real number")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise ConfigError(f"{owner}.{name} = {value!r}: must be finite (out of the float "
+                          "range)") from None
     require(math.isfinite(v), owner, name, value, "must be finite (not NaN or inf)")
     return v
 
@@ -268,7 +272,7 @@ def trajectory_from_dict(data: Mapping[str, Any], where: str = "trajectory",
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where}: expected a table/mapping with a 'type' key, got {data!r}")
     kind = data.get("type")
-    if kind not in _TYPES:
+    if not isinstance(kind, str) or kind not in _TYPES:
         raise ConfigError(f"{where}.type = {kind!r}: must be one of {sorted(_TYPES)}")
     cls = _TYPES[kind]
     if kind == "table" and "file" in data:

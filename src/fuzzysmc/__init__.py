@@ -12,6 +12,7 @@ from .control.afgs import AFGSISMC
 from .control.base import Controller
 from .control.config import ChannelConfig, ControllerConfig
 from .control.openloop import OpenLoop
+from .control.position import PositionController
 from .control.smc import ISMC, SMC
 from .errors import ConfigError, FileFormatError, FuzzysmcError, OutputError
 from .fuzzy import (
@@ -43,6 +44,10 @@ from .sim import (
     simulate,
     simulate_many,
 )
+
+# isort: off
+from . import trajectories  # after _jit, which sets up numba's cache first
+# isort: on
 
 # Every cached kernel is now imported: tie its cache to the package sources (see _jit.py).
 stamp_package_kernels()
@@ -93,4 +98,7 @@ __all__ = [
     "paper_controllers",
     "reproduce_paper",
     "result_metrics",
+    # position control and trajectories (issue 13)
+    "PositionController",
+    "trajectories",
 ]

@@ -42,6 +42,7 @@ def csv_columns(measured: bool = False) -> list[str]:
     cols += [f"ds_{c}" for c in CHANNELS]
     cols += [f"{c}_ref_rate" for c in REFERENCE_CHANNELS]
     cols += [f"{c}_ref_accel" for c in REFERENCE_CHANNELS]
+    cols += ["x_ref", "y_ref"]  # with z_ref: the position reference (NaN without a trajectory)
     cols += ["w1_cmd", "w2_cmd", "w3_cmd", "w4_cmd"]
     if measured:
         cols += MEASURED_COLUMNS
@@ -79,6 +80,8 @@ class Result:
     rotor_speeds : (N, 4) rad/s
     signals : dict channel -> dict name -> (N,) array; channels ("z", "phi", "theta", "psi"),
         names ("s", "ds", "lambda", "beta", "K"); NaN where the controller has no such quantity
+    position_ref : (N, 3) position reference (x, y, z) in m: the trajectory of a position
+        flight; x and y NaN in a flight of attitude references (z is the altitude reference)
     status : "ok" or a "diverged: ..." message; ok : bool
     label : str
     config : dict with "params", "controller", "scenario" and "fuzzysmc_version"
@@ -89,7 +92,8 @@ class Result:
                  rotor_speeds: np.ndarray, signals: dict[str, dict[str, np.ndarray]],
                  status: str = "ok", label: str = "", config: dict[str, Any] | None = None,
                  rotor_speeds_cmd: np.ndarray | None = None,
-                 x_measured: np.ndarray | None = None) -> None:
+                 x_measured: np.ndarray | None = None,
+                 position_ref: np.ndarray | None = None) -> None:
         self.t = t
         self.x = x
         self.ref = ref
@@ -106,6 +110,17 @@ class Result:
         self.status = status
         self.label = label
         self.config = config if config is not None else {}
+        self._position_ref = position_ref
+
+    @property
+    def position_ref(self) -> np.ndarray:
+        """Position reference (x, y, z), m, shape (N, 3): the trajectory of a position flight;
+        without one x and y are NaN and z is the altitude reference."""
+        if self._position_ref is None:
+            out = np.full((len(self.t), 3), np.nan)
+            out[:, 2] = self.ref[:, REFERENCE_CHANNELS.index("z")]
+            self._position_ref = out
+        return self._position_ref
 
     # --------------------------------------------------------------------------- access
     @property
@@ -144,7 +159,7 @@ class Result:
         cols += [self.signals[c][n][:, None] for c in CHANNELS for n in _CSV_SIGNALS]
         cols += [self.u_cmd]
         cols += [self.signals[c]["ds"][:, None] for c in CHANNELS]
-        cols += [self.ref_rate, self.ref_accel, self.rotor_speeds_cmd]
+        cols += [self.ref_rate, self.ref_accel, self.position_ref[:, :2], self.rotor_speeds_cmd]
         if self.x_measured is not None:
             cols += [self.x_measured]
         return csv_columns(self.x_measured is not None), np.hstack(cols)
@@ -267,8 +282,8 @@ class Result:
                    rotor_speeds=block([f"w{i}" for i in range(1, 5)]),
                    rotor_speeds_cmd=block([f"w{i}_cmd" for i in range(1, 5)]),
                    x_measured=block(MEASURED_COLUMNS) if MEASURED_COLUMNS[0] in col else None,
-                   signals=signals, status=meta["status"], label=meta["label"],
-                   config=meta["config"])
+                   signals=signals, position_ref=block(["x_ref", "y_ref", "z_ref"]),
+                   status=meta["status"], label=meta["label"], config=meta["config"])
 
 
 # ================================================================================ file format

@@ -8,7 +8,7 @@ import csv
 import fuzzysmc as fs
 from fuzzysmc.cli import main
 from fuzzysmc.files import COMPLETE_MARKER
-from fuzzysmc.realistic import (
+from fuzzysmc.reproduce.realistic import (
     CONDITIONS,
     FAULT,
     realistic_params,

@@ -142,7 +142,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
                        + (["--quick"] if args.quick else [])
                        + (["--realistic"] if args.realistic else []))
     if args.realistic:
-        from .realistic import reproduce_realistic
+        from .reproduce.realistic import reproduce_realistic
 
         real = reproduce_realistic(args.out, quick=args.quick, progress=progress,
                                    workers=args.workers, command=command)

@@ -16,13 +16,13 @@ import csv
 import io
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-from .files import OutputFolder
-from .params import QuadrotorParams
-from .plants.rotors import RotorFault
-from .plants.wind import Turbulence, Wind
-from .sim.scenario import Scenario
+from ..files import OutputFolder
+from ..params import QuadrotorParams
+from ..plants.rotors import RotorFault
+from ..plants.wind import Turbulence, Wind
+from ..sim.scenario import Scenario
+from .run import Reproduction, paper_controllers, reproduce_paper
 
 #: Rotor speed lag of a ~1 kg quadrotor's motor and propeller, s.
 MOTOR_TIME_CONSTANT = 0.03
@@ -68,11 +68,11 @@ class RealisticReproduction:
     """What :func:`reproduce_realistic` flew and wrote."""
 
     out_dir: Path
-    reproductions: dict[str, Any]   # condition -> fuzzysmc.reproduce.Reproduction
+    reproductions: dict[str, Reproduction]   # condition -> its reproduction
     comparison: list[dict[str, str]]
 
 
-def verdict_table(reproductions: dict[str, Any]) -> list[dict[str, str]]:
+def verdict_table(reproductions: dict[str, Reproduction]) -> list[dict[str, str]]:
     """One row per checked claim (id, subject) with its verdict under each condition."""
     rows: dict[tuple[str, str], dict[str, str]] = {}
     for cond, rep in reproductions.items():
@@ -117,8 +117,7 @@ def reproduce_realistic(out_dir: str | Path, *, quick: bool = False,
 
     Parameters as :func:`fuzzysmc.reproduce_paper`.
     """
-    from .analysis.report import markdown_to_html
-    from .reproduce import paper_controllers, reproduce_paper
+    from ..analysis.report import markdown_to_html
 
     folder = OutputFolder(out_dir, label="output folder")
     command = command or f"fuzzysmc.reproduce_realistic({str(out_dir)!r})"

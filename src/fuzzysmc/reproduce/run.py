@@ -1,0 +1,255 @@
+"""Orchestration of the reproduction: fly, measure, check the claims, draw, write, report."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..analysis.claims import HOLDS, ClaimResult, evaluate_claims
+from ..analysis.jobs import run_jobs
+from ..analysis.metrics import ChannelMetrics, MetricsSettings, disturbance_start, result_metrics
+from ..analysis.report import (
+    data_uri_png,
+    markdown_to_html,
+    metrics_markdown,
+    write_claims_csv,
+    write_metrics_csv,
+)
+from ..control.base import Controller
+from ..errors import ConfigError
+from ..files import OutputFolder, output_error_from
+from ..params import QuadrotorParams
+from ..progress import ProgressBar
+from ..sim.result import CSV_BYTES_PER_ROW, Result, sidecar_path
+from ..sim.scenario import Scenario
+from .figures import FIGURES, figure_makers
+from .text import report_markdown, slug
+
+#: Run label of each controller role; the claims refer to roles.
+PAPER_LABELS = {
+    "SMC": "SMC",
+    "ISMC-sgn": "ISMC (sgn)",
+    "ISMC-sat": "ISMC (sat)",
+    "AFGS-text": "AFGS-ISMC (text)",
+    "AFGS-paper": "AFGS-ISMC (paper)",
+}
+
+#: ``--quick`` keeps the disturbance and flies this long after its start, s.
+QUICK_AFTER_DISTURBANCE = 4.0
+
+
+def paper_controllers(params: QuadrotorParams) -> list[tuple[str, Controller]]:
+    """The five controllers of the paper's comparison, with their run labels.
+
+    SMC, ISMC with sgn switching, ISMC with a saturation boundary layer, and AFGS-ISMC with
+    Table III in the "text" and in the "paper" orientation, each with its default configuration.
+    """
+    from ..control.afgs import AFGSISMC
+    from ..control.smc import ISMC, SMC
+
+    return [
+        (PAPER_LABELS["SMC"], SMC(params)),
+        (PAPER_LABELS["ISMC-sgn"], ISMC(params, switching="sgn")),
+        (PAPER_LABELS["ISMC-sat"], ISMC(params, switching="sat")),
+        (PAPER_LABELS["AFGS-text"], AFGSISMC(params, orientation="text")),
+        (PAPER_LABELS["AFGS-paper"], AFGSISMC(params, orientation="paper")),
+    ]
+
+
+@dataclass
+class Reproduction:
+    """What :func:`reproduce` computed and wrote."""
+
+    out_dir: Path
+    results: list[Result]
+    metrics: list[ChannelMetrics]
+    claims: list[ClaimResult]
+    figures: dict[str, list[Path]]
+    files: dict[str, Path]
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def n_holding(self) -> int:
+        return sum(c.verdict == HOLDS for c in self.claims)
+
+
+#: Bytes the figures, tables and report take, generously (the runs come on top).
+_FIGURE_BYTES = 40 * 2**20
+
+
+def _save_run(result: Result, path: Path) -> Path:
+    result.save(path)
+    return path
+
+
+def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool | None = None,
+              params: QuadrotorParams | None = None, scenario: Scenario | None = None,
+              controllers: Sequence[tuple[str, Controller]] | None = None,
+              roles: dict[str, str] | None = None, workers: int | None = None,
+              settings: MetricsSettings | None = None, command: str | None = None,
+              ) -> Reproduction:
+    """Run the paper's comparison and write figures, tables, report and time series.
+
+    Parameters
+    ----------
+    out_dir : path
+        Output folder (created; existing files of the same names are overwritten).
+    quick : bool
+        Shorter flight for smoke tests: it ends ``QUICK_AFTER_DISTURBANCE`` s after the
+        disturbance starts (the disturbance is kept).
+    progress : bool or None
+        Progress bar on stderr: ``None`` draws it on a terminal only, ``True`` always, ``False``
+        never.
+    params : QuadrotorParams, optional
+        The vehicle (default: Table IV).
+    scenario : Scenario, optional
+        The flight (default: :meth:`fuzzysmc.Scenario.paper`).
+    controllers : sequence of (label, Controller), optional
+        Default: :func:`paper_controllers`.
+    roles : dict role -> label, optional
+        Which run plays which role in the claims (default :data:`PAPER_LABELS`, restricted to
+        the labels present).
+    workers : int, optional
+        Threads for :func:`fuzzysmc.simulate_many`, and forked processes that draw the figures
+        and write the run files (Linux; elsewhere they run in this process). Default: all
+        cores; 1 does everything in this process, one job after the other.
+    settings : MetricsSettings, optional
+        Metric band, windows and cutoff.
+    command : str, optional
+        The command line written into the report.
+
+    Returns
+    -------
+    Reproduction
+
+    Raises
+    ------
+    OutputError
+        ``out_dir`` cannot be written (checked before anything is flown), or writing failed
+        (the folder is then marked incomplete).
+
+    Notes
+    -----
+    ``out_dir`` is an :class:`fuzzysmc.files.OutputFolder`: while it is written it holds
+    ``fuzzysmc-incomplete.jsonl``, and ``fuzzysmc-complete.json`` (every file, its size and
+    SHA-256) is written last. A rerun removes the files an earlier run recorded, and nothing
+    else.
+    """
+    import fuzzysmc as fs
+
+    from ..analysis import plots  # matplotlib is imported only when figures are drawn
+
+    t_start = time.perf_counter()
+    timings: dict[str, float] = {}
+    params = params if params is not None else fs.QuadrotorParams()
+    scenario = scenario if scenario is not None else fs.Scenario.paper()
+    t_dist = disturbance_start(scenario)
+    if quick:
+        end = (t_dist if t_dist is not None else 0.5 * scenario.duration) + QUICK_AFTER_DISTURBANCE
+        end = round(end / scenario.Ts) * scenario.Ts
+        if end < scenario.duration:
+            scenario = scenario.replace(duration=end)
+    # The output folder is checked before anything is flown.
+    n_runs = len(controllers) if controllers is not None else len(PAPER_LABELS)
+    folder = OutputFolder(out_dir, label="output folder", min_free_bytes=_FIGURE_BYTES
+                          + n_runs * scenario.n_samples * CSV_BYTES_PER_ROW)
+    out = folder.path
+    ctrls = list(controllers) if controllers is not None else paper_controllers(params)
+    if not ctrls:
+        raise ConfigError("controllers is empty: nothing to reproduce")
+    labels = [lbl for lbl, _ in ctrls]
+    if len(set(labels)) != len(labels):
+        raise ConfigError(f"controller labels {labels!r} are not unique")
+    roles = dict(roles) if roles is not None else {
+        r: lbl for r, lbl in PAPER_LABELS.items() if lbl in labels}
+    settings = settings or MetricsSettings()
+    command = command or (f"fuzzysmc.reproduce_paper({str(out)!r}"
+                          + (", quick=True)" if quick else ")"))
+    folder.command = command
+
+    n_units = len(ctrls) + len(FIGURES) + 2
+    bar = ProgressBar(n_units, "reproduce", force=bool(progress), enabled=progress is not False)
+    try:
+        # 1. Fly.
+        t0 = time.perf_counter()
+        cases = [(params, c, scenario, lbl) for lbl, c in ctrls]
+        results = fs.simulate_many(cases, workers=workers,
+                                   progress=lambda done, total: bar.update(done))
+        timings["simulation"] = time.perf_counter() - t0
+
+        # 2. Metrics and claims.
+        t0 = time.perf_counter()
+        table: list[ChannelMetrics] = []
+        for r in results:
+            table.extend(result_metrics(r, scenario, settings=settings))
+        by_key = {(m.controller, m.channel): m for m in table}
+        claims = evaluate_claims(by_key, roles, {r.label: r.status for r in results})
+        files: dict[str, Path] = {}
+        # From here on the folder is marked incomplete until the completion marker is written.
+        folder.begin()
+        files["metrics.csv"] = write_metrics_csv(folder.file("metrics.csv"), table)
+        files["metrics.md"] = folder.write_text(
+            "metrics.md",
+            "# Metrics\n\nDefinitions and units: docs/metrics.md. `never`: the band is not "
+            "reached; `n/a`: undefined.\n\n" + metrics_markdown(table, heading_level=2))
+        files["claims.csv"] = write_claims_csv(folder.file("claims.csv"), claims)
+        timings["metrics"] = time.perf_counter() - t0
+        bar.advance()
+
+        # 3. Figures and run files: independent jobs, drawn and written in forked processes
+        # (matplotlib and the CSV writer hold the GIL) or one by one with workers = 1.
+        t0 = time.perf_counter()
+        by_label = {r.label: r for r in results}
+        afgs = [by_label[roles[r]] for r in ("AFGS-text", "AFGS-paper") if r in roles]
+        makers = figure_makers(results, afgs if afgs else results, t_dist, params)
+        # Every file is recorded before it is written (the workers write them).
+        run_files = {r.label: folder.file(f"runs/{slug(r.label)}.csv") for r in results}
+        folder.files([f"runs/{sidecar_path(p).name}" for p in run_files.values()])
+        folder.files([f"figures/{spec.stem}{ext}" for spec in FIGURES for ext in (".png", ".svg")])
+        jobs: list[tuple[str, Callable[[], Any]]] = [
+            (f"run:{r.label}", lambda r=r: _save_run(r, run_files[r.label])) for r in results]
+        jobs += [(f"figure:{spec.id}", lambda spec=spec: plots.save_figure(
+            makers[spec.id](), out / "figures" / spec.stem)) for spec in FIGURES]
+        # Load (or, on a fresh installation, build) matplotlib's font cache here, once, rather
+        # than in every forked worker.
+        from matplotlib import font_manager
+
+        font_manager.findfont("DejaVu Sans")
+        done = run_jobs(jobs, workers=workers,
+                        on_done=lambda key: bar.advance() if key.startswith("figure:") else None)
+        for r in results:
+            files[f"run:{r.label}"] = done[f"run:{r.label}"]
+        figures: dict[str, list[Path]] = {spec.id: done[f"figure:{spec.id}"] for spec in FIGURES}
+        timings["figures and run files"] = time.perf_counter() - t0
+
+        # 4. Report.
+        t0 = time.perf_counter()
+        rep = Reproduction(out, results, table, claims, figures, files, timings)
+        timings["report"] = 0.0
+        timings["total"] = time.perf_counter() - t_start
+        md = report_markdown(rep, scenario, params, quick, command, t_dist, settings)
+        files["report.md"] = folder.write_text("report.md", md)
+
+        def embed(src: str) -> str:
+            p = out / src
+            return data_uri_png(p) if src.endswith(".png") and p.is_file() else src
+
+        page = markdown_to_html(md, title="fuzzysmc: paper reproduction", image_src=embed)
+        files["report.html"] = folder.write_text("report.html", page)
+        timings["report"] = time.perf_counter() - t0
+        timings["total"] = time.perf_counter() - t_start
+        folder.finish({"claims_holding": rep.n_holding, "claims": len(claims),
+                       "runs": {r.label: r.status for r in results}, "quick": quick})
+        bar.advance()
+    except OSError as exc:
+        folder.abandon()
+        raise output_error_from(exc, getattr(exc, "filename", None) or out) from None
+    except BaseException:
+        folder.abandon()
+        raise
+    finally:
+        bar.close()
+    return rep

@@ -148,8 +148,9 @@ def test_markdown_to_html_blocks_and_embedding():
     assert '<h1 id="title">Title</h1>' in page
     assert "<em>text</em>" in page and "<strong>bold</strong>" in page
     assert "<code>a|b</code>" in page
-    assert "<td>1</td><td>2 | 3</td>" in page
-    assert "<li>two continued</li>" in page
+    squeezed = re.sub(r"\s+", " ", page)
+    assert "<td>1</td> <td>2 | 3</td>" in squeezed
+    assert "<li>two continued</li>" in squeezed
     assert "code &lt;x&gt;" in page
     assert 'src="data:image/png;base64,AAAA"' in page
     assert 'href="x.csv"' in page

@@ -17,6 +17,7 @@ import math
 import re
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 from ..files import atomic_write
 from .claims import ClaimResult
@@ -170,133 +171,40 @@ def data_uri_png(path: str | Path) -> str:
     return "data:image/png;base64," + base64.b64encode(Path(path).read_bytes()).decode("ascii")
 
 
-def _inline(text: str, image_src: Callable[[str], str] | None) -> str:
-    """Escape ``text`` and render inline Markdown: code, images, links, bold, italics."""
-    codes: list[str] = []
-
-    def keep_code(m: re.Match[str]) -> str:
-        codes.append(f"<code>{html.escape(m.group(1))}</code>")
-        return f"\x00{len(codes) - 1}\x00"
-
-    text = re.sub(r"`([^`]+)`", keep_code, text)
-    text = text.replace("\\|", "|")
-    text = html.escape(text, quote=False)
-
-    def image(m: re.Match[str]) -> str:
-        src = m.group(2)
-        src = image_src(src) if image_src else src
-        return f'<img alt="{html.escape(m.group(1))}" src="{html.escape(src)}">'
-
-    text = re.sub(r"!\[([^\]]*)\]\(([^)\s]+)\)", image, text)
-    text = re.sub(r"\[([^\]]+)\]\(([^)\s]+)\)",
-                  lambda m: f'<a href="{html.escape(m.group(2))}">{m.group(1)}</a>', text)
-    text = re.sub(r"\*\*(?=\S)(.+?)(?<=\S)\*\*", r"<strong>\1</strong>", text)
-    text = re.sub(r"(?<![\w*])\*(?=\S)(.+?)(?<=\S)\*(?![\w*])", r"<em>\1</em>", text)
-    return re.sub(r"\x00(\d+)\x00", lambda m: codes[int(m.group(1))], text)
-
-
-def _split_row(line: str) -> list[str]:
-    s = line.strip()
-    if s.startswith("|"):
-        s = s[1:]
-    if s.endswith("|") and not s.endswith("\\|"):
-        s = s[:-1]
-    return [c.strip() for c in re.split(r"(?<!\\)\|", s)]
+def _heading_ids(tokens: list[Any]) -> None:
+    """Give every heading an ``id`` made of its text (links into the report)."""
+    for i, tok in enumerate(tokens):
+        if tok.type == "heading_open" and i + 1 < len(tokens):
+            text = tokens[i + 1].content
+            tok.attrSet("id", re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-"))
 
 
 def markdown_to_html(md: str, *, title: str = "report",
                      image_src: Callable[[str], str] | None = None) -> str:
-    """Render the Markdown subset used by the reports into a complete HTML page.
+    """Render a report's Markdown into a complete HTML page (CommonMark with pipe tables, by
+    markdown-it-py).
 
     Parameters
     ----------
     md : str
-        Markdown text: ATX headings, paragraphs, ``-``/``*``/``1.`` lists (one level, with
-        indented continuation lines), pipe tables, fenced code, ``>`` quotes, inline code, links,
-        images, bold and italics.
+        Markdown text.
     title : str
         The page title.
     image_src : callable, optional
         Maps an image link target to the ``src`` written (e.g. to a base64 data URI, which makes
         the page self-contained).
     """
-    lines = md.splitlines()
-    out: list[str] = []
-    i, n = 0, len(lines)
+    from markdown_it import MarkdownIt
 
-    def inline(s: str) -> str:
-        return _inline(s, image_src)
-
-    while i < n:
-        line = lines[i]
-        stripped = line.strip()
-        if not stripped:
-            i += 1
-            continue
-        if stripped.startswith("```"):
-            i += 1
-            buf = []
-            while i < n and not lines[i].strip().startswith("```"):
-                buf.append(lines[i])
-                i += 1
-            i += 1
-            out.append("<pre><code>" + html.escape("\n".join(buf)) + "</code></pre>")
-            continue
-        m = re.match(r"^(#{1,6})\s+(.*?)\s*#*\s*$", stripped)
-        if m:
-            level = len(m.group(1))
-            text = m.group(2)
-            anchor = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
-            out.append(f'<h{level} id="{anchor}">{inline(text)}</h{level}>')
-            i += 1
-            continue
-        if stripped.startswith("|") and i + 1 < n and re.match(r"^\|?\s*:?-{3,}",
-                                                                lines[i + 1].strip()):
-            header = _split_row(stripped)
-            i += 2
-            rows = []
-            while i < n and lines[i].strip().startswith("|"):
-                rows.append(_split_row(lines[i]))
-                i += 1
-            h = "".join(f"<th>{inline(c)}</th>" for c in header)
-            body = "".join("<tr>" + "".join(f"<td>{inline(c)}</td>" for c in r) + "</tr>"
-                           for r in rows)
-            out.append(f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>")
-            continue
-        if stripped.startswith(">"):
-            buf = []
-            while i < n and lines[i].strip().startswith(">"):
-                buf.append(lines[i].strip()[1:].strip())
-                i += 1
-            out.append("<blockquote><p>" + inline(" ".join(buf)) + "</p></blockquote>")
-            continue
-        lm = re.match(r"^(\s*)([-*]|\d+[.)])\s+", line)
-        if lm:
-            ordered = lm.group(2)[0].isdigit()
-            items: list[str] = []
-            while i < n:
-                cur = lines[i]
-                im = re.match(r"^(\s*)([-*]|\d+[.)])\s+(.*)$", cur)
-                if im and len(im.group(1)) <= len(lm.group(1)):
-                    items.append(im.group(3))
-                elif cur.strip() and (cur.startswith(" ") or cur.startswith("\t")) and items:
-                    items[-1] += " " + cur.strip()
-                else:
-                    break
-                i += 1
-            tag = "ol" if ordered else "ul"
-            out.append(f"<{tag}>" + "".join(f"<li>{inline(it)}</li>" for it in items)
-                       + f"</{tag}>")
-            continue
-        buf = []
-        while i < n and lines[i].strip() and not re.match(
-                r"^(#{1,6}\s|```|\||>|\s*([-*]|\d+[.)])\s+)", lines[i].strip()):
-            buf.append(lines[i].strip())
-            i += 1
-        if not buf:  # a line that looked like a block start but was not one
-            buf.append(stripped)
-            i += 1
-        out.append("<p>" + inline(" ".join(buf)) + "</p>")
+    parser = MarkdownIt("commonmark", {"html": False}).enable("table")
+    tokens = parser.parse(md)
+    _heading_ids(tokens)
+    if image_src is not None:
+        for tok in tokens:
+            for child in tok.children or ():
+                if child.type == "image":
+                    child.attrSet("src", image_src(str(child.attrGet("src"))))
+    body = parser.renderer.render(tokens, parser.options, {})
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             f"<title>{html.escape(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
-            + "\n".join(out) + "\n</body>\n</html>\n")
+            + body + "</body>\n</html>\n")

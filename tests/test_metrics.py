@@ -138,20 +138,13 @@ def test_diverged_run_gets_nan_windows():
     assert math.isnan(cm.sse_hold) and math.isnan(cm.sse_final)
 
 
-def test_disturbance_start_from_fields():
-    class D:
-        def __init__(self, start):
-            self.start = start
+def test_disturbance_start_is_the_earliest_start():
+    import fuzzysmc as fs
 
-    class S:
-        disturbances = (D(12.0), D(10.0))
-
-    assert m.disturbance_start(S()) == 10.0
-
-    class Empty:
-        disturbances = ()
-
-    assert m.disturbance_start(Empty()) is None
+    sc = fs.Scenario(disturbances=[fs.Disturbance.pulse("z", -1.0, 12.0, 0.2),
+                                   fs.Disturbance.step("phi", 0.1, 10.0)])
+    assert m.disturbance_start(sc) == 10.0
+    assert m.disturbance_start(sc.without_disturbances()) is None
 
 
 def test_bad_input_named():

@@ -20,14 +20,18 @@ Conventions
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from ..channels import CHANNEL
 from ..errors import ConfigError
+
+if TYPE_CHECKING:
+    from ..sim.result import Result
+    from ..sim.scenario import Scenario
 
 __all__ = [
     "CHANNEL_INPUT",
@@ -63,7 +67,7 @@ CHANNEL_INPUT = {"z": (0, "u1", "N"), "phi": (1, "u2", "N m"), "theta": (2, "u3"
 
 # --- elementary metrics on arrays ----------------------------------------------------------
 
-def _as_1d(name: str, a: Any) -> np.ndarray:
+def _as_1d(name: str, a: npt.ArrayLike) -> np.ndarray:
     arr = np.asarray(a, dtype=np.float64)
     if arr.ndim != 1:
         raise ConfigError(f"{name} has shape {arr.shape}: expected a 1-D array")
@@ -87,7 +91,7 @@ def _first_crossing(t: np.ndarray, v: np.ndarray, level: float) -> float:
     return float(t[k - 1] + (t[k] - t[k - 1]) * (level - v0) / (v1 - v0))
 
 
-def rise_time(t: Any, y: Any, y0: float, y_final: float, low: float = 0.1,
+def rise_time(t: npt.ArrayLike, y: npt.ArrayLike, y0: float, y_final: float, low: float = 0.1,
               high: float = 0.9) -> float:
     """Rise time ``t_high - t_low`` of a step response, s.
 
@@ -112,7 +116,8 @@ def rise_time(t: Any, y: Any, y0: float, y_final: float, low: float = 0.1,
     return _first_crossing(t, v, high) - _first_crossing(t, v, low)
 
 
-def settling_time(t: Any, y: Any, y_final: float, band: float, t0: float | None = None) -> float:
+def settling_time(t: npt.ArrayLike, y: npt.ArrayLike, y_final: float, band: float,
+                  t0: float | None = None) -> float:
     """Time from ``t0`` until ``|y - y_final|`` enters the band ``band`` and stays in it, s.
 
     The instant is the last exit from the band, linearly interpolated between the last sample
@@ -137,7 +142,7 @@ def settling_time(t: Any, y: Any, y_final: float, band: float, t0: float | None 
     return float(t_in) - start
 
 
-def overshoot(y: Any, y0: float, y_final: float) -> float:
+def overshoot(y: npt.ArrayLike, y0: float, y_final: float) -> float:
     """Percent overshoot ``100 max(0, max(sign(delta) (y - y_final))) / |delta|``, %.
 
     ``delta = y_final - y0`` is the step; NaN for a zero step.
@@ -156,28 +161,28 @@ def _trapz(t: np.ndarray, f: np.ndarray) -> float:
     return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t)))
 
 
-def iae(t: Any, e: Any) -> float:
+def iae(t: npt.ArrayLike, e: npt.ArrayLike) -> float:
     """Integral of the absolute error ``int |e| dt`` (output unit times s)."""
     t, e = _as_1d("t", t), _as_1d("e", e)
     _check_same(t, e, "e")
     return _trapz(t, np.abs(e))
 
 
-def ise(t: Any, e: Any) -> float:
+def ise(t: npt.ArrayLike, e: npt.ArrayLike) -> float:
     """Integral of the squared error ``int e^2 dt`` (output unit squared times s)."""
     t, e = _as_1d("t", t), _as_1d("e", e)
     _check_same(t, e, "e")
     return _trapz(t, e * e)
 
 
-def itae(t: Any, e: Any, t0: float = 0.0) -> float:
+def itae(t: npt.ArrayLike, e: npt.ArrayLike, t0: float = 0.0) -> float:
     """Integral of the time-weighted absolute error ``int (t - t0) |e| dt`` (unit times s^2)."""
     t, e = _as_1d("t", t), _as_1d("e", e)
     _check_same(t, e, "e")
     return _trapz(t, (t - t0) * np.abs(e))
 
 
-def control_effort(t: Any, u: Any) -> float:
+def control_effort(t: npt.ArrayLike, u: npt.ArrayLike) -> float:
     """Control effort ``int u^2 dt`` (input unit squared times s)."""
     t, u = _as_1d("t", t), _as_1d("u", u)
     _check_same(t, u, "u")
@@ -192,7 +197,7 @@ def _window(t: np.ndarray, start: float, stop: float, closed: bool = False) -> n
     return (t >= start - eps) & hi
 
 
-def steady_state_error(t: Any, e: Any, start: float, stop: float) -> float:
+def steady_state_error(t: npt.ArrayLike, e: npt.ArrayLike, start: float, stop: float) -> float:
     """Mean ``|e|`` over the samples with ``start <= t < stop`` (output unit); NaN if the run does
     not cover the whole window."""
     t, e = _as_1d("t", t), _as_1d("e", e)
@@ -208,7 +213,7 @@ def _sample_period(t: np.ndarray) -> float:
     return float(t[1] - t[0]) if t.size > 1 else 0.0
 
 
-def peak_deviation(t: Any, e: Any, start: float) -> float:
+def peak_deviation(t: npt.ArrayLike, e: npt.ArrayLike, start: float) -> float:
     """``max |e|`` over ``t >= start`` (output unit); NaN if the run ends before ``start``."""
     t, e = _as_1d("t", t), _as_1d("e", e)
     _check_same(t, e, "e")
@@ -216,7 +221,7 @@ def peak_deviation(t: Any, e: Any, start: float) -> float:
     return float(np.max(np.abs(e[mask]))) if mask.any() else math.nan
 
 
-def recovery_time(t: Any, e: Any, start: float, band: float) -> float:
+def recovery_time(t: npt.ArrayLike, e: npt.ArrayLike, start: float, band: float) -> float:
     """Time after ``start`` until ``|e|`` re-enters the band ``band`` and stays in it to the end
     of the run, s (the settling time of the error from ``start``). 0 if ``|e|`` never leaves the
     band; NaN ("never") if the last sample is outside it."""
@@ -228,7 +233,7 @@ def recovery_time(t: Any, e: Any, start: float, band: float) -> float:
     return settling_time(t[mask], e[mask], 0.0, band, t0=start)
 
 
-def total_variation_rate(t: Any, u: Any) -> float:
+def total_variation_rate(t: npt.ArrayLike, u: npt.ArrayLike) -> float:
     """Total variation per second ``sum_k |u_{k+1} - u_k| / (t_end - t_0)`` (input unit per s).
 
     A sinusoid of amplitude ``A`` and frequency ``f`` gives ``4 A f`` over whole periods.
@@ -240,7 +245,7 @@ def total_variation_rate(t: Any, u: Any) -> float:
     return float(np.sum(np.abs(np.diff(u))) / (t[-1] - t[0]))
 
 
-def high_frequency_share(u: Any, Ts: float, cutoff: float = 50.0) -> float:
+def high_frequency_share(u: npt.ArrayLike, Ts: float, cutoff: float = 50.0) -> float:
     """Share of the signal's power above ``cutoff`` Hz, in % (0-100).
 
     Estimator: the periodogram (Hann window, linear trend removed) of the uniformly sampled
@@ -355,7 +360,8 @@ class MetricsSettings:
                 raise ConfigError(f"MetricsSettings.{name} = {v!r}: expected a positive number")
 
 
-def channel_metrics(t: Any, y: Any, r: Any, u: Any, t_dist: float | None, *,
+def channel_metrics(t: npt.ArrayLike, y: npt.ArrayLike, r: npt.ArrayLike, u: npt.ArrayLike,
+                    t_dist: float | None, *,
                     controller: str = "", channel: str = "z", t_end: float | None = None,
                     settings: MetricsSettings | None = None,
                     r_final: float | None = None) -> ChannelMetrics:
@@ -437,44 +443,15 @@ def channel_metrics(t: Any, y: Any, r: Any, u: Any, t_dist: float | None, *,
 
 # --- Result and Scenario glue --------------------------------------------------------------
 
-def _start_of(d: Any) -> float | None:
-    for attr in ("start", "t_start", "time", "t0", "onset"):
-        v = getattr(d, attr, None)
-        if v is None and isinstance(d, Mapping):
-            v = d.get(attr)
-        if isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v):
-            return float(v)
-    return None
-
-
-def disturbance_start(scenario: Any) -> float | None:
-    """The earliest start time of the scenario's disturbances, s (None without disturbances).
-
-    Uses ``scenario.disturbance_start()`` / ``scenario.disturbance_start`` when the scenario
-    provides it, else the ``start`` field of each entry of ``scenario.disturbances`` (a sequence
-    of disturbances, or a mapping channel -> disturbance or sequence of them).
-    """
-    acc = getattr(scenario, "disturbance_start", None)
-    if acc is not None:
-        v = acc() if callable(acc) else acc
-        return None if v is None else float(v)
-    dist = getattr(scenario, "disturbances", None)
-    if dist is None:
-        return None
-    items: Iterable[Any] = dist.values() if isinstance(dist, Mapping) else dist
-    starts: list[float] = []
-    for it in items:
-        group = it if isinstance(it, list | tuple) else [it]
-        for d in group:
-            s = _start_of(d)
-            if s is None:
-                raise ConfigError(f"disturbance {d!r} has no start time field")
-            starts.append(s)
+def disturbance_start(scenario: Scenario) -> float | None:
+    """The earliest start time of the scenario's disturbances, s (None without disturbances):
+    the instant the post-disturbance metrics start from (docs/metrics.md, paper-notes R1)."""
+    starts = [float(d.start) for d in scenario.disturbances]
     return min(starts) if starts else None
 
 
-def result_metrics(result: Any, scenario: Any, *, settings: MetricsSettings | None = None
-                   ) -> list[ChannelMetrics]:
+def result_metrics(result: Result, scenario: Scenario, *,
+                   settings: MetricsSettings | None = None) -> list[ChannelMetrics]:
     """Metrics of one :class:`fuzzysmc.Result` on the four channels (z, phi, theta, psi).
 
     The disturbance start is read from ``scenario`` (:func:`disturbance_start`) and the planned
@@ -485,16 +462,13 @@ def result_metrics(result: Any, scenario: Any, *, settings: MetricsSettings | No
     t_end = float(t[0]) + float(scenario.duration)
     # The step's target as planned (known even when the flight stopped before t_dist).
     r_final: dict[str, float | None] = {ch: None for ch in CHANNELS}
-    times = getattr(scenario, "times", None)
-    rows = getattr(scenario, "reference_rows", None)
-    if callable(times) and callable(rows):
-        grid = np.asarray(times(), dtype=np.float64)
-        hold_end = t_end + float(scenario.Ts) if t_dist is None else t_dist
-        pre = grid[grid < hold_end - 5e-7]
-        if pre.size:
-            planned = rows(pre[-1:])[0, 0]
-            for ch in CHANNELS:
-                r_final[ch] = float(planned[CHANNEL[ch].reference_column])
+    grid = scenario.times()
+    hold_end = t_end + float(scenario.Ts) if t_dist is None else t_dist
+    pre = grid[grid < hold_end - 5e-7]
+    if pre.size:
+        planned = scenario.reference_rows(pre[-1:])[0, 0]
+        for ch in CHANNELS:
+            r_final[ch] = float(planned[CHANNEL[ch].reference_column])
     out = []
     for ch in CHANNELS:
         k = CHANNEL_INPUT[ch][0]
@@ -504,7 +478,7 @@ def result_metrics(result: Any, scenario: Any, *, settings: MetricsSettings | No
     return out
 
 
-def rotor_saturation_fraction(rotor_speeds: Any, w_min: float, w_max: float) -> float:
+def rotor_saturation_fraction(rotor_speeds: npt.ArrayLike, w_min: float, w_max: float) -> float:
     """Share (0..1) of the samples in which a rotor sits at ``w_min`` or ``w_max`` (rad/s),
     within a relative 1e-12; NaN for no samples."""
     w = np.asarray(rotor_speeds, dtype=np.float64)

@@ -10,14 +10,18 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import matplotlib
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from ..files import atomic_write
 from .metrics import CHANNEL_INPUT, CHANNEL_UNITS
+
+if TYPE_CHECKING:
+    from ..sim.result import Result
 
 __all__ = [
     "CHANNEL_TITLES",
@@ -74,7 +78,7 @@ def _zoom_limits(series: Sequence[tuple[np.ndarray, np.ndarray]], t0: float, t1:
     return lo - pad * span, hi + pad * span
 
 
-def _zoom_runs(results: Sequence[Any], outputs: Sequence[np.ndarray], channel: str, t0: float,
+def _zoom_runs(results: Sequence[Result], outputs: Sequence[np.ndarray], channel: str, t0: float,
                t1: float, factor: float = 5.0) -> tuple[list[int], list[int]]:
     """Which runs set the inset's scale: those whose largest deviation from the reference on
     ``[t0, t1]`` is at most ``factor`` times the median of the runs' deviations. A run that
@@ -94,12 +98,12 @@ def _zoom_runs(results: Sequence[Any], outputs: Sequence[np.ndarray], channel: s
     return shown, [i for i in range(len(results)) if i not in shown]
 
 
-def _mark_disturbance(ax: Any, t_dist: float | None) -> None:
+def _mark_disturbance(ax: Axes, t_dist: float | None) -> None:
     if t_dist is not None:
         ax.axvline(t_dist, color="0.5", lw=0.8, ls=":", zorder=0)
 
 
-def step_response_figure(results: Sequence[Any], channel: str, t_dist: float | None, *,
+def step_response_figure(results: Sequence[Result], channel: str, t_dist: float | None, *,
                          title: str = "", zoom: tuple[float, float] = (-0.5, 4.0)) -> Figure:
     """Figs 11-14: output of ``channel`` for every run on one axis, the reference dashed, and a
     zoomed inset from ``t_dist + zoom[0]`` to ``t_dist + zoom[1]`` s around the disturbance.
@@ -156,7 +160,7 @@ def _robust_limits(series: Sequence[tuple[np.ndarray, np.ndarray]], t0: float,
     return lo - pad * span, hi + pad * span
 
 
-def control_law_figure(results: Sequence[Any], channel: str, t_dist: float | None, *,
+def control_law_figure(results: Sequence[Result], channel: str, t_dist: float | None, *,
                        title: str = "", zoom: tuple[float, float] = (-0.05, 0.15)) -> Figure:
     """Figs 15-18: the applied input driving ``channel`` (u1 for z, u2 for phi, ...), one row
     per run (overlaid switching laws hide each other). Left: the whole flight on a common y axis
@@ -209,7 +213,7 @@ def control_law_figure(results: Sequence[Any], channel: str, t_dist: float | Non
 _GAIN_LABELS = (("lambda", "\u03bb"), ("beta", "\u03b2"), ("K", "K"))
 
 
-def gains_figure(results: Sequence[Any], channel: str, t_dist: float | None, *,
+def gains_figure(results: Sequence[Result], channel: str, t_dist: float | None, *,
                  title: str = "", units: dict[str, str] | None = None) -> Figure:
     """Figs 7-10: the scheduled gains lambda, beta and K of ``channel`` over time, one panel
     each, for every run given (the AFGS-ISMC runs). ``units`` maps gain name -> unit text."""
@@ -231,7 +235,7 @@ def gains_figure(results: Sequence[Any], channel: str, t_dist: float | None, *,
     return fig
 
 
-def rotor_speeds_figure(results: Sequence[Any], limits: tuple[float, float] | None = None,
+def rotor_speeds_figure(results: Sequence[Result], limits: tuple[float, float] | None = None,
                         ) -> Figure:
     """Rotor speeds w1..w4 (rad/s) of every run, one panel per rotor, with the speed limits."""
     fig = Figure(figsize=(9.0, 6.0), layout="constrained")
@@ -252,7 +256,7 @@ def rotor_speeds_figure(results: Sequence[Any], limits: tuple[float, float] | No
     return fig
 
 
-def flight_path_figure(results: Sequence[Any]) -> Figure:
+def flight_path_figure(results: Sequence[Result]) -> Figure:
     """3D flight path (x, y, z) in m of every run, start and end marked."""
     fig = Figure(figsize=(7.5, 6.5), layout="constrained")
     ax = fig.add_subplot(projection="3d")

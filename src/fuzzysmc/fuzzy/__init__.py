@@ -1,5 +1,6 @@
-"""Mamdani fuzzy inference: terms, variables, rules, systems, the compiled exact-centroid kernel,
-the paper's supervisors FLS1 / FLS2, and MATLAB ``.fis`` / fuzzylite ``.fll`` interop."""
+"""Mamdani and Sugeno fuzzy inference: terms (every MATLAB membership function), variables,
+rules, systems, the compiled exact kernel, the paper's supervisors FLS1 / FLS2, and MATLAB
+``.fis`` / fuzzylite ``.fll`` interop."""
 
 from __future__ import annotations
 
@@ -25,33 +26,59 @@ from .system import (
     table_rules,
 )
 from .terms import (
+    MATLAB_TERMS,
+    Bell,
+    Constant,
+    DiffSigmoid,
     Gaussian,
+    Gaussian2,
     LeftShoulder,
+    Linear,
+    LinearS,
+    LinearZ,
+    PiShape,
+    ProdSigmoid,
     RightShoulder,
+    Sigmoid,
+    SShape,
     Term,
     Trapezoid,
     Triangle,
+    ZShape,
     uniform_triangles,
 )
 
 __all__ = [
+    "MATLAB_TERMS",
     "ORIENTATIONS",
     "TABLE_BETA",
     "TABLE_K",
     "TABLE_K_TEXT",
     "TABLE_LAMBDA",
+    "Bell",
     "CompiledFIS",
+    "Constant",
+    "DiffSigmoid",
     "FuzzySystem",
     "Gaussian",
+    "Gaussian2",
     "InputVariable",
     "LeftShoulder",
+    "Linear",
+    "LinearS",
+    "LinearZ",
     "OutputVariable",
+    "PiShape",
+    "ProdSigmoid",
     "RightShoulder",
     "Rule",
+    "SShape",
+    "Sigmoid",
     "Term",
     "Trapezoid",
     "Triangle",
     "Variable",
+    "ZShape",
     "fls1",
     "fls2",
     "from_fis",

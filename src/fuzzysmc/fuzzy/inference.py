@@ -1,48 +1,64 @@
-"""Compiled Mamdani inference over a flat encoding of a fuzzy system, with an exact centroid.
+"""Compiled fuzzy inference (Mamdani and Sugeno) over a flat encoding of a fuzzy system.
 
 This module is the only implementation of fuzzification, rule firing, implication, aggregation
-and defuzzification in fuzzysmc. :class:`fuzzysmc.fuzzy.FuzzySystem` builds the flat encoding
-(:meth:`FuzzySystem.compile`), the compiled controllers call :func:`infer` from inside their own
-kernels, and :meth:`FuzzySystem.evaluate` calls :func:`infer_batch`, which runs :func:`infer` row
-by row, so both paths return bit-identical numbers.
+and defuzzification in fuzzysmc. :meth:`fuzzysmc.fuzzy.FuzzySystem.compile` builds the flat
+encoding with :func:`encode_header` (the layout below is defined here and nowhere else), the
+compiled controllers call :func:`infer` from inside their own kernels, and
+:meth:`FuzzySystem.evaluate` calls :func:`infer_batch`, which runs :func:`infer` row by row, so
+both paths return bit-identical numbers.
 
-Exact defuzzification
----------------------
-Aggregation is ``max``, so rules sharing an output term are merged first: with min implication
-``max_r min(alpha_r, mu_T) = min(max_r alpha_r, mu_T)`` and with product implication
-``max_r alpha_r mu_T = (max_r alpha_r) mu_T``. The aggregated set is the upper envelope of one
-clipped (or scaled) membership function per output term. When every term of the output is
-piecewise linear, the envelope is piecewise linear too: its breakpoints are the term vertices, the
-clip points and the pairwise crossings of the clipped terms. The kernel sorts the vertices and clip
-points, walks the upper envelope of the (linear) pieces inside every interval between them (which
-finds the crossings), and integrates ``mu`` and ``y mu`` exactly over each linear piece. Centroid,
-bisector and mean of maxima are then exact up to rounding. Outputs that have a Gaussian term are
-integrated on a uniform grid of ``resolution`` points with the trapezoidal rule instead.
+Paths inside :func:`infer`
+--------------------------
+* **Fast cells** (``fast_inputs``): two inputs, each a uniform triangular partition, every rule
+  an "and" of one term of each. After clamping, only the two terms of the input's cell are
+  non-zero; the cell is found by arithmetic (one multiplication, one correction step against
+  the stored peaks), and only the (at most four) rules of those cells are fired. The
+  memberships use the same formulas as the general path, so the firing strengths are identical.
+* **Fast centroid** (``MODE_FAST``): a Mamdani output with max aggregation, centroid and a uniform
+  triangular partition spanning exactly its range. Between two neighbouring peaks only those two
+  terms are non-zero, and the envelope of the two clipped (or scaled) lines has at most four
+  linear pieces in closed form; their area and first moment are summed.
+* **Exact envelope** (``MODE_EXACT``): max aggregation and piecewise-linear terms. Rules sharing
+  an output term are merged first: ``max_r min(alpha_r, mu_T) = min(max_r alpha_r, mu_T)`` and
+  ``max_r alpha_r mu_T = (max_r alpha_r) mu_T``. The range is cut at the term vertices (sorted
+  at compile time), the clip points and the pairwise crossings of the clipped lines, and ``mu``
+  and ``y mu`` are integrated exactly on every linear piece; centroid, bisector and the maxima
+  (mom, som, lom) are exact up to rounding.
+* **Adaptive quadrature** (``MODE_QUAD``): everything else (smooth terms, sum or probabilistic-or
+  aggregation). The range is cut at every term's knots, and each piece is integrated by adaptive
+  Gauss-Kronrod (7, 15) until the estimated error of the centroid is below 1e-10 of the range;
+  piecewise-linear integrands (sum aggregation of linear terms) are integrated exactly.
+* **Sugeno** (``MODE_SUGENO``): weighted average or weighted sum of the rules' constant or linear
+  output levels.
 
 Flat encoding
 -------------
-``fis_i`` (int64) starts with a header (``H_*`` indices below), ``fis_f`` (float64) holds the
-numbers. Terms are numbered globally, input variables' terms first, then the outputs' terms.
+``fis_i`` (int64) starts with a header (``H_*`` slots, filled by :func:`encode_header`), then:
 
-* input variable ``v``: ints ``[n_terms, first_term]`` at ``fis_i[H_OFF_IN + 2 v]``;
-  floats ``[lo, hi]`` at ``fis_f[2 v]``.
-* output variable ``o``: ints ``[n_terms, first_term, piecewise_linear, n_static, f_static,
-  i_cover, f_lines]`` at ``fis_i[H_OFF_OUT + OUT_STRIDE o]``; floats ``[lo, hi, default]`` at
-  ``fis_f[F_OFF_OUT + 3 o]``. For a piecewise-linear output, ``fis_f[f_static:+n_static]`` are
-  the sorted range ends and term vertices inside the range, and ``fis_i[i_cover + k]`` ..
+* input ``v``: ints ``IN_*`` at ``fis_i[off_in + IN_STRIDE v]``; floats ``INF_*`` at
+  ``fis_f[f_off_in + INF_STRIDE v]``.
+* output ``o``: ints ``OUT_*`` at ``fis_i[off_out + OUT_STRIDE o]``; floats ``OUTF_*`` at
+  ``fis_f[f_off_out + OUTF_STRIDE o]``. For ``MODE_EXACT``, ``fis_f[f_static : + n_static]``
+  are the sorted range ends and term vertices inside the range, and ``fis_i[i_cover + k]`` ..
   ``fis_i[i_cover + k + 1]`` delimit the list (in ``fis_i``) of the global indices of the terms
   that are non-zero on static interval ``k``; entry ``j`` of that list (counted over all
   intervals) is the term there as a line, ``fis_f[f_lines + 3 j : + 3]`` = (value at the
-  interval's start, slope, 1 / slope or 0 for a flat line).
-* term ``g``: type ``fis_i[H_OFF_TERMS + g]`` (``TERM_*``), parameters
-  ``fis_f[F_OFF_TERMS + 4 g : + 4]``.
+  interval's start, slope, 1 / slope or 0 for a flat line). For ``MODE_QUAD`` the static list
+  holds the range ends and every term knot inside the range.
+* term ``g`` (numbered globally, inputs' terms first, then outputs' terms, then the complements
+  that negated conclusions use): ``TI_*`` at ``fis_i[off_terms + TI_STRIDE g]``; its parameters
+  start at ``fis_f[fis_i[... + TI_F_PARAMS]]`` (4 for membership functions, 1 for a Sugeno
+  constant, ``n_in + 1`` for a Sugeno linear term).
 * rule ``r`` (stride ``1 + n_in + n_out``): connective (``CONN_AND`` / ``CONN_OR``), then per
   input the global term index + 1 (0: input not used, negative: ``not``), then per output the
-  global term index + 1 (0: output not set); weight ``fis_f[F_OFF_RULES + r]``.
+  global term index + 1 (0: output not set); weight ``fis_f[f_off_rules + r]``. Rules are
+  grouped by the terms (t0, t1) they require of inputs 0 and 1: group ``c`` spans rules
+  ``fis_i[off_groups + 2 c]`` .. ``fis_i[off_groups + 2 c + 1]``.
 
-The scratch array ``work`` holds, in order: the membership degree of every input term and the
-aggregated activation ``alpha`` of every output term (one slot per global term), the breakpoints,
-the lines of one interval and the linear pieces ``(ya, yb, fa, fb)`` of the aggregated set.
+The scratch array ``work`` holds: one slot per global term (memberships of input terms,
+aggregated activations of output terms), the clamped inputs (``w_x``), the Sugeno sums
+(``w_sums``), per-rule strengths (``w_rules``, only for aggregations that cannot merge rules),
+the breakpoints, lines and pieces of the exact path, and the quadrature stack and leaves.
 """
 
 from __future__ import annotations
@@ -52,62 +68,194 @@ import math
 import numpy as np
 from numba import njit, prange
 
-# --- header of fis_i -------------------------------------------------------------------------
-MAGIC = 0x46534D43  # "FSMC"
+# --- header of fis_i: the slot of every field (filled by name with encode_header) ------------
+MAGIC = 0x46534D44  # "FSMD"
 H_MAGIC = 0
 H_N_IN = 1
 H_N_OUT = 2
 H_N_RULES = 3
-H_AND = 4
-H_OR = 5
-H_IMPLICATION = 6
-H_AGGREGATION = 7
-H_DEFUZZ = 8
-H_N_TERMS = 9
-H_OFF_IN = 10
-H_OFF_OUT = 11
-H_OFF_TERMS = 12
-H_OFF_RULES = 13
-H_WORK_SIZE = 14
-H_RESOLUTION = 15
-H_W_BREAKS = 16
-H_W_LINES = 17
-H_W_PIECES = 18
-H_F_OFF_OUT = 19
-H_F_OFF_TERMS = 20
-H_F_OFF_RULES = 21
-H_OFF_GROUPS = 22
-HEADER_SIZE = 23
+H_N_TERMS = 4
+H_FIS_TYPE = 5
+H_AND_METHOD = 6
+H_OR_METHOD = 7
+H_IMPLICATION = 8
+H_AGGREGATION = 9
+H_DEFUZZ = 10
+H_PER_RULE = 11
+H_FAST_INPUTS = 12
+H_NORMALIZE = 13
+H_RESOLUTION = 14
+H_OFF_IN = 15
+H_OFF_OUT = 16
+H_OFF_TERMS = 17
+H_OFF_RULES = 18
+H_OFF_GROUPS = 19
+H_F_OFF_IN = 20
+H_F_OFF_OUT = 21
+H_F_OFF_RULES = 22
+H_W_X = 23
+H_W_SUMS = 24
+H_W_RULES = 25
+H_W_BREAKS = 26
+H_W_LINES = 27
+H_W_PIECES = 28
+H_W_STACK = 29
+H_W_LEAVES = 30
+H_MAX_LEAVES = 31
+H_WORK_SIZE = 32
+H_ALL_FAST = 33
+HEADER_SIZE = 34
+
+HEADER_FIELDS: dict[str, int] = {
+    name[2:].lower(): value for name, value in dict(globals()).items()
+    if name.startswith("H_") and isinstance(value, int)
+}
+
+# --- input record: ints, then floats ---------------------------------------------------------
+IN_N_TERMS = 0
+IN_FIRST = 1      # global index of the first term
+IN_F_PEAKS = 2    # fast cells: fis_f offset of the sorted peaks
+IN_STRIDE = 3
+INF_LO = 0
+INF_HI = 1
+INF_P0 = 2        # fast cells: first peak and 1 / spacing
+INF_INV_STEP = 3
+INF_STRIDE = 4
+
+# --- output record: ints, then floats --------------------------------------------------------
+OUT_N_TERMS = 0   # including the complements used by negated conclusions
+OUT_FIRST = 1
+OUT_MODE = 2
+OUT_N_STATIC = 3
+OUT_F_STATIC = 4
+OUT_I_COVER = 5
+OUT_F_LINES = 6
 OUT_STRIDE = 7
+OUTF_LO = 0
+OUTF_HI = 1
+OUTF_DEFAULT = 2
+OUTF_STRIDE = 3
+
+MODE_EXACT, MODE_FAST, MODE_QUAD, MODE_SUGENO = 0, 1, 2, 3
+
+# --- term record -------------------------------------------------------------------------------
+TI_TYPE = 0
+TI_F_PARAMS = 1
+TI_STRIDE = 2
 
 # --- method codes ----------------------------------------------------------------------------
+TYPE_MAMDANI, TYPE_SUGENO = 0, 1
 AND_MIN, AND_PROD = 0, 1
 OR_MAX, OR_PROBOR = 0, 1
 IMP_MIN, IMP_PROD = 0, 1
-AGG_MAX = 0
-DEFUZZ_CENTROID, DEFUZZ_BISECTOR, DEFUZZ_MOM = 0, 1, 2
+AGG_MAX, AGG_SUM, AGG_PROBOR = 0, 1, 2
+DEFUZZ_CENTROID, DEFUZZ_BISECTOR, DEFUZZ_MOM, DEFUZZ_SOM, DEFUZZ_LOM = 0, 1, 2, 3, 4
+DEFUZZ_WTAVER, DEFUZZ_WTSUM = 5, 6
 CONN_AND, CONN_OR = 0, 1
 
+TYPE_CODES = {"mamdani": TYPE_MAMDANI, "sugeno": TYPE_SUGENO}
 AND_CODES = {"min": AND_MIN, "prod": AND_PROD}
 OR_CODES = {"max": OR_MAX, "probor": OR_PROBOR}
 IMPLICATION_CODES = {"min": IMP_MIN, "prod": IMP_PROD}
-AGGREGATION_CODES = {"max": AGG_MAX}
-DEFUZZ_CODES = {"centroid": DEFUZZ_CENTROID, "bisector": DEFUZZ_BISECTOR, "mom": DEFUZZ_MOM}
+AGGREGATION_CODES = {"max": AGG_MAX, "sum": AGG_SUM, "probor": AGG_PROBOR}
+DEFUZZ_CODES = {"centroid": DEFUZZ_CENTROID, "bisector": DEFUZZ_BISECTOR, "mom": DEFUZZ_MOM,
+                "som": DEFUZZ_SOM, "lom": DEFUZZ_LOM, "wtaver": DEFUZZ_WTAVER,
+                "wtsum": DEFUZZ_WTSUM}
 
-# --- term types (parameters in fis_f, 4 slots each) --------------------------------------------
+# --- term types (parameters in MATLAB's order unless noted) ------------------------------------
 TERM_TRAPEZOID = 0  # (a, b, c, d), a <= b <= c <= d; a triangle has b == c
 TERM_LEFT = 1       # (a, b): 1 for x <= a, linear down to 0 at b
 TERM_RIGHT = 2      # (a, b): 0 for x <= a, linear up to 1 at b
-TERM_GAUSS = 3      # (mean, sigma)
+TERM_GAUSS = 3      # (mean, sigma) -- fuzzysmc's order; MATLAB's gaussmf is [sigma mean]
+TERM_GAUSS2 = 4     # gauss2mf (sigma1, c1, sigma2, c2)
+TERM_BELL = 5       # gbellmf (a, b, c)
+TERM_SIGMOID = 6    # sigmf (a, c)
+TERM_DSIGMOID = 7   # dsigmf (a1, c1, a2, c2): |sigmf(a1, c1) - sigmf(a2, c2)|
+TERM_PSIGMOID = 8   # psigmf (a1, c1, a2, c2): sigmf(a1, c1) sigmf(a2, c2)
+TERM_PI = 9         # pimf (a, b, c, d): smf(a, b) zmf(c, d)
+TERM_S = 10         # smf (a, b)
+TERM_Z = 11         # zmf (a, b)
+TERM_LINS = 12      # linsmf (a, b)
+TERM_LINZ = 13      # linzmf (a, b)
+TERM_CONSTANT = 14  # Sugeno constant (c,)
+TERM_LINEAR = 15    # Sugeno linear (p1 .. pn, c)
+TERM_NOT = 32       # added to a type: the complement 1 - mu (negated conclusions)
 
-# Relative tolerance used to recognise the maximum plateau in the mean of maxima.
+PIECEWISE_LINEAR_TYPES = (TERM_TRAPEZOID, TERM_LEFT, TERM_RIGHT, TERM_LINS, TERM_LINZ)
+
+# Relative tolerance used to recognise the maximum plateau in mom / som / lom.
 _MOM_RTOL = 1e-12
+# Adaptive quadrature: relative error target of area and moment, depth and leaf limits.
+QUAD_RTOL = 1e-11
+QUAD_MAX_DEPTH = 48
+QUAD_MAX_LEAVES = 4096
+
+# Gauss-Kronrod (7, 15) nodes and weights (QUADPACK qk15).
+_XGK = np.array([0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
+                 0.864864423359769072789712788640926, 0.741531185599394439863864773280788,
+                 0.586087235467691130294144845693013, 0.405845151377397166906606412076961,
+                 0.207784955007898467600689403773245, 0.0])
+_WGK = np.array([0.022935322010529224963732008058970, 0.063092092629978553290700663189204,
+                 0.104790010322250183839876322541518, 0.140653259715525918745189590510238,
+                 0.169004726639267902826583426598550, 0.190350578064785409913256402421014,
+                 0.204432940075298892414161999234649, 0.209482141084727828012999174891714])
+_WG = np.array([0.129484966168869693270611432679082, 0.279705391489276667901467771423780,
+                0.381830050505118944950369775488975, 0.417959183673469387755102040816327])
 
 
-@njit(cache=True, error_model="numpy")
-def membership(ttype, a, b, c, d, x):
-    """Membership degree in [0, 1] of crisp ``x`` in a term of type ``ttype`` with encoded
-    parameters ``(a, b, c, d)`` (see the ``TERM_*`` constants)."""
+def encode_header(ints: np.ndarray, **fields: int) -> None:
+    """Write the header of a compiled system into ``ints[:HEADER_SIZE]`` by field name.
+
+    Every field of :data:`HEADER_FIELDS` but ``magic`` must be given (``magic`` is set here);
+    an unknown or missing name raises ``KeyError``, so the encoder and the kernel cannot drift.
+    """
+    fields = {"magic": MAGIC, **fields}
+    unknown = set(fields) - set(HEADER_FIELDS)
+    missing = set(HEADER_FIELDS) - set(fields)
+    if unknown or missing:
+        raise KeyError(f"encode_header: unknown {sorted(unknown)}, missing {sorted(missing)}")
+    for name, value in fields.items():
+        ints[HEADER_FIELDS[name]] = int(value)
+
+
+# --- membership functions ----------------------------------------------------------------------
+@njit(cache=True, nogil=True, error_model="numpy")
+def _sigmoid(a, c, x):
+    return 1.0 / (1.0 + math.exp(-a * (x - c)))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _smf(a, b, x):
+    if a >= b:
+        return 1.0 if x >= 0.5 * (a + b) else 0.0
+    if x <= a:
+        return 0.0
+    if x >= b:
+        return 1.0
+    if x <= 0.5 * (a + b):
+        t = (x - a) / (b - a)
+        return 2.0 * t * t
+    t = (x - b) / (b - a)
+    return 1.0 - 2.0 * t * t
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _zmf(a, b, x):
+    if a >= b:
+        return 1.0 if x <= 0.5 * (a + b) else 0.0
+    if x <= a:
+        return 1.0
+    if x >= b:
+        return 0.0
+    if x <= 0.5 * (a + b):
+        t = (x - a) / (b - a)
+        return 1.0 - 2.0 * t * t
+    t = (x - b) / (b - a)
+    return 2.0 * t * t
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _base_membership(ttype, a, b, c, d, x):
     if ttype == TERM_TRAPEZOID:
         if x < a or x > d:
             return 0.0
@@ -128,26 +276,77 @@ def membership(ttype, a, b, c, d, x):
         if x >= b:
             return 1.0
         return (x - a) / (b - a)
-    z = (x - a) / b
-    return math.exp(-0.5 * z * z)
+    if ttype == TERM_GAUSS:
+        z = (x - a) / b
+        return math.exp(-0.5 * z * z)
+    if ttype == TERM_GAUSS2:
+        f = 1.0
+        if x <= b:
+            z = (x - b) / a
+            f = math.exp(-0.5 * z * z)
+        if x >= d:
+            z = (x - d) / c
+            f *= math.exp(-0.5 * z * z)
+        return f
+    if ttype == TERM_BELL:
+        z = (x - c) / a
+        return 1.0 / (1.0 + (z * z) ** b)
+    if ttype == TERM_SIGMOID:
+        return _sigmoid(a, b, x)
+    if ttype == TERM_DSIGMOID:
+        return abs(_sigmoid(a, b, x) - _sigmoid(c, d, x))
+    if ttype == TERM_PSIGMOID:
+        return _sigmoid(a, b, x) * _sigmoid(c, d, x)
+    if ttype == TERM_PI:
+        return _smf(a, b, x) * _zmf(c, d, x)
+    if ttype == TERM_S:
+        return _smf(a, b, x)
+    if ttype == TERM_Z:
+        return _zmf(a, b, x)
+    if ttype == TERM_LINS:
+        if x < a:
+            return 0.0
+        if x >= b:
+            return 1.0
+        return (x - a) / (b - a)
+    if ttype == TERM_LINZ:
+        if x < a:
+            return 1.0
+        if x >= b:
+            return 0.0
+        return (b - x) / (b - a)
+    return np.nan
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def membership(ttype, a, b, c, d, x):
+    """Membership degree in [0, 1] of crisp ``x`` in a term of type ``ttype`` (a ``TERM_*``
+    code, plus ``TERM_NOT`` for the complement) with encoded parameters ``(a, b, c, d)``."""
+    if ttype >= TERM_NOT:
+        return 1.0 - _base_membership(ttype - TERM_NOT, a, b, c, d, x)
+    return _base_membership(ttype, a, b, c, d, x)
 
 
 @njit(cache=True, error_model="numpy")
 def membership_slope(ttype, a, b, c, d, x):
     """d mu / dx of a piecewise-linear term at a point that is not one of its vertices."""
+    sign = 1.0
+    if ttype >= TERM_NOT:
+        sign = -1.0
+        ttype -= TERM_NOT
     if ttype == TERM_TRAPEZOID:
         if x < a or x > d:
             return 0.0
         if x < b:
-            return 1.0 / (b - a)
+            return sign / (b - a)
         if x <= c:
             return 0.0
-        return -1.0 / (d - c)
+        return -sign / (d - c)
     if x <= a or x >= b:
         return 0.0
-    if ttype == TERM_LEFT:
-        return -1.0 / (b - a)
-    return 1.0 / (b - a)
+    if ttype == TERM_LEFT or ttype == TERM_LINZ:
+        return -sign / (b - a)
+    return sign / (b - a)
 
 
 @njit(cache=True, error_model="numpy")
@@ -161,9 +360,317 @@ def membership_array(ttype, params, xs, out):
         out[i] = membership(ttype, a, b, c, d, xs[i])
 
 
+# --- helpers of the general path (scalar results; the fast path calls none of them) -----------
+@njit(cache=True, nogil=True, inline="always")
+def _term_mu(fis_i, fis_f, g, y):
+    t = fis_i[H_OFF_TERMS] + TI_STRIDE * g
+    p = fis_i[t + TI_F_PARAMS]
+    return membership(fis_i[t + TI_TYPE], fis_f[p], fis_f[p + 1], fis_f[p + 2], fis_f[p + 3], y)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
-def infer(fis_i, fis_f, work, inputs, outputs):
-    """Evaluate one crisp input vector (allocation-free).
+def _aggregated(fis_i, fis_f, work, o, y):
+    """The aggregated output set of output ``o`` at ``y`` (general path)."""
+    clip = fis_i[H_IMPLICATION] == IMP_MIN
+    agg = fis_i[H_AGGREGATION]
+    m = 0.0
+    if fis_i[H_PER_RULE] == 1:
+        n_in = fis_i[H_N_IN]
+        stride = 1 + n_in + fis_i[H_N_OUT]
+        off_r = fis_i[H_OFF_RULES]
+        w_rules = fis_i[H_W_RULES]
+        for r in range(fis_i[H_N_RULES]):
+            alpha = work[w_rules + r]
+            if alpha <= 0.0:
+                continue
+            code = fis_i[off_r + r * stride + 1 + n_in + o]
+            if code <= 0:
+                continue
+            mu = _term_mu(fis_i, fis_f, code - 1, y)
+            v = min(mu, alpha) if clip else mu * alpha
+            if agg == AGG_SUM:
+                m += v
+            elif agg == AGG_PROBOR:
+                m = m + v - m * v
+            elif v > m:
+                m = v
+        return m
+    base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
+    first = fis_i[base_o + OUT_FIRST]
+    for g in range(first, first + fis_i[base_o + OUT_N_TERMS]):
+        alpha = work[g]
+        if alpha <= 0.0:
+            continue
+        mu = _term_mu(fis_i, fis_f, g, y)
+        v = min(mu, alpha) if clip else mu * alpha
+        if agg == AGG_SUM:
+            m += v  # sum aggregation with product implication: alpha holds the rules' sum
+        elif v > m:
+            m = v
+    return m
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _gk15(fis_i, fis_f, work, o, a, b, mid):
+    """Kronrod and Gauss estimates of the integrals of mu and (y - mid) mu over [a, b]."""
+    centre = 0.5 * (a + b)
+    half = 0.5 * (b - a)
+    fc = _aggregated(fis_i, fis_f, work, o, centre)
+    ka = _WGK[7] * fc
+    ga = _WG[3] * fc
+    km = _WGK[7] * fc * (centre - mid)
+    gm = _WG[3] * fc * (centre - mid)
+    for j in range(7):
+        dx = half * _XGK[j]
+        y1 = centre - dx
+        y2 = centre + dx
+        f1 = _aggregated(fis_i, fis_f, work, o, y1)
+        f2 = _aggregated(fis_i, fis_f, work, o, y2)
+        ka += _WGK[j] * (f1 + f2)
+        km += _WGK[j] * (f1 * (y1 - mid) + f2 * (y2 - mid))
+        if j % 2 == 1:
+            ga += _WG[j // 2] * (f1 + f2)
+            gm += _WG[j // 2] * (f1 * (y1 - mid) + f2 * (y2 - mid))
+    return half * ka, half * ga, half * km, half * gm
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _quad_output(fis_i, fis_f, work, o, method):
+    """Defuzzify output ``o`` by adaptive quadrature (``MODE_QUAD``)."""
+    base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
+    fo = fis_i[H_F_OFF_OUT] + OUTF_STRIDE * o
+    lo = fis_f[fo + OUTF_LO]
+    hi = fis_f[fo + OUTF_HI]
+    width = hi - lo
+    mid = 0.5 * (lo + hi)
+    n_static = fis_i[base_o + OUT_N_STATIC]
+    f_static = fis_i[base_o + OUT_F_STATIC]
+    if method == DEFUZZ_MOM or method == DEFUZZ_SOM or method == DEFUZZ_LOM:
+        return _quad_maxima(fis_i, fis_f, work, o, method, lo, hi)
+    # A first estimate of the area sets the absolute tolerances.
+    area0 = 0.0
+    for k in range(n_static - 1):
+        ka, _, _, _ = _gk15(fis_i, fis_f, work, o, fis_f[f_static + k], fis_f[f_static + k + 1],
+                            mid)
+        area0 += ka
+    if not area0 > 0.0:
+        area0 = 1e-300
+    tol_area = QUAD_RTOL * area0 / width
+    tol_moment = QUAD_RTOL * area0
+    ws = fis_i[H_W_STACK]
+    wleaf = fis_i[H_W_LEAVES]
+    store = method == DEFUZZ_BISECTOR
+    max_leaves = fis_i[H_MAX_LEAVES]
+    n_leaves = 0
+    area = 0.0
+    moment = 0.0
+    for k in range(n_static - 1):
+        # Depth-first, left half first: leaves are accepted in increasing y.
+        top = 0
+        work[ws] = fis_f[f_static + k]
+        work[ws + 1] = fis_f[f_static + k + 1]
+        work[ws + 2] = 0.0
+        top = 1
+        while top > 0:
+            top -= 1
+            a = work[ws + 3 * top]
+            b = work[ws + 3 * top + 1]
+            depth = work[ws + 3 * top + 2]
+            ka, ga, km, gm = _gk15(fis_i, fis_f, work, o, a, b, mid)
+            h = b - a
+            converged = (abs(ka - ga) <= tol_area * h and abs(km - gm) <= tol_moment * h)
+            if (converged or depth >= QUAD_MAX_DEPTH or n_leaves >= max_leaves - 1
+                    or h <= 1e-15 * width):
+                area += ka
+                moment += km
+                if store:
+                    q = wleaf + 3 * n_leaves
+                    work[q] = a
+                    work[q + 1] = b
+                    work[q + 2] = ka
+                n_leaves += 1
+                continue
+            m = 0.5 * (a + b)
+            work[ws + 3 * top] = m
+            work[ws + 3 * top + 1] = b
+            work[ws + 3 * top + 2] = depth + 1.0
+            work[ws + 3 * top + 3] = a
+            work[ws + 3 * top + 4] = m
+            work[ws + 3 * top + 5] = depth + 1.0
+            top += 2
+    if not area > 0.0:
+        return fis_f[fo + OUTF_DEFAULT]
+    if method == DEFUZZ_CENTROID:
+        return mid + moment / area
+    # Bisector: the middle of the points where the running area reaches half -/+ a tolerance
+    # (the middle of a zero-membership gap when the half is reached on one).
+    half = 0.5 * area
+    tol = 1e-12 * area
+    result = 0.0
+    for side in range(2):
+        target = half - tol if side == 0 else half + tol
+        acc = 0.0
+        i = 0
+        while i < n_leaves - 1:
+            part = work[wleaf + 3 * i + 2]
+            if (side == 0 and acc + part >= target) or (side == 1 and acc + part > target):
+                break
+            acc += part
+            i += 1
+        a = work[wleaf + 3 * i]
+        b = work[wleaf + 3 * i + 1]
+        left = a
+        right = b
+        for _ in range(60):
+            y = 0.5 * (left + right)
+            part, _, _, _ = _gk15(fis_i, fis_f, work, o, a, y, mid)
+            below = acc + part < target if side == 0 else acc + part <= target
+            if below:
+                left = y
+            else:
+                right = y
+        result += 0.5 * (0.5 * (left + right))
+    return result
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _quad_maxima(fis_i, fis_f, work, o, method, lo, hi):
+    """Mean, smallest or largest of the maxima of a smooth aggregated set: a grid of
+    ``resolution`` samples locates them, bisection refines plateau ends and golden-section
+    search an isolated peak."""
+    n = fis_i[H_RESOLUTION]
+    step = (hi - lo) / (n - 1)
+    best = 0
+    top = -1.0
+    for i in range(n):
+        y = lo + i * step if i < n - 1 else hi
+        m = _aggregated(fis_i, fis_f, work, o, y)
+        if m > top:
+            top = m
+            best = i
+    # Golden-section search around the best sample (a peak between grid points).
+    a = max(lo, lo + (best - 1) * step)
+    b = min(hi, lo + (best + 1) * step)
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    c = b - g * (b - a)
+    d = a + g * (b - a)
+    fc = _aggregated(fis_i, fis_f, work, o, c)
+    fd = _aggregated(fis_i, fis_f, work, o, d)
+    for _ in range(80):
+        if fc >= fd:
+            b = d
+            d = c
+            fd = fc
+            c = b - g * (b - a)
+            fc = _aggregated(fis_i, fis_f, work, o, c)
+        else:
+            a = c
+            c = d
+            fc = fd
+            d = a + g * (b - a)
+            fd = _aggregated(fis_i, fis_f, work, o, d)
+    y_peak = 0.5 * (a + b)
+    f_peak = _aggregated(fis_i, fis_f, work, o, y_peak)
+    if f_peak > top:
+        top = f_peak
+    level = top - _MOM_RTOL * top
+    length = 0.0
+    first_moment = 0.0
+    smallest = np.inf
+    largest = -np.inf
+    prev_in = False
+    start = lo
+    for i in range(n + 1):
+        if i < n:
+            y = lo + i * step if i < n - 1 else hi
+            now_in = _aggregated(fis_i, fis_f, work, o, y) >= level
+        else:
+            y = hi
+            now_in = False
+        if now_in and not prev_in:
+            start = lo
+            if i > 0:
+                left = y - step
+                right = y
+                for _ in range(60):
+                    mm = 0.5 * (left + right)
+                    if _aggregated(fis_i, fis_f, work, o, mm) >= level:
+                        right = mm
+                    else:
+                        left = mm
+                start = right
+        elif prev_in and not now_in:
+            end = hi
+            if i < n:
+                left = y - step
+                right = y
+                for _ in range(60):
+                    mm = 0.5 * (left + right)
+                    if _aggregated(fis_i, fis_f, work, o, mm) >= level:
+                        left = mm
+                    else:
+                        right = mm
+                end = left
+            length += end - start
+            first_moment += 0.5 * (end * end - start * start)
+            smallest = min(smallest, start)
+            largest = max(largest, end)
+        prev_in = now_in
+    if smallest > largest:  # the maximum is narrower than the grid: the refined peak
+        return y_peak
+    if method == DEFUZZ_SOM:
+        return smallest
+    if method == DEFUZZ_LOM:
+        return largest
+    return first_moment / length if length > 0.0 else 0.5 * (smallest + largest)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _uniform_centroid(fis_f, work, fs, first, nt, clip):
+    """Twice the area and six times the first moment of the aggregated set of a ``MODE_FAST``
+    output: terms ``first .. first + nt`` (activations in ``work``) with peaks
+    ``fis_f[fs : fs + nt]``, min (``clip``) or product implication."""
+    # Uniform triangular partition over exactly the range: on [q_j, q_j+1] only terms
+    # j (falling, activation A) and j + 1 (rising, B) are non-zero. With
+    # u = (y - q_j) / h the envelope of the clipped lines min(A, 1 - u) and min(B, u)
+    # is A on [0, p1], falls to the crossing (u*, c), rises to p3 and is B on [p3, 1];
+    # with scaled lines A (1 - u), B u it has two pieces. Written without
+    # data-dependent branches (an interval with A = B = 0 adds zero).
+    area = 0.0
+    moment = 0.0
+    act_a = work[first]
+    for j in range(nt - 1):
+        act_b = work[first + j + 1]
+        q0 = fis_f[fs + j]
+        h = fis_f[fs + j + 1] - q0
+        if clip:
+            c = min(min(act_a, act_b), 0.5)
+            us = act_a if act_a == c else (1.0 - act_b if act_b == c else 0.5)
+            p1 = min(us, 1.0 - act_a)
+            p3 = max(us, act_b)
+            # Twice the area and six times the first moment in u.
+            f2 = (2.0 * act_a * p1 + (us - p1) * (act_a + c)
+                  + (p3 - us) * (c + act_b) + 2.0 * act_b * (1.0 - p3))
+            m6 = (3.0 * act_a * p1 * p1
+                  + (us - p1) * (p1 * (2.0 * act_a + c) + us * (act_a + 2.0 * c))
+                  + (p3 - us) * (us * (2.0 * c + act_b) + p3 * (c + 2.0 * act_b))
+                  + 3.0 * act_b * (1.0 - p3 * p3))
+        else:
+            s_ab = act_a + act_b
+            us = act_a / s_ab if s_ab > 0.0 else 0.0
+            c = act_b * us  # = A B / (A + B)
+            f2 = us * (act_a + c) + (1.0 - us) * (c + act_b)
+            m6 = (us * us * (act_a + 2.0 * c)
+                  + (1.0 - us) * (us * (2.0 * c + act_b) + (c + 2.0 * act_b)))
+        area += h * f2
+        moment += h * (3.0 * q0 * f2 + h * m6)
+        act_a = act_b
+    return area, moment
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _infer_general(fis_i, fis_f, work, inputs, outputs):
+    """:func:`infer` for every system (arguments as there).
 
     Parameters
     ----------
@@ -178,64 +685,109 @@ def infer(fis_i, fis_f, work, inputs, outputs):
         A NaN input makes every output NaN.
     outputs : float64[:]
         ``(n_out,)`` written: crisp outputs; an output for which no rule fires gets its
-        variable's default value.
+        variable's default value. A system compiled with ``normalized=True`` writes each
+        output mapped linearly from its range onto [0, 1] (clipped to it).
 
     Notes
     -----
-    Written as one function on purpose: any call that passes an array to a helper makes numba
-    keep atomic reference-count updates of every array argument, which used to cost more than
-    the inference itself. Only scalar helpers are called.
+    Written as one function on purpose: a call that passes an array to a helper that numba
+    does not inline makes it keep atomic reference-count updates of the array arguments on
+    every call, which costs about as much as the fast path itself. Only scalar helpers are
+    called; the quadrature outputs (the one path that needs array helpers) are computed by a
+    single call at the end, taken only by systems that have such outputs.
     """
     n_in = fis_i[H_N_IN]
     n_out = fis_i[H_N_OUT]
     n_terms = fis_i[H_N_TERMS]
     off_in = fis_i[H_OFF_IN]
+    f_off_in = fis_i[H_F_OFF_IN]
+    off_out = fis_i[H_OFF_OUT]
+    f_off_out = fis_i[H_F_OFF_OUT]
     off_tt = fis_i[H_OFF_TERMS]
-    off_tf = fis_i[H_F_OFF_TERMS]
+    and_m = fis_i[H_AND_METHOD]
+    or_m = fis_i[H_OR_METHOD]
+    sugeno = fis_i[H_FIS_TYPE] == TYPE_SUGENO
+    per_rule = fis_i[H_PER_RULE] == 1
+    sum_merge = fis_i[H_AGGREGATION] == AGG_SUM and not per_rule
+    fast = fis_i[H_FAST_INPUTS] == 1
+    stride = 1 + n_in + n_out
+    off_r = fis_i[H_OFF_RULES]
+    off_w = fis_i[H_F_OFF_RULES]
+    off_gr = fis_i[H_OFF_GROUPS]
+    w_x = fis_i[H_W_X]
+    w_sums = fis_i[H_W_SUMS]
+    w_rules = fis_i[H_W_RULES]
+
+    # Reset the output activations (and the Sugeno sums and per-rule strengths).
+    for g in range(fis_i[off_out + OUT_FIRST], n_terms):
+        work[g] = 0.0
+    if sugeno:
+        for k in range(2 * n_out):
+            work[w_sums + k] = 0.0
+    if per_rule:
+        for r in range(fis_i[H_N_RULES]):
+            work[w_rules + r] = 0.0
 
     # Fuzzification, with inputs clamped to their variable's range.
+    n0 = fis_i[off_in + IN_N_TERMS]
+    first0 = fis_i[off_in + IN_FIRST]
+    n1 = fis_i[off_in + IN_STRIDE + IN_N_TERMS] if n_in >= 2 else 0
+    first1 = fis_i[off_in + IN_STRIDE + IN_FIRST] if n_in >= 2 else 0
+    t_lo = 0
+    t_hi = n0 + 1
+    u_lo = 0
+    u_hi = n1 + 1
     nan_input = False
     for v in range(n_in):
         x = inputs[v]
         if x != x:
             nan_input = True
-        lo = fis_f[2 * v]
-        hi = fis_f[2 * v + 1]
-        if x < lo:
-            x = lo
-        elif x > hi:
-            x = hi
-        nt = fis_i[off_in + 2 * v]
-        first = fis_i[off_in + 2 * v + 1]
-        for g in range(first, first + nt):
-            p = off_tf + 4 * g
-            work[g] = membership(fis_i[off_tt + g], fis_f[p], fis_f[p + 1], fis_f[p + 2],
-                                 fis_f[p + 3], x)
-    off_out = fis_i[H_OFF_OUT]
-    first_out_term = fis_i[off_out + 1] if n_out > 0 else n_terms
-    for g in range(first_out_term, n_terms):
-        work[g] = 0.0
+            x = 0.0
+        fb = f_off_in + INF_STRIDE * v
+        if x < fis_f[fb + INF_LO]:
+            x = fis_f[fb + INF_LO]
+        elif x > fis_f[fb + INF_HI]:
+            x = fis_f[fb + INF_HI]
+        work[w_x + v] = x
+        ib = off_in + IN_STRIDE * v
+        first = fis_i[ib + IN_FIRST]
+        if fast:
+            # Uniform triangular partition: only the two terms of the cell are non-zero. The
+            # cell by arithmetic, corrected once against the stored peaks (rounding); the
+            # general path's formulas (d - x) / (d - c) falling, (x - a) / (b - a) rising.
+            n = fis_i[ib + IN_N_TERMS]
+            fp = fis_i[ib + IN_F_PEAKS]
+            k = int((x - fis_f[fb + INF_P0]) * fis_f[fb + INF_INV_STEP])
+            k = min(max(k, 0), n - 2)
+            if x < fis_f[fp + k] and k > 0:
+                k -= 1
+            elif x > fis_f[fp + k + 1] and k < n - 2:
+                k += 1
+            p_lo = fis_f[fp + k]
+            p_hi = fis_f[fp + k + 1]
+            work[first + k] = (p_hi - x) / (p_hi - p_lo)
+            work[first + k + 1] = (x - p_lo) / (p_hi - p_lo)
+            if v == 0:
+                t_lo = k
+                t_hi = k + 2
+            else:
+                u_lo = k
+                u_hi = k + 2
+        else:
+            for g in range(first, first + fis_i[ib + IN_N_TERMS]):
+                t = off_tt + TI_STRIDE * g
+                p = fis_i[t + TI_F_PARAMS]
+                work[g] = membership(fis_i[t + TI_TYPE], fis_f[p], fis_f[p + 1], fis_f[p + 2],
+                                     fis_f[p + 3], x)
 
-    # Rule firing (rules of the form of eq. 22-23) and max aggregation per output term:
-    # max_r min(alpha_r, mu_T) = min(max_r alpha_r, mu_T), likewise for the product.
-    and_m = fis_i[H_AND]
-    or_m = fis_i[H_OR]
-    stride = 1 + n_in + n_out
-    off_r = fis_i[H_OFF_RULES]
-    off_w = fis_i[H_F_OFF_RULES]
-    # Rules are grouped (compile time) by the terms (t0, t1) they require of inputs 0 and 1,
-    # so only the cells of non-zero pairs are visited; the last cell holds the other rules.
-    off_gr = fis_i[H_OFF_GROUPS]
-    n0 = fis_i[off_in]
-    first0 = fis_i[off_in + 1]
-    n1 = fis_i[off_in + 2] if n_in >= 2 else 0
-    first1 = fis_i[off_in + 3] if n_in >= 2 else 0
-    for t in range(n0 + 1):
+    # Rule firing. Rules are grouped (compile time) by the terms (t0, t1) they require of
+    # inputs 0 and 1, so only the cells of non-zero pairs are visited (with fast cells, only
+    # the input cell's four); the last cell holds the other rules.
+    for t in range(t_lo, t_hi):
         a0 = work[first0 + t] if t < n0 else 0.0
         if t < n0 and not a0 > 0.0:
             continue
-        n_u = n1 + 1 if t < n0 else 1
-        for u in range(n_u):
+        for u in range(u_lo, u_hi if t < n0 else u_lo + 1):
             # In a cell (t, u < n1) both premises are known non-zero "and" premises: start
             # from their conjunction and evaluate only the inputs after them.
             paired = t < n0 and u < n1
@@ -244,8 +796,8 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                 continue
             pair = (min(a0, a1) if and_m == AND_MIN else a0 * a1) if paired else 1.0
             v_first = 2 if paired else 0
-            cell = 2 * (t * (n1 + 1) + u)
-            for r in range(fis_i[off_gr + cell], fis_i[off_gr + cell + 1]):
+            cell = off_gr + 2 * (t * (n1 + 1) + u)
+            for r in range(fis_i[cell], fis_i[cell + 1]):
                 base = off_r + r * stride
                 conj = fis_i[base] == CONN_AND
                 strength = pair if conj else 0.0
@@ -274,334 +826,537 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                 strength *= fis_f[off_w + r]
                 if strength <= 0.0:
                     continue
+                if per_rule:
+                    work[w_rules + r] = strength
                 for o in range(n_out):
                     code = fis_i[base + 1 + n_in + o]
-                    if code > 0 and strength > work[code - 1]:
-                        work[code - 1] = strength
+                    if code <= 0:
+                        continue
+                    if sugeno:
+                        # Level z of the rule: constant, or linear in the clamped inputs.
+                        tr = off_tt + TI_STRIDE * (code - 1)
+                        p = fis_i[tr + TI_F_PARAMS]
+                        if fis_i[tr + TI_TYPE] == TERM_CONSTANT:
+                            z = fis_f[p]
+                        else:
+                            z = fis_f[p + n_in]
+                            for v in range(n_in):
+                                z += fis_f[p + v] * work[w_x + v]
+                        work[w_sums + 2 * o] += strength * z
+                        work[w_sums + 2 * o + 1] += strength
+                    elif sum_merge:
+                        work[code - 1] += strength  # sum aggregation, product implication
+                    else:
+                        # max() compiles to a select: no mispredicted branch per rule.
+                        work[code - 1] = max(work[code - 1], strength)
+    if fast:
+        # The input slots the fast path wrote, back to zero (the others were never touched).
+        work[first0 + t_lo] = 0.0
+        work[first0 + t_lo + 1] = 0.0
+        work[first1 + u_lo] = 0.0
+        work[first1 + u_lo + 1] = 0.0
 
     # Defuzzification, one output at a time.
     method = fis_i[H_DEFUZZ]
-    store = method != DEFUZZ_CENTROID  # the centroid needs only the running sums
     clip = fis_i[H_IMPLICATION] == IMP_MIN
-    f_off_out = fis_i[H_F_OFF_OUT]
-    wb = fis_i[H_W_BREAKS]
-    wl = fis_i[H_W_LINES]
-    wp = fis_i[H_W_PIECES]
+    normalize = fis_i[H_NORMALIZE] == 1
+    n_quad = 0
     for o in range(n_out):
+        fo = f_off_out + OUTF_STRIDE * o
         if nan_input:
             outputs[o] = np.nan
             continue
         base_o = off_out + OUT_STRIDE * o
-        nt = fis_i[base_o]
-        first = fis_i[base_o + 1]
-        default = fis_f[f_off_out + 3 * o + 2]
-        fired = False
-        for g in range(first, first + nt):
-            if work[g] > 0.0:
-                fired = True
-                break
-        if not fired:
-            outputs[o] = default
+        mode = fis_i[base_o + OUT_MODE]
+        default = fis_f[fo + OUTF_DEFAULT]
+        nt = fis_i[base_o + OUT_N_TERMS]
+        first = fis_i[base_o + OUT_FIRST]
+        y_out = default
+        if mode == MODE_QUAD:
+            n_quad += 1
             continue
-        area = 0.0  # twice the area and six times the first moment: divide once at the end
-        moment = 0.0
-        n_pieces = 0
-        if fis_i[base_o + 2] == 1:
-            # Exact: the range is cut at the terms' vertices (sorted at compile time); on each
-            # static interval every term is a precompiled line, listed only where non-zero.
-            # Inside an interval the extra breakpoints are the clip points, and the crossings
-            # of the clipped lines, which the envelope walk below finds.
-            n_static = fis_i[base_o + 3]
-            f_breaks = fis_i[base_o + 4]
-            i_cover = fis_i[base_o + 5]
-            f_lines = fis_i[base_o + 6] - 3 * (i_cover + n_static)  # slot of list entry q
-            for k in range(n_static - 1):
-                x0 = fis_f[f_breaks + k]
-                x1 = fis_f[f_breaks + k + 1]
-                # Active terms here as lines: value at x0, slope, clip level (the first two
-                # also in registers for the common case of a partition).
-                n_lines = 0
-                v0a = sa = ca = ia = v0b = sb = cb = ib = 0.0
-                for q in range(fis_i[i_cover + k], fis_i[i_cover + k + 1]):
-                    alpha = work[fis_i[q]]
-                    if alpha <= 0.0:
-                        continue
-                    v0 = fis_f[f_lines + 3 * q]
-                    s = fis_f[f_lines + 3 * q + 1]
-                    inv_s = fis_f[f_lines + 3 * q + 2]  # no division at run time
-                    if not clip:
-                        v0 *= alpha
-                        s *= alpha
-                        alpha = np.inf
-                    if n_lines == 0:
-                        v0a, sa, ca, ia = v0, s, alpha, inv_s
-                    elif n_lines == 1:
-                        v0b, sb, cb, ib = v0, s, alpha, inv_s
-                    ln = wl + 3 * n_lines
-                    work[ln] = v0
-                    work[ln + 1] = s
-                    work[ln + 2] = alpha
-                    n_lines += 1
-                if n_lines == 0:
-                    continue
-                if n_lines <= 2:
-                    # Sub-intervals split at the (at most two) clip points; on each, one or
-                    # two lines, so at most one crossing.
-                    # Clip points only with min implication (a scaled line has no plateau).
-                    p1 = x1
-                    p2 = x1
-                    if clip and sa != 0.0:
-                        xc = x0 + (ca - v0a) * ia
-                        if xc > x0 and xc < x1:
-                            p1 = xc
-                    if clip and n_lines == 2 and sb != 0.0:
-                        xc = x0 + (cb - v0b) * ib
-                        if xc > x0 and xc < x1:
-                            if xc < p1:
-                                p2 = p1
-                                p1 = xc
-                            else:
-                                p2 = xc
-                    for seg in range(3):
-                        if seg == 0:
-                            a = x0
-                            b = p1
-                        elif seg == 1:
-                            a = p1
-                            b = p2
-                        else:
-                            a = p2
-                            b = x1
-                        if not b > a:
-                            continue
-                        sm = 0.5 * (a + b)
-                        if v0a + sa * (sm - x0) > ca:
-                            fa = ca
-                            fb = ca
-                        else:
-                            fa = v0a + sa * (a - x0)
-                            fb = v0a + sa * (b - x0)
-                        xm = b
-                        fm = fb
-                        if n_lines == 2:
-                            if v0b + sb * (sm - x0) > cb:
-                                ga = cb
-                                gb = cb
-                            else:
-                                ga = v0b + sb * (a - x0)
-                                gb = v0b + sb * (b - x0)
-                            da = fa - ga
-                            db = fb - gb
-                            if da <= 0.0 and db <= 0.0:
-                                fa = ga
-                                fb = gb
-                                fm = gb
-                            elif da < 0.0 or db < 0.0:
-                                t = da / (da - db)
-                                xm = a + t * (b - a)
-                                fm = fa + t * (fb - fa)
-                                fa = max(fa, ga)
-                                fb = max(fb, gb)
-                        # Exact integrals of mu and y mu over the pieces [a, xm], [xm, b].
-                        h1 = xm - a
-                        h2 = b - xm
-                        area += h1 * (fa + fm) + h2 * (fm + fb)
-                        moment += (h1 * (a * (2.0 * fa + fm) + xm * (fa + 2.0 * fm))
-                                   + h2 * (xm * (2.0 * fm + fb) + b * (fm + 2.0 * fb)))
-                        if store:
-                            pq = wp + 4 * n_pieces
-                            work[pq] = a
-                            work[pq + 1] = xm
-                            work[pq + 2] = fa
-                            work[pq + 3] = fm
-                            work[pq + 4] = xm
-                            work[pq + 5] = b
-                            work[pq + 6] = fm
-                            work[pq + 7] = fb
-                        n_pieces += 2
-                    continue
-                # General case: sorted clip points, then the envelope walk on each piece.
-                nb = wb + 1
-                for j in range(n_lines):
-                    ln = wl + 3 * j
-                    s = work[ln + 1]
-                    if s != 0.0:
-                        xc = x0 + (work[ln + 2] - work[ln]) / s
-                        if xc > x0 and xc < x1:
-                            i = nb - 1  # insertion keeps the clip points sorted
-                            while i > wb and work[i] > xc:
-                                work[i + 1] = work[i]
-                                i -= 1
-                            work[i + 1] = xc
-                            nb += 1
-                work[wb] = x0
-                work[nb] = x1
-                nb += 1
-                lv = wl + 3 * n_lines  # lines on one sub-interval: value at its start, slope
-                for i in range(wb, nb - 1):
-                    a = work[i]
-                    b = work[i + 1]
-                    if not b > a:
-                        continue
-                    sm = 0.5 * (a + b)
-                    cur = 0
-                    for j in range(n_lines):
-                        ln = wl + 3 * j
-                        if work[ln] + work[ln + 1] * (sm - x0) > work[ln + 2]:
-                            work[lv + 2 * j] = work[ln + 2]
-                            work[lv + 2 * j + 1] = 0.0
-                        else:
-                            work[lv + 2 * j] = work[ln] + work[ln + 1] * (a - x0)
-                            work[lv + 2 * j + 1] = work[ln + 1]
-                        vj = work[lv + 2 * j]
-                        vc = work[lv + 2 * cur]
-                        if vj > vc or (vj == vc and work[lv + 2 * j + 1] > work[lv + 2 * cur + 1]):
-                            cur = j
-                    # The upper envelope of lines is convex: walk it left to right, switching
-                    # to the steeper line that overtakes the current one first.
-                    x = a
-                    while True:
-                        vc0 = work[lv + 2 * cur]
-                        sc = work[lv + 2 * cur + 1]
-                        fa = vc0 + sc * (x - a)
-                        best_x = b
-                        best = -1
-                        for j in range(n_lines):
-                            sj = work[lv + 2 * j + 1]
-                            if sj > sc:
-                                vjx = work[lv + 2 * j] + sj * (x - a)
-                                # Rounding can put the crossing a hair left of x: never back.
-                                xc = max(x, x + (fa - vjx) / (sj - sc))
-                                if xc < best_x or (xc == best_x and best >= 0
-                                                   and sj > work[lv + 2 * best + 1]):
-                                    best_x = xc
-                                    best = j
-                        if best_x > x:
-                            # Exact integrals of mu and y mu over the linear piece.
-                            fb = vc0 + sc * (best_x - a)
-                            h = best_x - x
-                            area += h * (fa + fb)
-                            moment += h * (x * (2.0 * fa + fb) + best_x * (fa + 2.0 * fb))
-                            if store:
-                                pq = wp + 4 * n_pieces
-                                work[pq] = x
-                                work[pq + 1] = best_x
-                                work[pq + 2] = fa
-                                work[pq + 3] = fb
-                            n_pieces += 1
-                        if best < 0:
-                            break
-                        x = best_x
-                        cur = best
+        if mode == MODE_SUGENO:
+            den = work[w_sums + 2 * o + 1]
+            if den > 0.0:
+                num = work[w_sums + 2 * o]
+                y_out = num / den if method == DEFUZZ_WTAVER else num
+        elif mode == MODE_FAST:
+            area, moment = _uniform_centroid(fis_f, work, fis_i[base_o + OUT_F_STATIC], first,
+                                             nt, clip)
+            if area > 0.0:
+                y_out = moment / (3.0 * area)
         else:
-            # Non-linear terms: the aggregated set on a uniform grid, trapezoidal rule.
-            lo = fis_f[f_off_out + 3 * o]
-            hi = fis_f[f_off_out + 3 * o + 1]
-            n = fis_i[H_RESOLUTION]
-            step = (hi - lo) / (n - 1)
-            prev_y = lo
-            prev_m = 0.0
-            for i in range(n):
-                y = lo + i * step if i < n - 1 else hi
-                m = 0.0
-                for g in range(first, first + nt):
-                    alpha = work[g]
-                    if alpha <= 0.0:
+            # Exact: piecewise-linear terms, max aggregation (MODE_EXACT).
+            fired = False
+            for g in range(first, first + nt):
+                if work[g] > 0.0:
+                    fired = True
+                    break
+            if fired:
+                y_out = _exact_output(fis_i, fis_f, work, o, method, clip, default)
+        if normalize:
+            lo = fis_f[fo + OUTF_LO]
+            y_out = (y_out - lo) / (fis_f[fo + OUTF_HI] - lo)
+            y_out = 0.0 if y_out < 0.0 else (1.0 if y_out > 1.0 else y_out)
+        outputs[o] = y_out
+    if n_quad > 0:
+        _quad_outputs(fis_i, fis_f, work, outputs)
+
+
+# --- the kernel --------------------------------------------------------------------------------
+@njit(cache=True, nogil=True, error_model="numpy")
+def infer(fis_i, fis_f, work, inputs, outputs):
+    """Evaluate one crisp input vector (allocation-free).
+
+    Parameters
+    ----------
+    fis_i : int64[:]
+        Integer part of the compiled system (:attr:`CompiledFIS.ints`).
+    fis_f : float64[:]
+        Float part of the compiled system (:attr:`CompiledFIS.floats`).
+    work : float64[:]
+        Scratch, length >= :attr:`CompiledFIS.work_size`; overwritten.
+    inputs : float64[:]
+        ``(n_in,)`` crisp inputs in the variables' units; clamped to each variable's range.
+        A NaN input makes every output NaN.
+    outputs : float64[:]
+        ``(n_out,)`` written: crisp outputs; an output for which no rule fires gets its
+        variable's default value. A system compiled with ``normalized=True`` writes each
+        output mapped linearly from its range onto [0, 1] (clipped to it).
+
+    Notes
+    -----
+    Systems whose inputs use fast cells and whose outputs are all fast centroids or Sugeno
+    levels run the short path below; every other system runs :func:`_infer_general`. The split
+    is for speed: numba can drop the atomic reference counting of the array arguments only in
+    a small function, and in the large general one it costs about as much as this whole path.
+    The fast path computes the same memberships, firing strengths and areas as the general
+    one (tests/test_fuzzy_fast.py checks it).
+    """
+    if fis_i[H_ALL_FAST] == 0:
+        _infer_general(fis_i, fis_f, work, inputs, outputs)
+        return
+    n_out = fis_i[H_N_OUT]
+    off_in = fis_i[H_OFF_IN]
+    f_off_in = fis_i[H_F_OFF_IN]
+    off_out = fis_i[H_OFF_OUT]
+    f_off_out = fis_i[H_F_OFF_OUT]
+    sugeno = fis_i[H_FIS_TYPE] == TYPE_SUGENO
+    stride = 3 + n_out
+    off_r = fis_i[H_OFF_RULES]
+    off_w = fis_i[H_F_OFF_RULES]
+    off_gr = fis_i[H_OFF_GROUPS]
+    w_sums = fis_i[H_W_SUMS]
+    n_terms = fis_i[H_N_TERMS]
+    for g in range(fis_i[off_out + OUT_FIRST], n_terms):
+        work[g] = 0.0
+    for k in range(2 * n_out):
+        work[w_sums + k] = 0.0
+    # The cell of each input by arithmetic (see _infer_general for the formulas).
+    x0 = inputs[0]
+    x1 = inputs[1]
+    nan_input = x0 != x0 or x1 != x1
+    k0 = k1 = 0
+    lo0 = hi0 = lo1 = hi1 = 0.0
+    for v in range(2):
+        fb = f_off_in + INF_STRIDE * v
+        x = x0 if v == 0 else x1
+        x = max(min(x, fis_f[fb + INF_HI]), fis_f[fb + INF_LO]) if x == x else fis_f[fb + INF_LO]
+        ib = off_in + IN_STRIDE * v
+        n = fis_i[ib + IN_N_TERMS]
+        fp = fis_i[ib + IN_F_PEAKS]
+        k = int((x - fis_f[fb + INF_P0]) * fis_f[fb + INF_INV_STEP])
+        k = min(max(k, 0), n - 2)
+        if x < fis_f[fp + k] and k > 0:
+            k -= 1
+        elif x > fis_f[fp + k + 1] and k < n - 2:
+            k += 1
+        p_lo = fis_f[fp + k]
+        p_hi = fis_f[fp + k + 1]
+        if v == 0:
+            x0 = x
+            k0 = k
+            lo0 = (p_hi - x) / (p_hi - p_lo)
+            hi0 = (x - p_lo) / (p_hi - p_lo)
+        else:
+            x1 = x
+            k1 = k
+            lo1 = (p_hi - x) / (p_hi - p_lo)
+            hi1 = (x - p_lo) / (p_hi - p_lo)
+    # The (at most four) rules of the cell.
+    n1 = fis_i[off_in + IN_STRIDE + IN_N_TERMS]
+    and_min = fis_i[H_AND_METHOD] == AND_MIN
+    off_tt = fis_i[H_OFF_TERMS]
+    for ci in range(2):
+        a0 = lo0 if ci == 0 else hi0
+        if not a0 > 0.0:
+            continue
+        for cj in range(2):
+            a1 = lo1 if cj == 0 else hi1
+            if not a1 > 0.0:
+                continue
+            pair = min(a0, a1) if and_min else a0 * a1
+            cell = off_gr + 2 * ((k0 + ci) * (n1 + 1) + k1 + cj)
+            for r in range(fis_i[cell], fis_i[cell + 1]):
+                strength = pair * fis_f[off_w + r]
+                if not strength > 0.0:
+                    continue
+                base = off_r + r * stride
+                for o in range(n_out):
+                    code = fis_i[base + 3 + o]
+                    if code <= 0:
                         continue
-                    p = off_tf + 4 * g
-                    mu = membership(fis_i[off_tt + g], fis_f[p], fis_f[p + 1], fis_f[p + 2],
-                                    fis_f[p + 3], y)
-                    mu = min(mu, alpha) if clip else mu * alpha
-                    if mu > m:
-                        m = mu
-                if i > 0:
-                    h = y - prev_y
-                    area += h * (prev_m + m)
-                    moment += h * (prev_y * (2.0 * prev_m + m) + y * (prev_m + 2.0 * m))
+                    if sugeno:
+                        tr = off_tt + TI_STRIDE * (code - 1)
+                        p = fis_i[tr + TI_F_PARAMS]
+                        z = fis_f[p]
+                        if fis_i[tr + TI_TYPE] == TERM_LINEAR:
+                            z = fis_f[p] * x0 + fis_f[p + 1] * x1 + fis_f[p + 2]
+                        work[w_sums + 2 * o] += strength * z
+                        work[w_sums + 2 * o + 1] += strength
+                    else:
+                        # max() compiles to a select: no mispredicted branch per rule.
+                        work[code - 1] = max(work[code - 1], strength)
+    clip = fis_i[H_IMPLICATION] == IMP_MIN
+    wtaver = fis_i[H_DEFUZZ] == DEFUZZ_WTAVER
+    for o in range(n_out):
+        base_o = off_out + OUT_STRIDE * o
+        fo = f_off_out + OUTF_STRIDE * o
+        y = fis_f[fo + OUTF_DEFAULT]
+        if sugeno:
+            den = work[w_sums + 2 * o + 1]
+            if den > 0.0:
+                y = work[w_sums + 2 * o] / den if wtaver else work[w_sums + 2 * o]
+        else:
+            area, moment = _uniform_centroid(fis_f, work, fis_i[base_o + OUT_F_STATIC],
+                                             fis_i[base_o + OUT_FIRST],
+                                             fis_i[base_o + OUT_N_TERMS], clip)
+            if area > 0.0:
+                y = moment / (3.0 * area)
+        if fis_i[H_NORMALIZE] == 1:
+            lo = fis_f[fo + OUTF_LO]
+            y = (y - lo) / (fis_f[fo + OUTF_HI] - lo)
+            y = 0.0 if y < 0.0 else (1.0 if y > 1.0 else y)
+        outputs[o] = np.nan if nan_input else y
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _exact_output(fis_i, fis_f, work, o, method, clip, default):
+    """Exact defuzzification of output ``o`` (``MODE_EXACT``: piecewise-linear terms, max
+    aggregation), its activations in ``work``. A separate function so that :func:`infer` stays
+    small enough for numba to prune its reference counting."""
+    store = method != DEFUZZ_CENTROID  # the centroid needs only the running sums
+    base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
+    wb = fis_i[H_W_BREAKS]
+    wl = fis_i[H_W_LINES]
+    wp = fis_i[H_W_PIECES]
+    result = default
+    area = 0.0  # twice the area and six times the first moment: divide once at the end
+    moment = 0.0
+    n_pieces = 0
+    # The range is cut at the terms' vertices (sorted at compile time); on each static
+    # interval every term is a precompiled line, listed only where non-zero. Inside an
+    # interval the extra breakpoints are the clip points, and the crossings of the
+    # clipped lines, which the envelope walk below finds.
+    n_static = fis_i[base_o + OUT_N_STATIC]
+    f_breaks = fis_i[base_o + OUT_F_STATIC]
+    i_cover = fis_i[base_o + OUT_I_COVER]
+    # f_lines + 3 q: the slot of cover-list entry q.
+    f_lines = fis_i[base_o + OUT_F_LINES] - 3 * (i_cover + n_static)
+    for k in range(n_static - 1):
+        x0 = fis_f[f_breaks + k]
+        x1 = fis_f[f_breaks + k + 1]
+        # Active terms here as lines: value at x0, slope, clip level (the first two also
+        # in registers for the common case of a partition).
+        n_lines = 0
+        v0a = sa = ca = ia = v0b = sb = cb = ib = 0.0
+        for q in range(fis_i[i_cover + k], fis_i[i_cover + k + 1]):
+            alpha = work[fis_i[q]]
+            if alpha <= 0.0:
+                continue
+            v0 = fis_f[f_lines + 3 * q]
+            s = fis_f[f_lines + 3 * q + 1]
+            inv_s = fis_f[f_lines + 3 * q + 2]  # no division at run time
+            if not clip:
+                v0 *= alpha
+                s *= alpha
+                alpha = np.inf
+            if n_lines == 0:
+                v0a, sa, ca, ia = v0, s, alpha, inv_s
+            elif n_lines == 1:
+                v0b, sb, cb, ib = v0, s, alpha, inv_s
+            ln = wl + 3 * n_lines
+            work[ln] = v0
+            work[ln + 1] = s
+            work[ln + 2] = alpha
+            n_lines += 1
+        if n_lines == 0:
+            continue
+        if n_lines <= 2:
+            # Sub-intervals split at the (at most two) clip points; on each, one or two
+            # lines, so at most one crossing. Clip points only with min implication (a
+            # scaled line has no plateau).
+            p1 = x1
+            p2 = x1
+            if clip and sa != 0.0:
+                xc = x0 + (ca - v0a) * ia
+                if xc > x0 and xc < x1:
+                    p1 = xc
+            if clip and n_lines == 2 and sb != 0.0:
+                xc = x0 + (cb - v0b) * ib
+                if xc > x0 and xc < x1:
+                    if xc < p1:
+                        p2 = p1
+                        p1 = xc
+                    else:
+                        p2 = xc
+            for seg in range(3):
+                if seg == 0:
+                    a = x0
+                    b = p1
+                elif seg == 1:
+                    a = p1
+                    b = p2
+                else:
+                    a = p2
+                    b = x1
+                if not b > a:
+                    continue
+                sm = 0.5 * (a + b)
+                if v0a + sa * (sm - x0) > ca:
+                    fa = ca
+                    fb = ca
+                else:
+                    fa = v0a + sa * (a - x0)
+                    fb = v0a + sa * (b - x0)
+                xm = b
+                fm = fb
+                if n_lines == 2:
+                    if v0b + sb * (sm - x0) > cb:
+                        ga = cb
+                        gb = cb
+                    else:
+                        ga = v0b + sb * (a - x0)
+                        gb = v0b + sb * (b - x0)
+                    da = fa - ga
+                    db = fb - gb
+                    if da <= 0.0 and db <= 0.0:
+                        fa = ga
+                        fb = gb
+                        fm = gb
+                    elif da < 0.0 or db < 0.0:
+                        t = da / (da - db)
+                        xm = a + t * (b - a)
+                        fm = fa + t * (fb - fa)
+                        fa = max(fa, ga)
+                        fb = max(fb, gb)
+                # Exact integrals of mu and y mu over the pieces [a, xm], [xm, b].
+                h1 = xm - a
+                h2 = b - xm
+                area += h1 * (fa + fm) + h2 * (fm + fb)
+                moment += (h1 * (a * (2.0 * fa + fm) + xm * (fa + 2.0 * fm))
+                           + h2 * (xm * (2.0 * fm + fb) + b * (fm + 2.0 * fb)))
+                if store:
+                    pq = wp + 4 * n_pieces
+                    work[pq] = a
+                    work[pq + 1] = xm
+                    work[pq + 2] = fa
+                    work[pq + 3] = fm
+                    work[pq + 4] = xm
+                    work[pq + 5] = b
+                    work[pq + 6] = fm
+                    work[pq + 7] = fb
+                n_pieces += 2
+            continue
+        # General case: sorted clip points, then the envelope walk on each piece.
+        nb = wb + 1
+        for j in range(n_lines):
+            ln = wl + 3 * j
+            s = work[ln + 1]
+            if s != 0.0:
+                xc = x0 + (work[ln + 2] - work[ln]) / s
+                if xc > x0 and xc < x1:
+                    i = nb - 1  # insertion keeps the clip points sorted
+                    while i > wb and work[i] > xc:
+                        work[i + 1] = work[i]
+                        i -= 1
+                    work[i + 1] = xc
+                    nb += 1
+        work[wb] = x0
+        work[nb] = x1
+        nb += 1
+        lv = wl + 3 * n_lines  # lines on one sub-interval: value at its start, slope
+        for i in range(wb, nb - 1):
+            a = work[i]
+            b = work[i + 1]
+            if not b > a:
+                continue
+            sm = 0.5 * (a + b)
+            cur = 0
+            for j in range(n_lines):
+                ln = wl + 3 * j
+                if work[ln] + work[ln + 1] * (sm - x0) > work[ln + 2]:
+                    work[lv + 2 * j] = work[ln + 2]
+                    work[lv + 2 * j + 1] = 0.0
+                else:
+                    work[lv + 2 * j] = work[ln] + work[ln + 1] * (a - x0)
+                    work[lv + 2 * j + 1] = work[ln + 1]
+                vj = work[lv + 2 * j]
+                vc = work[lv + 2 * cur]
+                if vj > vc or (vj == vc
+                               and work[lv + 2 * j + 1] > work[lv + 2 * cur + 1]):
+                    cur = j
+            # The upper envelope of lines is convex: walk it left to right, switching to
+            # the steeper line that overtakes the current one first.
+            x = a
+            while True:
+                vc0 = work[lv + 2 * cur]
+                sc = work[lv + 2 * cur + 1]
+                fa = vc0 + sc * (x - a)
+                best_x = b
+                best = -1
+                for j in range(n_lines):
+                    sj = work[lv + 2 * j + 1]
+                    if sj > sc:
+                        vjx = work[lv + 2 * j] + sj * (x - a)
+                        # Rounding can put the crossing a hair left of x: never back.
+                        xc = max(x, x + (fa - vjx) / (sj - sc))
+                        if xc < best_x or (xc == best_x and best >= 0
+                                           and sj > work[lv + 2 * best + 1]):
+                            best_x = xc
+                            best = j
+                if best_x > x:
+                    # Exact integrals of mu and y mu over the linear piece.
+                    fb = vc0 + sc * (best_x - a)
+                    h = best_x - x
+                    area += h * (fa + fb)
+                    moment += h * (x * (2.0 * fa + fb) + best_x * (fa + 2.0 * fb))
                     if store:
                         pq = wp + 4 * n_pieces
-                        work[pq] = prev_y
-                        work[pq + 1] = y
-                        work[pq + 2] = prev_m
-                        work[pq + 3] = m
+                        work[pq] = x
+                        work[pq + 1] = best_x
+                        work[pq + 2] = fa
+                        work[pq + 3] = fb
                     n_pieces += 1
-                prev_y = y
-                prev_m = m
-        if not area > 0.0:
-            outputs[o] = default
-        elif method == DEFUZZ_CENTROID:
-            outputs[o] = moment / (3.0 * area)
-        elif method == DEFUZZ_BISECTOR:
-            # The point that halves the area. Where the half is reached on a zero-membership
-            # gap (any point of it halves the area), the middle of the gap, so that mirrored
-            # systems give mirrored results: y_lo / y_hi are where the running area reaches
-            # half -/+ a rounding tolerance.
-            half = 0.25 * area
-            tol = 1e-12 * half
-            acc = 0.0
-            y_lo = work[wp]
-            y_hi = work[wp + 4 * (n_pieces - 1) + 1]
-            found_lo = False
-            for i in range(n_pieces):
-                q = wp + 4 * i
-                ya = work[q]
-                fa = work[q + 2]
-                fb = work[q + 3]
-                h = work[q + 1] - ya
-                a_i = 0.5 * h * (fa + fb)
-                if a_i > 0.0:
-                    slope = (fb - fa) / h
-                    for side in range(2):
-                        target = half - tol if side == 0 else half + tol
-                        if (side == 0 and found_lo) or acc + a_i < target:
-                            continue
-                        if side == 1 and acc + a_i == target:
-                            continue
-                        r = max(target - acc, 0.0)
-                        # fa u + slope u^2 / 2 = r for u in [0, h], cancellation-free form.
-                        den = fa + math.sqrt(max(fa * fa + 2.0 * slope * r, 0.0))
-                        u = 2.0 * r / den if den > 0.0 else 0.0
-                        y = ya + min(max(u, 0.0), h)
-                        if side == 0:
-                            y_lo = y
-                            found_lo = True
-                        else:
-                            y_hi = y
-                    if acc + a_i > half + tol:
-                        break
-                acc += a_i
-            outputs[o] = 0.5 * (y_lo + y_hi)
-        else:
-            # Mean of maxima: centroid of the set where mu is maximal (mean of its points if it
-            # has no length), as MATLAB and scikit-fuzzy define it on their grids.
-            top = 0.0
-            for i in range(n_pieces):
-                q = wp + 4 * i
-                top = max(top, work[q + 2], work[q + 3])
-            tol = _MOM_RTOL * top
-            length = 0.0
-            first_moment = 0.0
-            n_points = 0
-            point_sum = 0.0
-            last_point = -np.inf
-            for i in range(n_pieces):
-                q = wp + 4 * i
-                ya = work[q]
-                yb = work[q + 1]
-                fa_top = work[q + 2] >= top - tol
-                fb_top = work[q + 3] >= top - tol
-                if fa_top and fb_top:
-                    length += yb - ya
-                    first_moment += 0.5 * (yb * yb - ya * ya)
-                if fa_top and ya != last_point:
+                if best < 0:
+                    break
+                x = best_x
+                cur = best
+    if not area > 0.0:
+        result = default
+    elif method == DEFUZZ_CENTROID:
+        result = moment / (3.0 * area)
+    elif method == DEFUZZ_BISECTOR:
+        # The point that halves the area. Where the half is reached on a zero-membership
+        # gap (any point of it halves the area), the middle of the gap, so that mirrored
+        # systems give mirrored results: y_lo / y_hi are where the running area reaches
+        # half -/+ a rounding tolerance.
+        half = 0.25 * area
+        tol = 1e-12 * half
+        acc = 0.0
+        y_lo = work[wp]
+        y_hi = work[wp + 4 * (n_pieces - 1) + 1]
+        found_lo = False
+        for i in range(n_pieces):
+            q = wp + 4 * i
+            ya = work[q]
+            fa = work[q + 2]
+            fb = work[q + 3]
+            h = work[q + 1] - ya
+            a_i = 0.5 * h * (fa + fb)
+            if a_i > 0.0:
+                slope = (fb - fa) / h
+                for side in range(2):
+                    target = half - tol if side == 0 else half + tol
+                    if (side == 0 and found_lo) or acc + a_i < target:
+                        continue
+                    if side == 1 and acc + a_i == target:
+                        continue
+                    r = max(target - acc, 0.0)
+                    # fa u + slope u^2 / 2 = r for u in [0, h], cancellation-free form.
+                    den = fa + math.sqrt(max(fa * fa + 2.0 * slope * r, 0.0))
+                    u = 2.0 * r / den if den > 0.0 else 0.0
+                    y = ya + min(max(u, 0.0), h)
+                    if side == 0:
+                        y_lo = y
+                        found_lo = True
+                    else:
+                        y_hi = y
+                if acc + a_i > half + tol:
+                    break
+            acc += a_i
+        result = 0.5 * (y_lo + y_hi)
+    else:
+        # Maxima: the set where mu is maximal; its centroid (mean of its points if it
+        # has no length), as MATLAB and scikit-fuzzy define mom on their grids, or its
+        # smallest / largest point.
+        top = 0.0
+        for i in range(n_pieces):
+            q = wp + 4 * i
+            top = max(top, work[q + 2], work[q + 3])
+        tol = _MOM_RTOL * top
+        length = 0.0
+        first_moment = 0.0
+        n_points = 0
+        point_sum = 0.0
+        last_point = -np.inf
+        smallest = np.inf
+        largest = -np.inf
+        for i in range(n_pieces):
+            q = wp + 4 * i
+            ya = work[q]
+            yb = work[q + 1]
+            fa_top = work[q + 2] >= top - tol
+            fb_top = work[q + 3] >= top - tol
+            if fa_top and fb_top:
+                length += yb - ya
+                first_moment += 0.5 * (yb * yb - ya * ya)
+            if fa_top:
+                smallest = min(smallest, ya)
+                largest = max(largest, ya)
+                if ya != last_point:
                     point_sum += ya
                     n_points += 1
                     last_point = ya
-                if fb_top and yb != last_point:
+            if fb_top:
+                smallest = min(smallest, yb)
+                largest = max(largest, yb)
+                if yb != last_point:
                     point_sum += yb
                     n_points += 1
                     last_point = yb
-            outputs[o] = first_moment / length if length > 0.0 else point_sum / n_points
+        if method == DEFUZZ_SOM:
+            result = smallest
+        elif method == DEFUZZ_LOM:
+            result = largest
+        elif length > 0.0:
+            result = first_moment / length
+        else:
+            result = point_sum / n_points
+    return result
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _quad_outputs(fis_i, fis_f, work, outputs):
+    """The ``MODE_QUAD`` outputs of :func:`infer` (activations already in ``work``)."""
+    method = fis_i[H_DEFUZZ]
+    for o in range(fis_i[H_N_OUT]):
+        base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
+        if fis_i[base_o + OUT_MODE] != MODE_QUAD:
+            continue
+        fo = fis_i[H_F_OFF_OUT] + OUTF_STRIDE * o
+        first = fis_i[base_o + OUT_FIRST]
+        fired = False
+        for g in range(first, first + fis_i[base_o + OUT_N_TERMS]):
+            if work[g] > 0.0:
+                fired = True
+                break
+        y = _quad_output(fis_i, fis_f, work, o, method) if fired else fis_f[fo + OUTF_DEFAULT]
+        if fis_i[H_NORMALIZE] == 1:
+            lo = fis_f[fo + OUTF_LO]
+            y = (y - lo) / (fis_f[fo + OUTF_HI] - lo)
+            y = 0.0 if y < 0.0 else (1.0 if y > 1.0 else y)
+        outputs[o] = y
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

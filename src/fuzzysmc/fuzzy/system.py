@@ -23,13 +23,13 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ConfigError
 from . import inference as _inf
-from .terms import Term, check_name
+from .terms import LeftShoulder, RightShoulder, Term, Trapezoid, check_name
 
 
 def _range(owner: str, value: object) -> tuple[float, float]:
@@ -133,6 +133,8 @@ class Rule:
     antecedent : mapping variable name -> term name
         The premises; ``"not A"`` negates a premise (``1 - mu``).
     consequent : mapping output name -> term name
+        ``"not C"`` concludes the complement ``1 - mu_C`` (Mamdani only, as MATLAB's negative
+        output indices).
     connective : {"and", "or"}
         How the premises combine (with the system's ``and_method`` / ``or_method``).
     weight : float
@@ -162,9 +164,6 @@ class Rule:
         if not 0.0 <= w <= 1.0:
             raise ConfigError(f"Rule {self}: weight = {w!r}: must be in [0, 1]")
         object.__setattr__(self, "weight", w)
-        for _, t in cons:
-            if t.lower().startswith("not "):
-                raise ConfigError(f"Rule {self}: negated conclusions are not supported")
 
     @classmethod
     def parse(cls, text: str) -> Rule:
@@ -188,9 +187,9 @@ class Rule:
         cons: dict[str, str] = {}
         for c in re.split(r"\s+and\s+", m.group("cons"), flags=re.IGNORECASE):
             cm = _CLAUSE_RE.match(c)
-            if not cm or cm.group("neg"):
+            if not cm:
                 raise ConfigError(f"rule {text!r}: cannot read conclusion {c.strip()!r}")
-            cons[cm.group("var")] = cm.group("term")
+            cons[cm.group("var")] = ("not " if cm.group("neg") else "") + cm.group("term")
         weight = 1.0
         if m.group("w") is not None:
             try:
@@ -235,6 +234,13 @@ def table_rules(row_variable: str, row_terms: Sequence[str], col_variable: str,
     return tuple(rules)
 
 
+def _split_not(term: str) -> tuple[bool, str]:
+    """``"not A"`` -> (True, "A"); ``"A"`` -> (False, "A")."""
+    if term.lower().startswith("not "):
+        return True, term[4:].strip()
+    return False, term
+
+
 @dataclass(frozen=True)
 class CompiledFIS:
     """The flat form of a :class:`FuzzySystem` that the compiled kernels evaluate.
@@ -248,6 +254,8 @@ class CompiledFIS:
     input_names, output_names : tuple of str
         Variable order of the ``inputs`` and ``outputs`` arrays.
     input_ranges, output_ranges : tuple of (lo, hi)
+    normalized : bool
+        True if the kernel maps every output from its range onto [0, 1].
     """
 
     ints: np.ndarray
@@ -257,6 +265,7 @@ class CompiledFIS:
     output_names: tuple[str, ...]
     input_ranges: tuple[tuple[float, float], ...] = ()
     output_ranges: tuple[tuple[float, float], ...] = ()
+    normalized: bool = False
 
     @property
     def n_inputs(self) -> int:
@@ -288,11 +297,56 @@ _METHODS = {
     "aggregation": _inf.AGGREGATION_CODES,
     "defuzzification": _inf.DEFUZZ_CODES,
 }
+_SUGENO_DEFUZZ = ("wtaver", "wtsum")
+
+# A (ante, cons, connective, weight) rule resolved against the variables: ante[v] is the
+# 1-based term index of input v (0 unused, negative "not"); cons[o] is None (output not set) or
+# (0-based term index, negated).
+EncodedRule = tuple[tuple[int, ...], tuple[tuple[int, bool] | None, ...], str, float]
+
+
+def _partition_peaks(v: Variable, output: bool) -> list[float] | None:
+    """The peaks of ``v``'s terms if they form a uniform triangular partition of its range in
+    peak order (each foot at the neighbouring peak, outer feet anywhere outside); ``None``
+    otherwise. An output must span exactly its range (range ends = first and last peak)."""
+    terms = v.terms
+    n = len(terms)
+    if n < 2:
+        return None
+    peaks, left, right = [], [], []
+    for i, t in enumerate(terms):
+        if isinstance(t, Trapezoid) and t.b == t.c:
+            peaks.append(t.b)
+            left.append(t.a)
+            right.append(t.d)
+        elif isinstance(t, LeftShoulder) and i == 0:
+            peaks.append(t.a)
+            left.append(t.a)
+            right.append(t.b)
+        elif isinstance(t, RightShoulder) and i == n - 1:
+            peaks.append(t.b)
+            left.append(t.a)
+            right.append(t.b)
+        else:
+            return None
+    step = (peaks[-1] - peaks[0]) / (n - 1)
+    if not step > 0.0:
+        return None
+    for i in range(n):
+        if abs(peaks[i] - (peaks[0] + i * step)) > 1e-9 * step:
+            return None
+        if i > 0 and (left[i] != peaks[i - 1] or not peaks[i] > peaks[i - 1]):
+            return None
+        if i < n - 1 and right[i] != peaks[i + 1]:
+            return None
+    if output:
+        return peaks if (v.lo == peaks[0] and v.hi == peaks[-1]) else None
+    return peaks if (peaks[0] <= v.lo and v.hi <= peaks[-1]) else None
 
 
 @dataclass(frozen=True)
 class FuzzySystem:
-    """A Mamdani fuzzy inference system.
+    """A Mamdani or Sugeno fuzzy inference system (the MATLAB Fuzzy Logic Toolbox model).
 
     Parameters
     ----------
@@ -303,14 +357,20 @@ class FuzzySystem:
     or_method : {"max", "probor"}
         s-norm combining "or" premises.
     implication : {"min", "prod"}
-        How a rule's firing strength shapes its conclusion (clip or scale).
-    aggregation : {"max"}
-    defuzzification : {"centroid", "bisector", "mom"}
-        Centre of gravity (default), bisector of area, mean of maxima; exact for piecewise-
-        linear outputs, on ``resolution`` points for outputs with a Gaussian term.
+        Mamdani: how a rule's firing strength shapes its conclusion (clip or scale).
+    aggregation : {"max", "sum", "probor"}
+        Mamdani: how the rules' conclusions on one output combine.
+    defuzzification : {"centroid", "bisector", "mom", "som", "lom"} or {"wtaver", "wtsum"}
+        Mamdani: centre of gravity (default), bisector of area, mean / smallest / largest of
+        maxima; exact for piecewise-linear outputs with max aggregation, adaptive quadrature
+        otherwise. Sugeno: weighted average (default) or weighted sum of the rules' levels.
     name : str
     resolution : int
-        Grid points over the output range for outputs that have a non-linear (Gaussian) term.
+        Samples over the output range that locate the maxima (mom, som, lom) of outputs that
+        are integrated by quadrature; unused otherwise.
+    fis_type : {"mamdani", "sugeno"}, optional
+        Default: "sugeno" when the output terms are Sugeno levels (:class:`Constant`,
+        :class:`Linear`), else "mamdani".
     """
 
     inputs: tuple[InputVariable, ...]
@@ -320,10 +380,12 @@ class FuzzySystem:
     or_method: str = "max"
     implication: str = "min"
     aggregation: str = "max"
-    defuzzification: str = "centroid"
+    defuzzification: str | None = None
     name: str = "fis"
     resolution: int = 1001
-    _encoded_rules: tuple = field(default=(), init=False, repr=False, compare=False)
+    fis_type: str | None = None
+    _encoded_rules: tuple[EncodedRule, ...] = field(default=(), init=False, repr=False,
+                                                     compare=False)
 
     def __post_init__(self) -> None:
         owner = f"FuzzySystem({self.name!r})"
@@ -339,6 +401,10 @@ class FuzzySystem:
         for v in inputs:
             if not isinstance(v, InputVariable):
                 raise ConfigError(f"{owner}.inputs: {v!r} is not an InputVariable")
+            for t in v.terms:
+                if t.sugeno:
+                    raise ConfigError(f"{owner}: input {v.name!r} term {t.name!r} is a Sugeno "
+                                      "output level, not a membership function")
         for v in outputs:
             if not isinstance(v, OutputVariable):
                 raise ConfigError(f"{owner}.outputs: {v!r} is not an OutputVariable")
@@ -348,11 +414,45 @@ class FuzzySystem:
                 raise ConfigError(f"{owner}: duplicate variable name {n!r}")
         if not rules:
             raise ConfigError(f"{owner}.rules: needs at least one rule")
+        sugeno_terms = [t for v in outputs for t in v.terms if t.sugeno]
+        fis_type = self.fis_type
+        if fis_type is None:
+            fis_type = "sugeno" if sugeno_terms else "mamdani"
+        if fis_type not in _inf.TYPE_CODES:
+            raise ConfigError(f"{owner}.fis_type = {fis_type!r}: must be 'mamdani' or 'sugeno'")
+        object.__setattr__(self, "fis_type", fis_type)
+        if self.defuzzification is None:
+            object.__setattr__(self, "defuzzification",
+                               "wtaver" if fis_type == "sugeno" else "centroid")
         for key, codes in _METHODS.items():
             val = getattr(self, key)
             if val not in codes:
                 raise ConfigError(f"{owner}.{key} = {val!r}: must be one of "
                                   f"{', '.join(map(repr, codes))}")
+        if fis_type == "sugeno":
+            if self.defuzzification not in _SUGENO_DEFUZZ:
+                raise ConfigError(f"{owner}.defuzzification = {self.defuzzification!r}: a "
+                                  "Sugeno system needs 'wtaver' or 'wtsum'")
+            for v in outputs:
+                for t in v.terms:
+                    if not t.sugeno:
+                        raise ConfigError(f"{owner}: Sugeno output {v.name!r} term {t.name!r} "
+                                          f"is a membership function ({t.kind}); Sugeno "
+                                          "outputs need constant or linear terms")
+                    if t.kind == "linear" and len(t.params()) != len(inputs) + 1:
+                        raise ConfigError(f"{owner}: output {v.name!r} term {t.name!r} has "
+                                          f"{len(t.params())} coefficients; a linear term "
+                                          f"needs {len(inputs) + 1} (one per input, then the "
+                                          "constant)")
+        else:
+            if self.defuzzification in _SUGENO_DEFUZZ:
+                raise ConfigError(f"{owner}.defuzzification = {self.defuzzification!r}: only "
+                                  "for Sugeno systems (a Mamdani system takes centroid, "
+                                  "bisector, mom, som or lom)")
+            if sugeno_terms:
+                t = sugeno_terms[0]
+                raise ConfigError(f"{owner}: output term {t.name!r} is a Sugeno level "
+                                  f"({t.kind}); use fis_type='sugeno' or membership functions")
         if isinstance(self.resolution, bool) or not isinstance(self.resolution, int | np.integer) \
                 or self.resolution < 3:
             raise ConfigError(f"{owner}.resolution = {self.resolution!r}: must be an integer >= 3")
@@ -363,18 +463,17 @@ class FuzzySystem:
         # Resolve every rule against the variables now, so that a bad rule fails at build time.
         in_index = {v.name: i for i, v in enumerate(inputs)}
         out_index = {v.name: i for i, v in enumerate(outputs)}
-        encoded = []
+        encoded: list[EncodedRule] = []
         for r in rules:
             if not isinstance(r, Rule):
                 raise ConfigError(f"{owner}.rules: {r!r} is not a Rule")
             ante = [0] * len(inputs)
-            cons = [-1] * len(outputs)
+            cons: list[tuple[int, bool] | None] = [None] * len(outputs)
             for var, term in r.antecedent:
                 if var not in in_index:
                     raise ConfigError(f"{owner}: rule '{r}' names unknown input variable "
                                       f"{var!r} (inputs: {', '.join(in_index)})")
-                neg = term.lower().startswith("not ")
-                tname = term[4:].strip() if neg else term
+                neg, tname = _split_not(term)
                 vi = in_index[var]
                 try:
                     k = inputs[vi].index(tname)
@@ -385,12 +484,16 @@ class FuzzySystem:
                 if var not in out_index:
                     raise ConfigError(f"{owner}: rule '{r}' names unknown output variable "
                                       f"{var!r} (outputs: {', '.join(out_index)})")
+                neg, tname = _split_not(term)
+                if neg and fis_type == "sugeno":
+                    raise ConfigError(f"{owner}: rule '{r}': a Sugeno conclusion cannot be "
+                                      "negated")
                 oi = out_index[var]
                 try:
-                    cons[oi] = outputs[oi].index(term)
+                    cons[oi] = (outputs[oi].index(tname), neg)
                 except ConfigError as exc:
                     raise ConfigError(f"{owner}: rule '{r}': {exc}") from None
-            encoded.append((ante, cons, r.connective, r.weight))
+            encoded.append((tuple(ante), tuple(cons), r.connective, r.weight))
         object.__setattr__(self, "_encoded_rules", tuple(encoded))
 
     # --- names ----------------------------------------------------------------------------
@@ -417,49 +520,138 @@ class FuzzySystem:
                           f"(outputs: {', '.join(self.output_names)})")
 
     # --- compiled form --------------------------------------------------------------------
-    def compile(self) -> CompiledFIS:
-        """The flat arrays for :func:`fuzzysmc.fuzzy.inference.infer` (computed once)."""
-        return self._compiled
+    def compile(self, normalized: bool = False) -> CompiledFIS:
+        """The flat arrays for :func:`fuzzysmc.fuzzy.inference.infer` (computed once).
+
+        Parameters
+        ----------
+        normalized : bool
+            If true, the kernel writes every output mapped linearly from its variable's range
+            ``[lo, hi]`` onto [0, 1], ``(y - lo) / (hi - lo)``, clipped to [0, 1] (how the
+            controllers read a supervisor's outputs).
+        """
+        return self._compiled_normalized if normalized else self._compiled
 
     @cached_property
     def _compiled(self) -> CompiledFIS:
+        return self._compile(False)
+
+    @cached_property
+    def _compiled_normalized(self) -> CompiledFIS:
+        return self._compile(True)
+
+    @property
+    def uses_fast_cells(self) -> bool:
+        """True if :func:`infer` finds the input cell by arithmetic (two uniform triangular
+        partitions, every rule an "and" of one term of each)."""
+        return bool(self._compiled.ints[_inf.H_FAST_INPUTS])
+
+    def output_modes(self) -> dict[str, str]:
+        """How each output is defuzzified: "fast" (closed-form centroid of a uniform
+        partition), "exact" (piecewise-linear envelope), "quadrature" or "sugeno"."""
+        names = {_inf.MODE_FAST: "fast", _inf.MODE_EXACT: "exact", _inf.MODE_QUAD: "quadrature",
+                 _inf.MODE_SUGENO: "sugeno"}
+        ints = self._compiled.ints
+        off = int(ints[_inf.H_OFF_OUT])
+        return {v.name: names[int(ints[off + _inf.OUT_STRIDE * o + _inf.OUT_MODE])]
+                for o, v in enumerate(self.outputs)}
+
+    def _compile(self, normalized: bool) -> CompiledFIS:
         inf = _inf
         n_in, n_out, n_rules = len(self.inputs), len(self.outputs), len(self.rules)
+        sugeno = self.fis_type == "sugeno"
+        # Term blocks: each variable's terms, then (outputs) the complements of the terms that
+        # negated conclusions use, as extra terms of type TERM_NOT + type.
+        blocks: list[list[tuple[int, tuple[float, ...], Term]]] = []
+        for v in self.inputs:
+            blocks.append([(t.code, t.encoded(), t) for t in v.terms])
+        complement_index: list[dict[int, int]] = []
+        for o, v in enumerate(self.outputs):
+            block = [(t.code, t.encoded(), t) for t in v.terms]
+            extra: dict[int, int] = {}
+            for _, cons, _, _ in self._encoded_rules:
+                c = cons[o]
+                if c is not None and c[1] and c[0] not in extra:
+                    t = v.terms[c[0]]
+                    extra[c[0]] = len(block)
+                    block.append((t.code + inf.TERM_NOT, t.encoded(), t))
+            complement_index.append(extra)
+            blocks.append(block)
         term_first = []
         g = 0
-        for v in self.inputs + self.outputs:
+        for block in blocks:
             term_first.append(g)
-            g += len(v.terms)
+            g += len(block)
         n_terms = g
-        off_in = inf.HEADER_SIZE
-        off_out = off_in + 2 * n_in
-        off_terms = off_out + inf.OUT_STRIDE * n_out
-        off_rules = off_terms + n_terms
-        stride = 1 + n_in + n_out
-        f_off_out = 2 * n_in
-        f_off_terms = f_off_out + 3 * n_out
-        f_off_rules = f_off_terms + 4 * n_terms
-        ints_l = [0] * (off_rules + stride * n_rules)
-        floats_l = [0.0] * (f_off_rules + n_rules)
 
-        for i, v in enumerate(self.inputs):
-            ints_l[off_in + 2 * i: off_in + 2 * i + 2] = (len(v.terms), term_first[i])
-            floats_l[2 * i: 2 * i + 2] = v.range
-        g = 0
-        for v in self.inputs + self.outputs:
-            for t in v.terms:
-                ints_l[off_terms + g] = t.code
-                floats_l[f_off_terms + 4 * g: f_off_terms + 4 * g + 4] = t.encoded()
-                g += 1
-        # Group the "and" rules with a positive premise on input 0 by the terms (t0, t1) they
-        # require of inputs 0 and 1 (t1 = n1: no positive premise on input 1), all other rules
-        # last; max aggregation makes the order irrelevant. At run time only the cells of
-        # non-zero (t0, t1) pairs are visited: 4 of the 25 rules of a 5 x 5 grid.
+        # Modes of the outputs.
+        modes = []
+        out_peaks: list[list[float] | None] = []
+        for o, v in enumerate(self.outputs):
+            peaks = None
+            if sugeno:
+                mode = inf.MODE_SUGENO
+            elif self.aggregation == "max" and all(t.piecewise_linear for t in v.terms):
+                peaks = (_partition_peaks(v, output=True)
+                         if self.defuzzification == "centroid" and not complement_index[o]
+                         else None)
+                mode = inf.MODE_FAST if peaks is not None else inf.MODE_EXACT
+            else:
+                mode = inf.MODE_QUAD
+            modes.append(mode)
+            out_peaks.append(peaks)
+        per_rule = (not sugeno and (self.aggregation == "probor"
+                                    or (self.aggregation == "sum" and self.implication == "min")))
+        in_peaks = [_partition_peaks(v, output=False) for v in self.inputs]
+        fast_inputs = (n_in == 2 and all(p is not None for p in in_peaks)
+                       and all(conn == "and" and ante[0] > 0 and ante[1] > 0
+                               for ante, _, conn, _ in self._encoded_rules))
+
+        # The short kernel path: fast cells, and every output a fast centroid or Sugeno level.
+        all_fast = fast_inputs and not per_rule and all(
+            m in (inf.MODE_FAST, inf.MODE_SUGENO) for m in modes)
+        stride = 1 + n_in + n_out
+        off_in = inf.HEADER_SIZE
+        off_out = off_in + inf.IN_STRIDE * n_in
+        off_terms = off_out + inf.OUT_STRIDE * n_out
+        off_rules = off_terms + inf.TI_STRIDE * n_terms
+        # Rule groups: the "and" rules with a positive premise on input 0 by the terms (t0, t1)
+        # they require of inputs 0 and 1 (t1 = n1: no positive premise on input 1), all other
+        # rules last; the aggregations are order-free, so rules can be sorted. At run time only
+        # the cells of non-zero (t0, t1) pairs are visited: 4 of the 25 rules of a 5 x 5 grid.
         n0 = len(self.inputs[0].terms)
         n1 = len(self.inputs[1].terms) if n_in >= 2 else 0
         n_cells = n0 * (n1 + 1) + 1
+        off_groups = off_rules + stride * n_rules
+        ints_l = [0] * (off_groups + 2 * n_cells)
+        f_off_in = 0
+        f_off_out = f_off_in + inf.INF_STRIDE * n_in
+        f_off_rules = f_off_out + inf.OUTF_STRIDE * n_out
+        floats_l = [0.0] * (f_off_rules + n_rules)
 
-        def group(rule: tuple) -> int:
+        for g_block, block in enumerate(blocks):
+            for j, (code, params, _) in enumerate(block):
+                gi = term_first[g_block] + j
+                ints_l[off_terms + inf.TI_STRIDE * gi + inf.TI_TYPE] = code
+                ints_l[off_terms + inf.TI_STRIDE * gi + inf.TI_F_PARAMS] = len(floats_l)
+                floats_l.extend(params)
+                if len(params) < 4:
+                    floats_l.extend([0.0] * (4 - len(params)))
+        for i, v in enumerate(self.inputs):
+            ib = off_in + inf.IN_STRIDE * i
+            fb = f_off_in + inf.INF_STRIDE * i
+            ints_l[ib + inf.IN_N_TERMS] = len(v.terms)
+            ints_l[ib + inf.IN_FIRST] = term_first[i]
+            floats_l[fb + inf.INF_LO] = v.lo
+            floats_l[fb + inf.INF_HI] = v.hi
+            peaks = in_peaks[i]
+            if fast_inputs and peaks is not None:
+                ints_l[ib + inf.IN_F_PEAKS] = len(floats_l)
+                floats_l.extend(peaks)
+                floats_l[fb + inf.INF_P0] = peaks[0]
+                floats_l[fb + inf.INF_INV_STEP] = (len(peaks) - 1) / (peaks[-1] - peaks[0])
+
+        def group(rule: EncodedRule) -> int:
             ante, _, conn, _ = rule
             if conn != "and" or ante[0] <= 0:
                 return n_cells - 1
@@ -467,13 +659,10 @@ class FuzzySystem:
             return (ante[0] - 1) * (n1 + 1) + t1
 
         ordered = sorted(self._encoded_rules, key=group)
-        groups = [0] * (2 * n_cells)
         for cell in range(n_cells):
             members = [i for i, rule in enumerate(ordered) if group(rule) == cell]
-            groups[2 * cell: 2 * cell + 2] = ((members[0], members[-1] + 1) if members
-                                              else (0, 0))
-        off_groups = len(ints_l)
-        ints_l.extend(groups)
+            ints_l[off_groups + 2 * cell: off_groups + 2 * cell + 2] = (
+                (members[0], members[-1] + 1) if members else (0, 0))
         for r, (ante, cons, conn, weight) in enumerate(ordered):
             base = off_rules + r * stride
             ints_l[base] = inf.CONN_AND if conn == "and" else inf.CONN_OR
@@ -481,87 +670,110 @@ class FuzzySystem:
                 # Local 1-based term index -> global 1-based index, sign kept for "not".
                 if k != 0:
                     ints_l[base + 1 + v] = (1 if k > 0 else -1) * (term_first[v] + abs(k))
-            for o, k in enumerate(cons):
-                ints_l[base + 1 + n_in + o] = 0 if k < 0 else term_first[n_in + o] + k + 1
+            for o, c in enumerate(cons):
+                if c is not None:
+                    local = complement_index[o][c[0]] if c[1] else c[0]
+                    ints_l[base + 1 + n_in + o] = term_first[n_in + o] + local + 1
             floats_l[f_off_rules + r] = weight
 
-        # Output geometry: static breakpoints (range ends and term vertices inside the range)
-        # and, per static interval, the terms non-zero on it; appended after the rules.
+        # Output geometry, appended after the rules.
         max_cover = 1
         n_pieces = 1
-        needs_grid = False
+        needs_quad = False
         for o, v in enumerate(self.outputs):
-            pl = all(t.piecewise_linear for t in v.terms)
-            needs_grid |= not pl
+            block = blocks[n_in + o]
             first = term_first[n_in + o]
-            static = sorted({v.lo, v.hi} | {x for t in v.terms for x in t.vertices()
-                                             if v.lo < x < v.hi}) if pl else [v.lo, v.hi]
+            mode = modes[o]
+            i_cover = f_lines = 0
+            if mode == inf.MODE_FAST:
+                static = list(out_peaks[o] or ())
+            elif mode == inf.MODE_EXACT:
+                static = sorted({v.lo, v.hi} | {x for t in v.terms for x in t.vertices()
+                                                 if v.lo < x < v.hi})
+            elif mode == inf.MODE_QUAD:
+                needs_quad = True
+                static = sorted({v.lo, v.hi} | {x for t in v.terms for x in t.knots()
+                                                 if v.lo < x < v.hi})
+            else:
+                static = [v.lo, v.hi]
             f_static = len(floats_l)
             floats_l.extend(static)
-            i_cover = len(ints_l)
-            n_int = len(static) - 1
-            ints_l.extend([0] * (n_int + 1))
-            lines: list[float] = []
-            pieces_o = 0
-            for k in range(n_int):
-                ints_l[i_cover + k] = len(ints_l)
-                x0, x1 = static[k], static[k + 1]
-                xm = 0.5 * (x0 + x1)
-                n_cover = 0
-                for j, t in enumerate(v.terms if pl else ()):
-                    mu = inf.membership(t.code, *t.encoded(), xm)
-                    if mu > 0.0:
-                        # The term is linear on (x0, x1): store its value at x0, its slope
-                        # and the slope's inverse (for the clip points).
-                        slope = inf.membership_slope(t.code, *t.encoded(), xm)
-                        ints_l.append(first + j)
-                        lines.extend((mu - slope * (xm - x0), slope,
-                                      1.0 / slope if slope != 0.0 else 0.0))
-                        n_cover += 1
-                max_cover = max(max_cover, n_cover)
-                # Sub-intervals (<= 1 + one clip point per line) times envelope pieces.
-                pieces_o += (1 + n_cover) * max(n_cover, 2)
-            ints_l[i_cover + n_int] = len(ints_l)
-            f_lines = len(floats_l)
-            floats_l.extend(lines)
-            n_pieces = max(n_pieces, pieces_o)
-            ints_l[off_out + inf.OUT_STRIDE * o: off_out + inf.OUT_STRIDE * (o + 1)] = (
-                len(v.terms), first, int(pl), len(static), f_static, i_cover, f_lines)
-            floats_l[f_off_out + 3 * o: f_off_out + 3 * o + 3] = (v.lo, v.hi, v.default)
+            if mode == inf.MODE_EXACT:
+                i_cover = len(ints_l)
+                n_int = len(static) - 1
+                ints_l.extend([0] * (n_int + 1))
+                lines: list[float] = []
+                pieces_o = 0
+                for k in range(n_int):
+                    ints_l[i_cover + k] = len(ints_l)
+                    x0, x1 = static[k], static[k + 1]
+                    xm = 0.5 * (x0 + x1)
+                    n_cover = 0
+                    for j, (code, params, _) in enumerate(block):
+                        mu = inf.membership(code, *params, xm)
+                        if mu > 0.0:
+                            # The term is linear on (x0, x1): store its value at x0, its slope
+                            # and the slope's inverse (for the clip points).
+                            slope = inf.membership_slope(code, *params, xm)
+                            ints_l.append(first + j)
+                            lines.extend((mu - slope * (xm - x0), slope,
+                                          1.0 / slope if slope != 0.0 else 0.0))
+                            n_cover += 1
+                    max_cover = max(max_cover, n_cover)
+                    # Sub-intervals (<= 1 + one clip point per line) times envelope pieces.
+                    pieces_o += (1 + n_cover) * max(n_cover, 2)
+                ints_l[i_cover + n_int] = len(ints_l)
+                f_lines = len(floats_l)
+                floats_l.extend(lines)
+                n_pieces = max(n_pieces, pieces_o)
+            ob = off_out + inf.OUT_STRIDE * o
+            ints_l[ob + inf.OUT_N_TERMS] = len(block)
+            ints_l[ob + inf.OUT_FIRST] = first
+            ints_l[ob + inf.OUT_MODE] = mode
+            ints_l[ob + inf.OUT_N_STATIC] = len(static)
+            ints_l[ob + inf.OUT_F_STATIC] = f_static
+            ints_l[ob + inf.OUT_I_COVER] = i_cover
+            ints_l[ob + inf.OUT_F_LINES] = f_lines
+            fo = f_off_out + inf.OUTF_STRIDE * o
+            floats_l[fo + inf.OUTF_LO] = v.lo
+            floats_l[fo + inf.OUTF_HI] = v.hi
+            floats_l[fo + inf.OUTF_DEFAULT] = v.default
         ints = np.array(ints_l, dtype=np.int64)
         floats = np.array(floats_l, dtype=np.float64)
 
-        # Scratch layout: memberships/alphas, sub-interval breakpoints, lines, pieces.
-        w_breaks = n_terms
+        # Scratch layout, in the order of the inference module's docstring.
+        w_x = n_terms
+        w_sums = w_x + n_in
+        w_rules = w_sums + 2 * n_out
+        w_breaks = w_rules + (n_rules if per_rule else 0)
         w_lines = w_breaks + 2 + max_cover
         w_pieces = w_lines + 5 * max_cover
-        if needs_grid:
-            n_pieces = max(n_pieces, self.resolution - 1)
-        work_size = w_pieces + 4 * n_pieces
-
-        header = {
-            inf.H_MAGIC: inf.MAGIC, inf.H_N_IN: n_in, inf.H_N_OUT: n_out,
-            inf.H_N_RULES: n_rules, inf.H_AND: inf.AND_CODES[self.and_method],
-            inf.H_OR: inf.OR_CODES[self.or_method],
-            inf.H_IMPLICATION: inf.IMPLICATION_CODES[self.implication],
-            inf.H_AGGREGATION: inf.AGGREGATION_CODES[self.aggregation],
-            inf.H_DEFUZZ: inf.DEFUZZ_CODES[self.defuzzification], inf.H_N_TERMS: n_terms,
-            inf.H_OFF_IN: off_in, inf.H_OFF_OUT: off_out, inf.H_OFF_TERMS: off_terms,
-            inf.H_OFF_RULES: off_rules, inf.H_WORK_SIZE: work_size,
-            inf.H_RESOLUTION: self.resolution, inf.H_W_BREAKS: w_breaks,
-            inf.H_W_LINES: w_lines, inf.H_W_PIECES: w_pieces, inf.H_F_OFF_OUT: f_off_out,
-            inf.H_F_OFF_TERMS: f_off_terms, inf.H_F_OFF_RULES: f_off_rules,
-            inf.H_OFF_GROUPS: off_groups,
-        }
-        for k, val in header.items():
-            ints[k] = val
+        w_stack = w_pieces + 4 * n_pieces
+        w_leaves = w_stack + (3 * (inf.QUAD_MAX_DEPTH + 3) if needs_quad else 0)
+        store_leaves = needs_quad and self.defuzzification == "bisector"
+        work_size = w_leaves + (3 * inf.QUAD_MAX_LEAVES if store_leaves else 0)
+        inf.encode_header(
+            ints, n_in=n_in, n_out=n_out, n_rules=n_rules, n_terms=n_terms,
+            fis_type=inf.TYPE_CODES[self.fis_type], and_method=inf.AND_CODES[self.and_method],
+            or_method=inf.OR_CODES[self.or_method],
+            implication=inf.IMPLICATION_CODES[self.implication],
+            aggregation=inf.AGGREGATION_CODES[self.aggregation],
+            defuzz=inf.DEFUZZ_CODES[self.defuzzification], per_rule=int(per_rule),
+            fast_inputs=int(fast_inputs), all_fast=int(all_fast), normalize=int(normalized),
+            resolution=self.resolution, off_in=off_in, off_out=off_out, off_terms=off_terms,
+            off_rules=off_rules, off_groups=off_groups, f_off_in=f_off_in,
+            f_off_out=f_off_out, f_off_rules=f_off_rules, w_x=w_x, w_sums=w_sums,
+            w_rules=w_rules, w_breaks=w_breaks, w_lines=w_lines, w_pieces=w_pieces,
+            w_stack=w_stack, w_leaves=w_leaves, max_leaves=inf.QUAD_MAX_LEAVES,
+            work_size=work_size)
         return CompiledFIS(ints=ints, floats=floats, work_size=int(work_size),
                            input_names=self.input_names, output_names=self.output_names,
                            input_ranges=tuple(v.range for v in self.inputs),
-                           output_ranges=tuple(v.range for v in self.outputs))
+                           output_ranges=tuple(v.range for v in self.outputs),
+                           normalized=normalized)
 
     # --- evaluation -----------------------------------------------------------------------
-    def evaluate(self, inputs: Any) -> np.ndarray:
+    def evaluate(self, inputs: ArrayLike | Mapping[str, ArrayLike]) -> np.ndarray:
         """Vectorised evaluation through the compiled kernel.
 
         Parameters
@@ -596,7 +808,7 @@ class FuzzySystem:
             shape = cols[0].shape
             x = np.stack([col.ravel() for col in cols], axis=1)
         else:
-            x = np.asarray(inputs, dtype=np.float64)
+            x = np.asarray(inputs, dtype=np.float64)  # type: ignore[arg-type]
             if x.ndim == 1:
                 single = True
                 x = x[None, :]
@@ -626,17 +838,31 @@ class FuzzySystem:
         return {n: float(v) for n, v in zip(self.output_names, out, strict=True)}
 
     # --- transformations --------------------------------------------------------------------
-    def with_options(self, **changes: Any) -> FuzzySystem:
+    def with_options(self, **changes: object) -> FuzzySystem:
         """A copy with some constructor arguments changed (e.g. ``defuzzification="mom"``)."""
-        kw = {k: getattr(self, k) for k in ("inputs", "outputs", "rules", "and_method",
-                                            "or_method", "implication", "aggregation",
-                                            "defuzzification", "name", "resolution")}
+        kw: dict[str, object] = {k: getattr(self, k) for k in (
+            "inputs", "outputs", "rules", "and_method", "or_method", "implication",
+            "aggregation", "defuzzification", "name", "resolution", "fis_type")}
         kw.update(changes)
-        return FuzzySystem(**kw)
+        return FuzzySystem(**kw)  # type: ignore[arg-type]
+
+    def select_outputs(self, names: Sequence[str]) -> FuzzySystem:
+        """The same system with only the outputs ``names``, in that order (rules keep their
+        conclusions on those outputs; rules left without a conclusion are dropped)."""
+        outputs = tuple(self.output(n) for n in names)
+        keep = set(names)
+        rules = []
+        for r in self.rules:
+            cons = {v: t for v, t in r.consequent if v in keep}
+            if cons:
+                rules.append(Rule(dict(r.antecedent), cons, r.connective, r.weight))
+        return self.with_options(outputs=outputs, rules=tuple(rules))
 
 
 def iter_rule_codes(system: FuzzySystem) -> Iterable[tuple[list[int], list[int], str, float]]:
     """Each rule as (per-input 1-based term index, 0 = unused, negative = not; per-output
-    1-based term index, 0 = unset; connective; weight): the MATLAB ``.fis`` rule encoding."""
+    1-based term index, 0 = unset, negative = not; connective; weight): the MATLAB ``.fis``
+    rule encoding."""
     for ante, cons, conn, weight in system._encoded_rules:
-        yield list(ante), [k + 1 for k in cons], conn, weight
+        out = [0 if c is None else (-(c[0] + 1) if c[1] else c[0] + 1) for c in cons]
+        yield list(ante), out, conn, weight

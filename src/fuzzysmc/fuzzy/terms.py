@@ -1,13 +1,18 @@
-"""Membership functions (linguistic terms): triangle, trapezoid, Gaussian, left and right shoulders.
+"""Linguistic terms: every MATLAB membership function, left and right shoulders, and the Sugeno
+output levels (constant, linear).
 
 Each term is an immutable description; its numbers are evaluated by the compiled
-:func:`fuzzysmc.fuzzy.inference.membership`, the single implementation of every shape.
+:func:`fuzzysmc.fuzzy.inference.membership`, the single implementation of every shape. The
+classes named after MATLAB functions take their parameters in MATLAB's order
+(``Bell("B", a, b, c)`` is ``gbellmf [a b c]``); :data:`MATLAB_TERMS` maps each ``.fis`` type
+name to its class.
 """
 
 from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -17,14 +22,17 @@ from numpy.typing import ArrayLike
 from ..errors import ConfigError
 from . import inference as _inf
 
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+# Any printable text without quotes or surrounding blanks: MATLAB writes names such as
+# 'duration_(Min)' or 'error rate'. Only the text rule form needs identifiers.
+_NAME = re.compile(r"^[^\s'\"\x00-\x1f\x7f](?:[^'\"\x00-\x1f\x7f]*[^\s'\"\x00-\x1f\x7f])?$")
 
 
 def check_name(owner: str, name: object) -> str:
-    """Validate an identifier (variable or term name): letters, digits, ``_``; not a keyword
-    of the rule language."""
-    if not isinstance(name, str) or not _NAME.match(name):
-        raise ConfigError(f"{owner}.name = {name!r}: must be an identifier (letters, digits, _)")
+    """Validate a variable or term name: printable text without quotes or leading / trailing
+    blanks (at most 200 characters), not a keyword of the rule language."""
+    if not isinstance(name, str) or len(name) > 200 or not _NAME.match(name):
+        raise ConfigError(f"{owner}.name = {str(name)[:60]!r}: must be printable text without "
+                          "quotes or surrounding blanks (at most 200 characters)")
     if name.lower() in ("if", "is", "and", "or", "not", "then", "with"):
         raise ConfigError(f"{owner}.name = {name!r}: is a reserved word of the rule language")
     return name
@@ -48,6 +56,10 @@ class Term:
     kind: ClassVar[str] = "term"
     code: ClassVar[int] = -1
     piecewise_linear: ClassVar[bool] = True
+    #: MATLAB ``.fis`` type name ("" when the shape has none).
+    matlab_type: ClassVar[str] = ""
+    #: True for Sugeno output levels (constant, linear), which have no membership function.
+    sugeno: ClassVar[bool] = False
 
     def params(self) -> tuple[float, ...]:
         """The shape's parameters in the order of its constructor (after the name)."""
@@ -60,6 +72,15 @@ class Term:
     def vertices(self) -> tuple[float, ...]:
         """Abscissae where the shape changes slope (empty for smooth shapes)."""
         return ()
+
+    def knots(self) -> tuple[float, ...]:
+        """Abscissae where the shape changes character (vertices, centres, inflections): the
+        adaptive quadrature of smooth outputs starts from pieces cut there."""
+        return self.vertices()
+
+    def matlab_params(self) -> tuple[float, ...]:
+        """The parameters in MATLAB's order for :attr:`matlab_type`."""
+        return self.params()
 
     def membership(self, x: ArrayLike) -> np.ndarray:
         """Membership degrees of crisp values ``x`` (any shape), evaluated by the kernel."""
@@ -87,6 +108,7 @@ class Trapezoid(Term):
     d: float = 0.0
     kind: ClassVar[str] = "trapezoid"
     code: ClassVar[int] = _inf.TERM_TRAPEZOID
+    matlab_type: ClassVar[str] = "trapmf"
 
     def __post_init__(self) -> None:
         owner = f"{type(self).__name__}({self.name!r})"
@@ -120,6 +142,7 @@ class Triangle(Trapezoid):
     """Triangle with feet ``a``, ``c`` and peak ``b`` (MATLAB ``trimf [a b c]``)."""
 
     kind: ClassVar[str] = "triangle"
+    matlab_type: ClassVar[str] = "trimf"
 
     def __init__(self, name: str, a: float, b: float, c: float) -> None:
         super().__init__(name, a, b, b, c)
@@ -197,6 +220,7 @@ class Gaussian(Term):
     kind: ClassVar[str] = "gaussian"
     code: ClassVar[int] = _inf.TERM_GAUSS
     piecewise_linear: ClassVar[bool] = False
+    matlab_type: ClassVar[str] = "gaussmf"
 
     def __post_init__(self) -> None:
         owner = f"Gaussian({self.name!r})"
@@ -214,8 +238,332 @@ class Gaussian(Term):
     def encoded(self) -> tuple[float, float, float, float]:
         return (self.mean, self.sigma, 0.0, 0.0)
 
+    def knots(self) -> tuple[float, ...]:
+        return (self.mean,)
+
+    def matlab_params(self) -> tuple[float, ...]:
+        return (self.sigma, self.mean)
+
     def mirrored(self, lo: float, hi: float) -> Gaussian:
         return Gaussian(self.name, lo + hi - self.mean, self.sigma)
+
+
+@dataclass(frozen=True)
+class _MatlabShape(Term):
+    """A smooth or spline MATLAB shape: finite parameters in MATLAB's order, validated by
+    :meth:`_check`, encoded in that order."""
+
+    piecewise_linear: ClassVar[bool] = False
+    fields: ClassVar[tuple[str, ...]] = ()
+
+    def __post_init__(self) -> None:
+        owner = f"{type(self).__name__}({self.name!r})"
+        check_name(owner, self.name)
+        for f in self.fields:
+            object.__setattr__(self, f, _finite(owner, f, getattr(self, f)))
+        problem = self._check()
+        if problem:
+            values = ", ".join(f"{f}={getattr(self, f)!r}" for f in self.fields)
+            raise ConfigError(f"{owner} ({self.matlab_type} {values}): {problem}")
+
+    def _check(self) -> str:
+        return ""
+
+    def params(self) -> tuple[float, ...]:
+        return tuple(getattr(self, f) for f in self.fields)
+
+    def encoded(self) -> tuple[float, float, float, float]:
+        p = self.params() + (0.0, 0.0, 0.0)
+        return (p[0], p[1], p[2], p[3])
+
+
+@dataclass(frozen=True)
+class Gaussian2(_MatlabShape):
+    """Two-sided Gaussian (MATLAB ``gauss2mf [sigma1 c1 sigma2 c2]``): the left Gaussian
+    (``sigma1``, ``c1``) for ``x <= c1``, the right one for ``x >= c2``, 1 between; their
+    product where both apply (``c1 > c2``)."""
+
+    sigma1: float = 1.0
+    c1: float = 0.0
+    sigma2: float = 1.0
+    c2: float = 0.0
+    kind: ClassVar[str] = "gaussian2"
+    code: ClassVar[int] = _inf.TERM_GAUSS2
+    matlab_type: ClassVar[str] = "gauss2mf"
+    fields: ClassVar[tuple[str, ...]] = ("sigma1", "c1", "sigma2", "c2")
+
+    def _check(self) -> str:
+        return "" if self.sigma1 > 0 and self.sigma2 > 0 else "sigma1 and sigma2 must be > 0"
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.c1, self.c2)
+
+
+@dataclass(frozen=True)
+class Bell(_MatlabShape):
+    """Generalised bell ``1 / (1 + |(x - c) / a|^(2 b))`` (MATLAB ``gbellmf [a b c]``)."""
+
+    a: float = 1.0
+    b: float = 1.0
+    c: float = 0.0
+    kind: ClassVar[str] = "bell"
+    code: ClassVar[int] = _inf.TERM_BELL
+    matlab_type: ClassVar[str] = "gbellmf"
+    fields: ClassVar[tuple[str, ...]] = ("a", "b", "c")
+
+    def _check(self) -> str:
+        if self.a == 0:
+            return "the width a must not be 0"
+        return "" if self.b > 0 else "the slope b must be > 0"
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.c - abs(self.a), self.c, self.c + abs(self.a))
+
+
+@dataclass(frozen=True)
+class Sigmoid(_MatlabShape):
+    """Sigmoid ``1 / (1 + exp(-a (x - c)))`` (MATLAB ``sigmf [a c]``)."""
+
+    a: float = 1.0
+    c: float = 0.0
+    kind: ClassVar[str] = "sigmoid"
+    code: ClassVar[int] = _inf.TERM_SIGMOID
+    matlab_type: ClassVar[str] = "sigmf"
+    fields: ClassVar[tuple[str, ...]] = ("a", "c")
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.c,)
+
+
+@dataclass(frozen=True)
+class DiffSigmoid(_MatlabShape):
+    """Difference of two sigmoids ``|sigmf(x, [a1 c1]) - sigmf(x, [a2 c2])|`` (MATLAB
+    ``dsigmf [a1 c1 a2 c2]``)."""
+
+    a1: float = 1.0
+    c1: float = 0.0
+    a2: float = 1.0
+    c2: float = 1.0
+    kind: ClassVar[str] = "diff_sigmoid"
+    code: ClassVar[int] = _inf.TERM_DSIGMOID
+    matlab_type: ClassVar[str] = "dsigmf"
+    fields: ClassVar[tuple[str, ...]] = ("a1", "c1", "a2", "c2")
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.c1, self.c2)
+
+
+@dataclass(frozen=True)
+class ProdSigmoid(_MatlabShape):
+    """Product of two sigmoids ``sigmf(x, [a1 c1]) sigmf(x, [a2 c2])`` (MATLAB
+    ``psigmf [a1 c1 a2 c2]``)."""
+
+    a1: float = 1.0
+    c1: float = 0.0
+    a2: float = -1.0
+    c2: float = 1.0
+    kind: ClassVar[str] = "prod_sigmoid"
+    code: ClassVar[int] = _inf.TERM_PSIGMOID
+    matlab_type: ClassVar[str] = "psigmf"
+    fields: ClassVar[tuple[str, ...]] = ("a1", "c1", "a2", "c2")
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.c1, self.c2)
+
+
+@dataclass(frozen=True)
+class SShape(_MatlabShape):
+    """Spline S-curve (MATLAB ``smf [a b]``): 0 up to ``a``, ``2 ((x - a) / (b - a))^2`` up to
+    the middle, ``1 - 2 ((x - b) / (b - a))^2`` up to ``b``, 1 beyond; for ``a >= b`` a step
+    to 1 at ``(a + b) / 2``, as MATLAB's ``smf``."""
+
+    a: float = 0.0
+    b: float = 1.0
+    kind: ClassVar[str] = "s_shape"
+    code: ClassVar[int] = _inf.TERM_S
+    matlab_type: ClassVar[str] = "smf"
+    fields: ClassVar[tuple[str, ...]] = ("a", "b")
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.a, 0.5 * (self.a + self.b), self.b)
+
+
+@dataclass(frozen=True)
+class ZShape(_MatlabShape):
+    """Spline Z-curve (MATLAB ``zmf [a b]``), the mirror image of :class:`SShape`: 1 up to
+    ``a``, 0 from ``b``; for ``a >= b`` a step to 0 after ``(a + b) / 2``."""
+
+    a: float = 0.0
+    b: float = 1.0
+    kind: ClassVar[str] = "z_shape"
+    code: ClassVar[int] = _inf.TERM_Z
+    matlab_type: ClassVar[str] = "zmf"
+    fields: ClassVar[tuple[str, ...]] = ("a", "b")
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.a, 0.5 * (self.a + self.b), self.b)
+
+
+@dataclass(frozen=True)
+class PiShape(_MatlabShape):
+    """Pi-curve ``smf(x, [a b]) zmf(x, [c d])`` (MATLAB ``pimf [a b c d]``)."""
+
+    a: float = 0.0
+    b: float = 1.0
+    c: float = 2.0
+    d: float = 3.0
+    kind: ClassVar[str] = "pi_shape"
+    code: ClassVar[int] = _inf.TERM_PI
+    matlab_type: ClassVar[str] = "pimf"
+    fields: ClassVar[tuple[str, ...]] = ("a", "b", "c", "d")
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.a, 0.5 * (self.a + self.b), self.b, self.c, 0.5 * (self.c + self.d),
+                self.d)
+
+
+@dataclass(frozen=True)
+class LinearS(_MatlabShape):
+    """Linear S (MATLAB ``linsmf [a b]``): 0 below ``a``, linear up to 1 at ``b``, 1 beyond;
+    ``a == b`` is a crisp step (1 from ``a`` on)."""
+
+    a: float = 0.0
+    b: float = 1.0
+    kind: ClassVar[str] = "linear_s"
+    code: ClassVar[int] = _inf.TERM_LINS
+    piecewise_linear: ClassVar[bool] = True
+    matlab_type: ClassVar[str] = "linsmf"
+    fields: ClassVar[tuple[str, ...]] = ("a", "b")
+
+    def _check(self) -> str:
+        return "" if self.a <= self.b else "must satisfy a <= b"
+
+    def vertices(self) -> tuple[float, ...]:
+        return (self.a, self.b)
+
+
+@dataclass(frozen=True)
+class LinearZ(_MatlabShape):
+    """Linear Z (MATLAB ``linzmf [a b]``): 1 below ``a``, linear down to 0 at ``b``, 0 beyond;
+    ``a == b`` is a crisp step (0 from ``a`` on)."""
+
+    a: float = 0.0
+    b: float = 1.0
+    kind: ClassVar[str] = "linear_z"
+    code: ClassVar[int] = _inf.TERM_LINZ
+    piecewise_linear: ClassVar[bool] = True
+    matlab_type: ClassVar[str] = "linzmf"
+    fields: ClassVar[tuple[str, ...]] = ("a", "b")
+
+    def _check(self) -> str:
+        return "" if self.a <= self.b else "must satisfy a <= b"
+
+    def vertices(self) -> tuple[float, ...]:
+        return (self.a, self.b)
+
+
+# --- Sugeno output levels --------------------------------------------------------------------
+@dataclass(frozen=True)
+class Constant(Term):
+    """Sugeno output level ``z = value`` (MATLAB ``constant [value]``)."""
+
+    value: float = 0.0
+    kind: ClassVar[str] = "constant"
+    code: ClassVar[int] = _inf.TERM_CONSTANT
+    matlab_type: ClassVar[str] = "constant"
+    sugeno: ClassVar[bool] = True
+
+    def __post_init__(self) -> None:
+        owner = f"Constant({self.name!r})"
+        check_name(owner, self.name)
+        object.__setattr__(self, "value", _finite(owner, "value", self.value))
+
+    def params(self) -> tuple[float, ...]:
+        return (self.value,)
+
+    def encoded(self) -> tuple[float, ...]:  # type: ignore[override]
+        return (self.value,)
+
+    def level(self, inputs: ArrayLike) -> float:
+        """The output level (independent of the inputs)."""
+        return self.value
+
+    def membership(self, x: ArrayLike) -> np.ndarray:
+        raise ConfigError(f"Constant({self.name!r}) is a Sugeno output level, not a membership "
+                          "function")
+
+
+@dataclass(frozen=True)
+class Linear(Term):
+    """Sugeno output level ``z = p1 x1 + ... + pn xn + c`` (MATLAB ``linear [p1 ... pn c]``),
+    with the inputs in the system's order, clamped to their ranges.
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        ``(p1, ..., pn, c)``: one per input of the system, then the constant.
+    """
+
+    coefficients: tuple[float, ...] = ()
+    kind: ClassVar[str] = "linear"
+    code: ClassVar[int] = _inf.TERM_LINEAR
+    matlab_type: ClassVar[str] = "linear"
+    sugeno: ClassVar[bool] = True
+
+    def __post_init__(self) -> None:
+        owner = f"Linear({self.name!r})"
+        check_name(owner, self.name)
+        try:
+            raw = tuple(self.coefficients)
+        except TypeError:
+            raise ConfigError(f"{owner}.coefficients = {self.coefficients!r}: must be a "
+                              "sequence of numbers") from None
+        if len(raw) < 2:
+            raise ConfigError(f"{owner}.coefficients = {raw!r}: needs one per input and a "
+                              "constant (at least 2)")
+        object.__setattr__(self, "coefficients",
+                           tuple(_finite(owner, f"coefficients[{i}]", v)
+                                 for i, v in enumerate(raw)))
+
+    def params(self) -> tuple[float, ...]:
+        return self.coefficients
+
+    def encoded(self) -> tuple[float, ...]:  # type: ignore[override]
+        return self.coefficients
+
+    def level(self, inputs: ArrayLike) -> float:
+        """The output level at crisp ``inputs`` (already clamped)."""
+        x = np.asarray(inputs, dtype=np.float64)
+        return float(np.dot(self.coefficients[:-1], x) + self.coefficients[-1])
+
+    def membership(self, x: ArrayLike) -> np.ndarray:
+        raise ConfigError(f"Linear({self.name!r}) is a Sugeno output level, not a membership "
+                          "function")
+
+
+def _from_gauss(name: str, p: tuple[float, ...]) -> Term:
+    return Gaussian(name, mean=p[1], sigma=p[0])
+
+
+#: MATLAB ``.fis`` type name -> (number of parameters, or -1 for "one per input plus one";
+#: constructor from the name and the parameters in MATLAB's order).
+MATLAB_TERMS: dict[str, tuple[int, Callable[[str, tuple[float, ...]], Term]]] = {
+    "trimf": (3, lambda n, p: Triangle(n, *p)),
+    "trapmf": (4, lambda n, p: Trapezoid(n, *p)),
+    "gaussmf": (2, _from_gauss),
+    "gauss2mf": (4, lambda n, p: Gaussian2(n, *p)),
+    "gbellmf": (3, lambda n, p: Bell(n, *p)),
+    "sigmf": (2, lambda n, p: Sigmoid(n, *p)),
+    "dsigmf": (4, lambda n, p: DiffSigmoid(n, *p)),
+    "psigmf": (4, lambda n, p: ProdSigmoid(n, *p)),
+    "pimf": (4, lambda n, p: PiShape(n, *p)),
+    "smf": (2, lambda n, p: SShape(n, *p)),
+    "zmf": (2, lambda n, p: ZShape(n, *p)),
+    "linsmf": (2, lambda n, p: LinearS(n, *p)),
+    "linzmf": (2, lambda n, p: LinearZ(n, *p)),
+    "constant": (1, lambda n, p: Constant(n, *p)),
+    "linear": (-1, lambda n, p: Linear(n, p)),
+}
 
 
 def uniform_triangles(names: tuple[str, ...] | list[str], lo: float, hi: float

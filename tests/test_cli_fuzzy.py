@@ -68,8 +68,8 @@ def _run(*args: str) -> subprocess.CompletedProcess:
 @pytest.mark.parametrize("args, content, match", [
     (["fuzzy", "eval", "{dir}/bad.fis", "--inputs", "{dir}/in.csv"],
      "[System]\nType='mamdani'\nName='x'\nNumInputs=1\nNumOutputs=1\nNumRules=0\n[Input1]\n"
-     "Name='e'\nRange=[0 1]\nNumMFs=1\nMF1='A':'sigmf',[1 2]\n",
-     "bad.fis, line 11: MF1 type 'sigmf' is not supported"),
+     "Name='e'\nRange=[0 1]\nNumMFs=1\nMF1='A':'sigmoidmf',[1 2]\n",
+     "bad.fis, line 11: MF1 type 'sigmoidmf' is not a MATLAB membership function"),
     (["fuzzy", "eval", "{dir}/ok.fis", "--inputs", "{dir}/bad.csv"], None,
      "bad.csv, line 3: column 'de' = 'x' is not a number"),
     (["fuzzy", "eval", "{dir}/ok.fis", "--inputs", "{dir}/nocol.csv"], None,

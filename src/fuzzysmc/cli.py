@@ -432,16 +432,20 @@ EPILOG_FUZZY = """examples:
   fuzzysmc fuzzy export my.fis --format fll --out my.fll       convert a MATLAB file
   fuzzysmc fuzzy eval fls1.fis --inputs in.csv --out out.csv
 
+FILE.fis may be any MATLAB Mamdani or Sugeno system (every built-in membership function).
 in.csv has a header row with one column per input variable, by name (other columns are
-ignored); out.csv has the input columns and one column per output variable.
+ignored; a UTF-8 byte-order mark is accepted, a duplicated column is an error); out.csv has the
+input columns and one column per output variable, written atomically (--out - or no --out:
+standard output).
 """
 
 
 def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fuzzy", help="export and evaluate fuzzy systems (.fis, .fll)",
-                       description="Export the paper's supervisors (or a .fis file) to MATLAB "
-                                   ".fis or fuzzylite .fll, and evaluate a .fis file on a CSV "
-                                   "of inputs with the exact compiled engine.",
+                       description="Export the paper's supervisors (or any MATLAB .fis file, "
+                                   "Mamdani or Sugeno) to MATLAB .fis or fuzzylite .fll, and "
+                                   "evaluate a .fis file on a CSV of inputs with the exact "
+                                   "compiled engine.",
                        epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
     fsub = p.add_subparsers(dest="fuzzy_command", metavar="ACTION")
     fsub.required = True
@@ -496,56 +500,30 @@ def _cmd_fuzzy_export(args: argparse.Namespace) -> int:
 
 
 def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
-    import csv
-
     import numpy as np
 
-    from .errors import FileFormatError
+    from .fuzzy.csvio import read_inputs_csv, write_results_csv
     from .fuzzy.fis import read_fis
 
     system = read_fis(args.file)
-    try:
-        with open(args.inputs, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except FileNotFoundError:
-        raise FileFormatError(f"{args.inputs}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FileFormatError(f"{args.inputs}: cannot read: {exc}") from None
-    if not rows:
-        raise FileFormatError(f"{args.inputs}: empty file (expected a header row)")
-    header = [h.strip() for h in rows[0]]
-    missing = [n for n in system.input_names if n not in header]
-    if missing:
-        raise FileFormatError(f"{args.inputs}, line 1: missing column(s) {missing} "
-                              f"(the system's inputs are {list(system.input_names)})")
-    cols = [header.index(n) for n in system.input_names]
-    x = np.empty((len(rows) - 1, len(cols)))
-    for i, row in enumerate(rows[1:]):
-        for j, c in enumerate(cols):
-            try:
-                x[i, j] = float(row[c])
-            except (IndexError, ValueError):
-                cell = row[c] if c < len(row) else ""
-                raise FileFormatError(f"{args.inputs}, line {i + 2}: column "
-                                      f"{system.input_names[j]!r} = {cell!r} is not a number"
-                                      ) from None
+    x = read_inputs_csv(args.inputs, system.input_names)
     y = system.evaluate(x) if x.shape[0] else np.empty((0, len(system.outputs)))
-    out = sys.stdout if args.out == "-" else None
-    try:
-        fh = out or open(args.out, "w", newline="", encoding="utf-8")
-    except OSError as exc:
-        raise FileFormatError(f"{args.out}: cannot write: {exc.strerror}") from None
-    try:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(list(system.input_names) + list(system.output_names))
-        for xi, yi in zip(x, y, strict=True):
-            w.writerow([repr(float(v)) for v in xi] + [repr(float(v)) for v in yi])
-    finally:
-        if out is None:
-            fh.close()
-    if out is None:
+    if args.out != "-":
+        write_results_csv(args.out, system.input_names, system.output_names, x, y)
         print(f"wrote {args.out} ({x.shape[0]} rows)", file=sys.stderr)
+        return 0
+    try:
+        write_results_csv(sys.stdout, system.input_names, system.output_names, x, y)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # The reader went away (e.g. `| head`): stop quietly, and keep Python from reporting
+        # the same error again when it flushes stdout at exit.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
+
+
 # --- end surfaces and fuzzy -----------------------------------------------------------------
 
 

@@ -1,40 +1,59 @@
-"""Read and write MATLAB Fuzzy Logic Toolbox ``.fis`` files (Mamdani systems).
+"""Read and write MATLAB Fuzzy Logic Toolbox ``.fis`` files (Mamdani and Sugeno systems).
 
-Supported: ``Type='mamdani'``; membership functions ``trimf``, ``trapmf``, ``gaussmf``;
-``AndMethod`` min / prod, ``OrMethod`` max / probor, ``ImpMethod`` min / prod, ``AggMethod``
-max, ``DefuzzMethod`` centroid / bisector / mom. The file is parsed as plain text (nothing in it is
-ever executed); any other content is rejected with a :class:`fuzzysmc.FileFormatError` that names
-the file and the line.
+Supported: ``Type='mamdani'`` and ``'sugeno'``; every built-in membership function (``trimf``,
+``trapmf``, ``gaussmf``, ``gauss2mf``, ``gbellmf``, ``sigmf``, ``dsigmf``, ``psigmf``, ``pimf``,
+``smf``, ``zmf``, ``linsmf``, ``linzmf``) and the Sugeno output levels ``constant`` and
+``linear``; ``AndMethod`` min / prod, ``OrMethod`` max / probor, ``ImpMethod`` min / prod,
+``AggMethod`` max / sum / probor, ``DefuzzMethod`` centroid / bisector / mom / som / lom (Mamdani)
+or wtaver / wtsum (Sugeno); rules with weights, ``not`` (negative indices), don't-care (0) and
+connective 1 (and) / 2 (or). Files of old and new MATLAB releases are read: with or without
+``Version``, names with spaces or parentheses inside the quotes, ``%`` comments, CRLF line ends
+and a UTF-8 byte-order mark. The file is parsed as plain text (nothing in it is ever executed);
+anything else (unknown keys or sections, wrong parameter counts, a rule naming a term that does
+not exist, ``NumRules`` that disagrees with the rules) is one :class:`fuzzysmc.FileFormatError`
+naming the file, the line and what is wrong.
 
 Numbers are written with ``repr`` (shortest round-trip form), so writing and reading a system
-gives back the same numbers and the same outputs. Left and right shoulders have no ``.fis`` shape;
-they are written as ``trapmf`` with their open side moved one range width beyond the range, which
-gives identical memberships inside the range (inputs are clamped to it, outputs integrated over it).
+gives back the same numbers and the same outputs. Left and right shoulders have no shape in old
+MATLAB releases; they are written as ``trapmf`` with their open side moved one range width beyond
+the range, which gives identical memberships inside the range (inputs are clamped to it,
+outputs integrated over it).
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
 from pathlib import Path
 
 from ..errors import ConfigError, FileFormatError
+from ._io import atomic_write_text, quote_line, read_text
 from .system import FuzzySystem, InputVariable, OutputVariable, Rule, iter_rule_codes
-from .terms import Gaussian, LeftShoulder, RightShoulder, Term, Trapezoid, Triangle
+from .terms import MATLAB_TERMS, LeftShoulder, RightShoulder, Term
 
-_SECTION = re.compile(r"^\[(System|Input\d+|Output\d+|Rules)\]$")
+_SECTION = re.compile(r"^\[([^\]]*)\]$")
+_SECTION_NAME = re.compile(r"^(System|Input[1-9]\d*|Output[1-9]\d*|Rules)$")
 _KEYVAL = re.compile(r"^(\w+)\s*=\s*(.*)$")
 _MF = re.compile(r"^'([^']*)'\s*:\s*'(\w+)'\s*,\s*\[([^\]]*)\]$")
 _RULE = re.compile(r"^([-\d\s.]+),([-\d\s.]+)\(\s*([-+\d.eE]+)\s*\)\s*:\s*(\d+)$")
 
+_SYSTEM_KEYS = {"Name", "Type", "Version", "NumInputs", "NumOutputs", "NumRules", "AndMethod",
+                "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod"}
+_VARIABLE_KEYS = {"Name", "Range", "NumMFs"}
 _FIS_METHODS = {
-    "AndMethod": ("and_method", {"min": "min", "prod": "prod"}),
-    "OrMethod": ("or_method", {"max": "max", "probor": "probor"}),
-    "ImpMethod": ("implication", {"min": "min", "prod": "prod"}),
-    "AggMethod": ("aggregation", {"max": "max"}),
-    "DefuzzMethod": ("defuzzification", {"centroid": "centroid", "bisector": "bisector",
-                                         "mom": "mom"}),
+    "AndMethod": "and_method",
+    "OrMethod": "or_method",
+    "ImpMethod": "implication",
+    "AggMethod": "aggregation",
+    "DefuzzMethod": "defuzzification",
 }
+_CHOICES = {
+    "and_method": ("min", "prod"),
+    "or_method": ("max", "probor"),
+    "implication": ("min", "prod"),
+    "aggregation": ("max", "sum", "probor"),
+}
+_DEFUZZ = {"mamdani": ("centroid", "bisector", "mom", "som", "lom"),
+           "sugeno": ("wtaver", "wtsum")}
 
 
 def _num(v: float) -> str:
@@ -42,13 +61,9 @@ def _num(v: float) -> str:
 
 
 def _mf_text(term: Term, lo: float, hi: float) -> str:
-    if isinstance(term, Triangle):
-        return f"'{term.name}':'trimf',[{_num(term.a)} {_num(term.b)} {_num(term.d)}]"
-    if isinstance(term, Trapezoid):
-        p = " ".join(_num(v) for v in (term.a, term.b, term.c, term.d))
-        return f"'{term.name}':'trapmf',[{p}]"
-    if isinstance(term, Gaussian):
-        return f"'{term.name}':'gaussmf',[{_num(term.sigma)} {_num(term.mean)}]"
+    if term.matlab_type:
+        p = " ".join(_num(v) for v in term.matlab_params())
+        return f"'{term.name}':'{term.matlab_type}',[{p}]"
     width = hi - lo
     if isinstance(term, LeftShoulder):
         foot = min(term.a, lo) - width
@@ -66,7 +81,7 @@ def to_fis(system: FuzzySystem) -> str:
     lines = [
         "[System]",
         f"Name='{system.name}'",
-        "Type='mamdani'",
+        f"Type='{system.fis_type}'",
         "Version=2.0",
         f"NumInputs={len(system.inputs)}",
         f"NumOutputs={len(system.outputs)}",
@@ -90,20 +105,8 @@ def to_fis(system: FuzzySystem) -> str:
 
 
 def write_fis(system: FuzzySystem, path: str | Path) -> Path:
-    """Write ``system`` to a MATLAB ``.fis`` file; return the path."""
-    p = Path(path)
-    try:
-        p.write_text(to_fis(system), encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"cannot write {p}: {exc.strerror}") from None
-    return p
-
-
-def _lines(text: str) -> Iterator[tuple[int, str]]:
-    for n, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
-        if line and not line.startswith(("%", "#")):
-            yield n, line
+    """Write ``system`` to a MATLAB ``.fis`` file (atomically); return the path."""
+    return atomic_write_text(path, to_fis(system))
 
 
 def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
@@ -112,117 +115,144 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
     def fail(line: int, msg: str) -> FileFormatError:
         return FileFormatError(f"{source}, line {line}: {msg}")
 
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    if "\x00" in text:
+        raise FileFormatError(f"{source}: not a text file (contains NUL bytes)")
     sections: dict[str, dict[str, tuple[int, str]]] = {}
+    section_line: dict[str, int] = {}
     rule_lines: list[tuple[int, str]] = []
     current: str | None = None
-    for n, line in _lines(text):
+    last_line = 0
+    for n, raw in enumerate(text.splitlines(), start=1):
+        last_line = n
+        line = raw.strip()
+        if not line or line.startswith(("%", "#")):
+            continue
         m = _SECTION.match(line)
         if m:
-            current = m.group(1)
-            if current in sections or (current == "Rules" and rule_lines):
-                raise fail(n, f"section [{current}] appears twice")
-            sections[current] = {}
+            name = m.group(1).strip()
+            if not _SECTION_NAME.match(name):
+                raise fail(n, f"unknown section [{quote_line(name)}] (expected [System], "
+                              "[InputN], [OutputN] or [Rules])")
+            if name in sections:
+                raise fail(n, f"section [{name}] appears twice")
+            current = name
+            sections[name] = {}
+            section_line[name] = n
             continue
         if current is None:
-            raise fail(n, f"expected a section header such as [System], got {line!r}")
+            raise fail(n, f"expected a section header such as [System], got {quote_line(line)}")
         if current == "Rules":
             rule_lines.append((n, line))
             continue
         kv = _KEYVAL.match(line)
         if not kv:
-            raise fail(n, f"expected Key=value, got {line!r}")
+            raise fail(n, f"expected Key=value in [{current}], got {quote_line(line)}")
         key, val = kv.group(1), kv.group(2).strip()
+        known = _SYSTEM_KEYS if current == "System" else _VARIABLE_KEYS
+        if key not in known and not (current != "System" and re.fullmatch(r"MF[1-9]\d*", key)):
+            raise fail(n, f"unknown key {quote_line(key)} in [{current}] (known: "
+                          f"{', '.join(sorted(known))}{', MF1..' if current != 'System' else ''})")
         if key in sections[current]:
             raise fail(n, f"key {key!r} appears twice in [{current}]")
         sections[current][key] = (n, val)
+    end = max(last_line, 1)
 
-    def get(sec: str, key: str, line_hint: int) -> tuple[int, str]:
-        if sec not in sections:
-            raise fail(line_hint, f"missing section [{sec}]")
+    def get(sec: str, key: str) -> tuple[int, str]:
         if key not in sections[sec]:
-            first = min((ln for ln, _ in sections[sec].values()), default=line_hint)
-            raise fail(first, f"section [{sec}] has no {key}=")
+            raise fail(section_line.get(sec, end), f"section [{sec}] has no {key}= "
+                       f"(file truncated?)" if sec in sections else f"missing section [{sec}]")
         return sections[sec][key]
 
     def string(sec: str, key: str) -> tuple[int, str]:
-        n, v = get(sec, key, 1)
-        if len(v) < 2 or v[0] != "'" or v[-1] != "'":
-            raise fail(n, f"{key} = {v}: expected a quoted string")
+        n, v = get(sec, key)
+        if len(v) < 2 or v[0] != "'" or v[-1] != "'" or "'" in v[1:-1]:
+            raise fail(n, f"{key}={quote_line(v)}: expected a quoted string")
         return n, v[1:-1]
 
     def integer(sec: str, key: str) -> tuple[int, int]:
-        n, v = get(sec, key, 1)
-        try:
-            return n, int(v)
-        except ValueError:
-            raise fail(n, f"{key} = {v}: expected an integer") from None
+        n, v = get(sec, key)
+        if not re.fullmatch(r"\d{1,6}", v):
+            raise fail(n, f"{key}={quote_line(v)}: expected a non-negative integer")
+        return n, int(v)
 
     def numbers(n: int, what: str, v: str) -> list[float]:
         try:
             return [float(x) for x in v.replace(",", " ").split()]
         except ValueError:
-            raise fail(n, f"{what} = [{v}]: expected numbers") from None
+            raise fail(n, f"{what}=[{quote_line(v)}]: expected numbers") from None
 
     if "System" not in sections:
         raise fail(1, "missing section [System]")
     n, fis_type = string("System", "Type")
-    if fis_type.lower() != "mamdani":
-        raise fail(n, f"Type = '{fis_type}': only 'mamdani' systems are supported")
+    fis_type = fis_type.lower()
+    if fis_type not in ("mamdani", "sugeno"):
+        raise fail(n, f"Type={quote_line(fis_type)}: expected 'mamdani' or 'sugeno' "
+                      "(type-2 systems are not supported)")
     _, name = string("System", "Name")
-    options = {}
-    for key, (field, allowed) in _FIS_METHODS.items():
+    options: dict[str, str] = {}
+    for key, field in _FIS_METHODS.items():
         if key not in sections["System"]:
             continue  # MATLAB's defaults = ours
         n, val = string("System", key)
+        allowed = _DEFUZZ[fis_type] if field == "defuzzification" else _CHOICES[field]
         if val not in allowed:
-            raise fail(n, f"{key} = '{val}': not supported (use one of "
-                          f"{', '.join(allowed)})")
-        options[field] = allowed[val]
+            raise fail(n, f"{key}={quote_line(val)}: not supported for a {fis_type} system "
+                          f"(use one of {', '.join(allowed)})")
+        if fis_type == "sugeno" and field in ("implication", "aggregation"):
+            continue  # MATLAB ignores them for Sugeno systems (product and sum by definition)
+        options[field] = val
+
+    _, n_inputs = integer("System", "NumInputs")
 
     def variables(kind: str) -> list[tuple[str, tuple[float, float], list[Term]]]:
         key = "NumInputs" if kind == "Input" else "NumOutputs"
         n_count, count = integer("System", key)
-        found = sorted(int(s[len(kind):]) for s in sections if s.startswith(kind)
-                       and s[len(kind):].isdigit())
+        found = sorted(int(s[len(kind):]) for s in sections if s.startswith(kind))
         if found != list(range(1, count + 1)):
             raise fail(n_count, f"{key}={count} but the file has sections "
-                                f"{[f'{kind}{i}' for i in found]}")
+                                f"{[f'{kind}{i}' for i in found] or 'none'}")
         out = []
         for i in range(1, count + 1):
             sec = f"{kind}{i}"
             _, vname = string(sec, "Name")
-            n_range, rng = get(sec, "Range", 1)
+            n_range, rng = get(sec, "Range")
             if not (rng.startswith("[") and rng.endswith("]")):
-                raise fail(n_range, f"Range = {rng}: expected [lo hi]")
+                raise fail(n_range, f"Range={quote_line(rng)}: expected [lo hi]")
             bounds = numbers(n_range, "Range", rng[1:-1])
             if len(bounds) != 2:
-                raise fail(n_range, f"Range = {rng}: expected two numbers")
+                raise fail(n_range, f"Range={quote_line(rng)}: expected two numbers")
             n_mfs, n_terms = integer(sec, "NumMFs")
             terms: list[Term] = []
             for j in range(1, n_terms + 1):
-                n_mf, mf = get(sec, f"MF{j}", n_mfs)
+                n_mf, mf = get(sec, f"MF{j}")
                 m = _MF.match(mf)
                 if not m:
-                    raise fail(n_mf, f"MF{j} = {mf}: expected 'name':'type',[params]")
+                    raise fail(n_mf, f"MF{j}={quote_line(mf)}: expected 'name':'type',[params]")
                 tname, ttype, raw = m.group(1), m.group(2), m.group(3)
                 p = numbers(n_mf, f"MF{j}", raw)
-                expected = {"trimf": 3, "trapmf": 4, "gaussmf": 2}
-                if ttype not in expected:
-                    raise fail(n_mf, f"MF{j} type '{ttype}' is not supported "
-                                     "(use trimf, trapmf or gaussmf)")
-                if len(p) != expected[ttype]:
-                    raise fail(n_mf, f"MF{j} '{ttype}' needs {expected[ttype]} parameters, "
-                                     f"got {len(p)}")
+                if ttype not in MATLAB_TERMS:
+                    raise fail(n_mf, f"MF{j} type {quote_line(ttype)} is not a MATLAB "
+                                     f"membership function (known: {', '.join(MATLAB_TERMS)})")
+                count_p, build = MATLAB_TERMS[ttype]
+                if kind == "Input" and ttype in ("constant", "linear"):
+                    raise fail(n_mf, f"MF{j} '{ttype}' is a Sugeno output level, not allowed "
+                                     "on an input")
+                if kind == "Output" and (fis_type == "sugeno") != (ttype in ("constant",
+                                                                           "linear")):
+                    raise fail(n_mf, f"MF{j} '{ttype}' on an output of a {fis_type} system "
+                                     "(Sugeno outputs take constant or linear, Mamdani "
+                                     "outputs membership functions)")
+                if count_p == -1:
+                    count_p = n_inputs + 1
+                if len(p) != count_p:
+                    raise fail(n_mf, f"MF{j} '{ttype}' needs {count_p} parameters, got {len(p)}")
                 try:
-                    if ttype == "trimf":
-                        terms.append(Triangle(tname, *p))
-                    elif ttype == "trapmf":
-                        terms.append(Trapezoid(tname, *p))
-                    else:
-                        terms.append(Gaussian(tname, mean=p[1], sigma=p[0]))
+                    terms.append(build(tname, tuple(p)))
                 except ConfigError as exc:
-                    raise fail(n_mf, str(exc)) from None
-            extra = [k for k in sections[sec] if k.startswith("MF") and k[2:].isdigit()
+                    raise fail(n_mf, f"MF{j}: {exc}") from None
+            extra = [k for k in sections[sec] if k.startswith("MF")
                      and not 1 <= int(k[2:]) <= n_terms]
             if extra:
                 raise fail(sections[sec][extra[0]][0], f"{extra[0]} beyond NumMFs={n_terms}")
@@ -238,6 +268,8 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
         raise FileFormatError(f"{source}: {exc}") from None
 
     n_rules_line, n_rules = integer("System", "NumRules")
+    if "Rules" not in sections:
+        raise fail(end, "missing section [Rules] (file truncated?)")
     if len(rule_lines) != n_rules:
         at = rule_lines[-1][0] if rule_lines else n_rules_line
         raise fail(at, f"NumRules={n_rules} but [Rules] has {len(rule_lines)} rule lines")
@@ -245,53 +277,50 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
     for n, line in rule_lines:
         m = _RULE.match(line)
         if not m:
-            raise fail(n, f"rule {line!r}: expected 'i1 i2 ..., o1 ... (weight) : 1|2'")
+            raise fail(n, f"rule {quote_line(line)}: expected 'i1 i2 ..., o1 ... (weight) : 1|2'")
         try:
-            ante = [int(float(x)) for x in m.group(1).split()]
-            cons = [int(float(x)) for x in m.group(2).split()]
+            ante = [int(x) for x in m.group(1).split()]
+            cons = [int(x) for x in m.group(2).split()]
         except ValueError:
-            raise fail(n, f"rule {line!r}: term indices must be integers") from None
+            raise fail(n, f"rule {quote_line(line)}: term indices must be integers") from None
         if len(ante) != len(inputs) or len(cons) != len(outputs):
-            raise fail(n, f"rule {line!r}: needs {len(inputs)} input and {len(outputs)} "
-                          "output indices")
+            raise fail(n, f"rule {quote_line(line)}: needs {len(inputs)} input and "
+                          f"{len(outputs)} output indices")
         conn = {"1": "and", "2": "or"}.get(m.group(4))
         if conn is None:
-            raise fail(n, f"rule {line!r}: connective must be 1 (and) or 2 (or)")
+            raise fail(n, f"rule {quote_line(line)}: connective must be 1 (and) or 2 (or)")
         a_map = {}
         for v, k in zip(inputs, ante, strict=True):
             if k == 0:
                 continue
             if abs(k) > len(v.terms):
-                raise fail(n, f"rule {line!r}: input {v.name!r} has no term {abs(k)}")
+                raise fail(n, f"rule {quote_line(line)}: input {v.name!r} has no term {abs(k)} "
+                              f"(it has {len(v.terms)})")
             a_map[v.name] = ("not " if k < 0 else "") + v.terms[abs(k) - 1].name
         c_map = {}
         for v, k in zip(outputs, cons, strict=True):
             if k == 0:
                 continue
-            if k < 0:
-                raise fail(n, f"rule {line!r}: negated conclusions are not supported")
-            if k > len(v.terms):
-                raise fail(n, f"rule {line!r}: output {v.name!r} has no term {k}")
-            c_map[v.name] = v.terms[k - 1].name
+            if abs(k) > len(v.terms):
+                raise fail(n, f"rule {quote_line(line)}: output {v.name!r} has no term {abs(k)} "
+                              f"(it has {len(v.terms)})")
+            c_map[v.name] = ("not " if k < 0 else "") + v.terms[abs(k) - 1].name
+        if not a_map or not c_map:
+            raise fail(n, f"rule {quote_line(line)}: has no "
+                          f"{'premise' if not a_map else 'conclusion'} (all indices 0)")
         try:
             rules.append(Rule(a_map, c_map, connective=conn, weight=float(m.group(3))))
         except ConfigError as exc:
             raise fail(n, str(exc)) from None
     try:
-        return FuzzySystem(inputs, outputs, rules, name=name or "fis", **options)
+        return FuzzySystem(inputs, outputs, rules, name=name or "fis", fis_type=fis_type,
+                           **options)  # type: ignore[arg-type]
     except ConfigError as exc:
         raise FileFormatError(f"{source}: {exc}") from None
 
 
 def read_fis(path: str | Path) -> FuzzySystem:
-    """Read a MATLAB ``.fis`` file (Mamdani) into a :class:`FuzzySystem`."""
+    """Read a MATLAB ``.fis`` file (Mamdani or Sugeno) into a :class:`FuzzySystem`."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8", errors="strict")
-    except FileNotFoundError:
-        raise FileFormatError(f"{p}: no such file") from None
-    except UnicodeDecodeError:
-        raise FileFormatError(f"{p}: not a text file (invalid UTF-8)") from None
-    except OSError as exc:
-        raise FileFormatError(f"{p}: cannot read: {exc.strerror}") from None
-    return from_fis(text, source=str(p))
+    return from_fis(read_text(p), source=str(p))
+

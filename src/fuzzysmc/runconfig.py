@@ -10,6 +10,8 @@ A flight description (every table and field is optional; what is left out keeps 
     type = "AFGS-ISMC"        # "SMC", "ISMC", "AFGS-ISMC" (or "AFGSISMC") or "OpenLoop"
     switching = "sgn"         # "sgn" or "sat"
     orientation = "text"      # AFGS-ISMC only: "text" or "paper" (Table III as printed)
+    fls1 = "lambda_beta.fis"  # AFGS-ISMC only: user supervisors (.fis, relative to this file)
+    fls2 = "k.fis"
 
     [controller.config]       # ControllerConfig fields
     integral_init = "no-reaching"
@@ -253,6 +255,17 @@ def run_config_from_dict(data: Mapping[str, Any], where: str = "flight"
     return params, controller, scenario
 
 
+def _resolve_supervisor_paths(data: dict[str, Any], base: Path) -> None:
+    """Relative ``fls1`` / ``fls2`` paths (AFGS-ISMC user supervisors) in the ``[controller]``
+    table start from the TOML file's folder."""
+    controller = data.get("controller")
+    if isinstance(controller, dict):
+        for role in ("fls1", "fls2"):
+            value = controller.get(role)
+            if isinstance(value, str) and value.strip() and not Path(value).is_absolute():
+                controller[role] = str(base / value)
+
+
 def load_run_config(path: str | Path) -> tuple[QuadrotorParams, Controller, Scenario]:
     """Read a flight description (see the module docstring) from a TOML file.
 
@@ -275,6 +288,7 @@ def load_run_config(path: str | Path) -> tuple[QuadrotorParams, Controller, Scen
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
+    _resolve_supervisor_paths(data, p.parent)
     try:
         params, controller, scenario = run_config_from_dict(data)
         check_case(params, controller, scenario)  # what only the whole flight can tell

@@ -335,9 +335,12 @@ def _partition_peaks(v: Variable, output: bool) -> list[float] | None:
     for i in range(n):
         if abs(peaks[i] - (peaks[0] + i * step)) > 1e-9 * step:
             return None
-        if i > 0 and (left[i] != peaks[i - 1] or not peaks[i] > peaks[i - 1]):
+        # Feet at the neighbouring peaks (to rounding: a foot a few ulp off changes the
+        # memberships by as much, far below the fast path's 1e-12 agreement).
+        if i > 0 and (abs(left[i] - peaks[i - 1]) > 1e-12 * step
+                      or not peaks[i] > peaks[i - 1]):
             return None
-        if i < n - 1 and right[i] != peaks[i + 1]:
+        if i < n - 1 and abs(right[i] - peaks[i + 1]) > 1e-12 * step:
             return None
     if output:
         return peaks if (v.lo == peaks[0] and v.hi == peaks[-1]) else None
@@ -556,7 +559,8 @@ class FuzzySystem:
         return {v.name: names[int(ints[off + _inf.OUT_STRIDE * o + _inf.OUT_MODE])]
                 for o, v in enumerate(self.outputs)}
 
-    def _compile(self, normalized: bool) -> CompiledFIS:
+    def _compile(self, normalized: bool, fast: bool = True) -> CompiledFIS:
+        # fast=False: the general paths only (the tests compare the fast paths with them).
         inf = _inf
         n_in, n_out, n_rules = len(self.inputs), len(self.outputs), len(self.rules)
         sugeno = self.fis_type == "sugeno"
@@ -593,8 +597,8 @@ class FuzzySystem:
                 mode = inf.MODE_SUGENO
             elif self.aggregation == "max" and all(t.piecewise_linear for t in v.terms):
                 peaks = (_partition_peaks(v, output=True)
-                         if self.defuzzification == "centroid" and not complement_index[o]
-                         else None)
+                         if fast and self.defuzzification == "centroid"
+                         and not complement_index[o] else None)
                 mode = inf.MODE_FAST if peaks is not None else inf.MODE_EXACT
             else:
                 mode = inf.MODE_QUAD
@@ -603,7 +607,7 @@ class FuzzySystem:
         per_rule = (not sugeno and (self.aggregation == "probor"
                                     or (self.aggregation == "sum" and self.implication == "min")))
         in_peaks = [_partition_peaks(v, output=False) for v in self.inputs]
-        fast_inputs = (n_in == 2 and all(p is not None for p in in_peaks)
+        fast_inputs = (fast and n_in == 2 and all(p is not None for p in in_peaks)
                        and all(conn == "and" and ante[0] > 0 and ante[1] > 0
                                for ante, _, conn, _ in self._encoded_rules))
 

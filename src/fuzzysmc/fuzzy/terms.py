@@ -577,4 +577,8 @@ def uniform_triangles(names: tuple[str, ...] | list[str], lo: float, hi: float
     step = (hi - lo) / (n - 1)
     peaks = [lo + i * step for i in range(n)]
     peaks[-1] = hi
-    return tuple(Triangle(nm, p - step, p, p + step) for nm, p in zip(names, peaks, strict=True))
+    # Each inner foot is exactly the neighbouring peak (not p -/+ step, which can differ from it
+    # in the last bit), so the memberships sum to 1 and the kernel's fast path applies.
+    feet = [lo - step] + peaks + [hi + step]
+    return tuple(Triangle(nm, feet[i], feet[i + 1], feet[i + 2])
+                 for i, nm in enumerate(names))

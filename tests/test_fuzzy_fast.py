@@ -1,0 +1,150 @@
+"""The fast path of the kernel (uniform triangular partitions: the cell by arithmetic, the
+closed-form centroid) against the general engine, and its detection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fuzzysmc.fuzzy import (
+    Constant,
+    FuzzySystem,
+    InputVariable,
+    Linear,
+    OutputVariable,
+    Rule,
+    Triangle,
+    fls1,
+    fls2,
+    table_rules,
+    uniform_triangles,
+)
+
+ATOL = 1e-12
+
+
+def _general(system: FuzzySystem):
+    return system._compile(False, fast=False)
+
+
+def _grid_system(n0: int, n1: int, n_out_terms: int, lo: tuple[float, float],
+                 width: tuple[float, float], seed: int, implication: str = "min",
+                 and_method: str = "min", out_range: tuple[float, float] = (0.0, 1.0),
+                 sparse: bool = False) -> FuzzySystem:
+    rng = np.random.default_rng(seed)
+    names0 = [f"A{i}" for i in range(n0)]
+    names1 = [f"B{i}" for i in range(n1)]
+    outs = [f"O{i}" for i in range(n_out_terms)]
+    x0 = InputVariable("x0", (lo[0], lo[0] + width[0]),
+                       uniform_triangles(names0, lo[0], lo[0] + width[0]))
+    x1 = InputVariable("x1", (lo[1], lo[1] + width[1]),
+                       uniform_triangles(names1, lo[1], lo[1] + width[1]))
+    y = OutputVariable("y", out_range, uniform_triangles(outs, *out_range))
+    table = [[("" if sparse and rng.random() < 0.3 else outs[rng.integers(n_out_terms)])
+              for _ in names0] for _ in names1]
+    rules = list(table_rules("x1", names1, "x0", names0, {"y": table}))
+    weights = rng.uniform(0.2, 1.0, len(rules))
+    rules = [Rule(dict(r.antecedent), dict(r.consequent), weight=float(w))
+             for r, w in zip(rules, weights, strict=True)]
+    return FuzzySystem((x0, x1), (y,), rules, implication=implication, and_method=and_method)
+
+
+def _points(system: FuzzySystem, rng: np.random.Generator, n: int) -> np.ndarray:
+    cols = []
+    for v in system.inputs:
+        peaks = [t.b for t in v.terms]
+        span = v.hi - v.lo
+        cols.append(np.concatenate([rng.uniform(v.lo - 0.2 * span, v.hi + 0.2 * span, n),
+                                    peaks, [v.lo, v.hi, v.lo - 1.0, v.hi + 1.0,
+                                            np.nextafter(v.lo, -np.inf),
+                                            np.nextafter(peaks[1], np.inf)]]))
+    m = min(len(c) for c in cols)
+    grid = np.stack(np.meshgrid(*(c[-8:] for c in cols)), -1).reshape(-1, len(cols))
+    return np.concatenate([np.stack([c[:m] for c in cols], 1), grid])
+
+
+def test_paper_systems_take_the_fast_path_and_agree_with_the_general_engine():
+    rng = np.random.default_rng(0)
+    for system in (fls1(), fls2("text"), fls2("paper")):
+        assert system.uses_fast_cells
+        assert set(system.output_modes().values()) == {"fast"}
+        x = _points(system, rng, 20_000)
+        fast = system.evaluate(x)
+        general = np.empty_like(fast)
+        g = _general(system)
+        for i, xi in enumerate(x):
+            general[i] = g.infer(xi)
+        # Measured: at most 5.6e-16 (a few ulp), well inside the 1e-15 the paper allows.
+        assert np.abs(fast - general).max() <= 1e-15
+
+
+@settings(max_examples=60, deadline=None)
+@given(n0=st.integers(2, 7), n1=st.integers(2, 7), n_out=st.integers(2, 7),
+       lo0=st.floats(-5, 5), lo1=st.floats(-5, 5), w0=st.floats(0.1, 20), w1=st.floats(0.1, 20),
+       seed=st.integers(0, 2**31), implication=st.sampled_from(["min", "prod"]),
+       and_method=st.sampled_from(["min", "prod"]), sparse=st.booleans(),
+       out_lo=st.floats(-3, 3), out_w=st.floats(0.5, 10))
+def test_random_uniform_grids_fast_equals_general(n0, n1, n_out, lo0, lo1, w0, w1, seed,
+                                                  implication, and_method, sparse, out_lo,
+                                                  out_w):
+    system = _grid_system(n0, n1, n_out, (lo0, lo1), (w0, w1), seed, implication, and_method,
+                          (out_lo, out_lo + out_w), sparse)
+    assert system.uses_fast_cells and system.output_modes() == {"y": "fast"}
+    x = _points(system, np.random.default_rng(seed), 300)
+    fast = system.evaluate(x)
+    g = _general(system)
+    general = np.array([g.infer(xi) for xi in x])
+    np.testing.assert_allclose(fast, general, rtol=0, atol=ATOL * out_w)
+
+
+def test_sugeno_on_uniform_inputs_fast_equals_general():
+    names = ("L", "M", "H")
+    x0 = InputVariable("a", (0.0, 2.0), uniform_triangles(names, 0.0, 2.0))
+    x1 = InputVariable("b", (-1.0, 1.0), uniform_triangles(names, -1.0, 1.0))
+    y = OutputVariable("z", (-5.0, 5.0), (Constant("c1", 1.5), Linear("l1", (0.5, -2.0, 0.25)),
+                                          Constant("c2", -3.0)))
+    rules = [Rule({"a": p, "b": q}, {"z": ("c1", "l1", "c2")[(i + 2 * j) % 3]}, weight=0.9)
+             for i, p in enumerate(names) for j, q in enumerate(names)]
+    for defuzz in ("wtaver", "wtsum"):
+        system = FuzzySystem((x0, x1), (y,), rules, defuzzification=defuzz, and_method="prod")
+        assert system.uses_fast_cells
+        x = _points(system, np.random.default_rng(1), 500)
+        g = _general(system)
+        np.testing.assert_allclose(system.evaluate(x), np.array([g.infer(xi) for xi in x]),
+                                   rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("change", [
+    # Not uniform: one peak moved.
+    lambda v: v.__class__(v.name, v.range, (Triangle("A", -1.5, -1.0, -0.4),
+                                            Triangle("B", -1.0, -0.4, 1.0),
+                                            Triangle("C", -0.4, 1.0, 1.5))),
+    # A foot that is not the neighbouring peak (memberships do not sum to 1).
+    lambda v: v.__class__(v.name, v.range, (Triangle("A", -1.5, -1.0, 0.2),
+                                            Triangle("B", -1.0, 0.0, 1.0),
+                                            Triangle("C", 0.0, 1.0, 1.5))),
+    # The range reaches past the last peak.
+    lambda v: v.__class__(v.name, (-1.0, 2.0), v.terms),
+])
+def test_fast_cells_only_for_true_uniform_partitions(change):
+    e = InputVariable("e", (-1.0, 1.0), uniform_triangles(("A", "B", "C"), -1.0, 1.0))
+    d = InputVariable("d", (-1.0, 1.0), uniform_triangles(("A", "B", "C"), -1.0, 1.0))
+    y = OutputVariable("y", (0.0, 1.0), uniform_triangles(("L", "H"), 0.0, 1.0))
+    rules = [Rule({"e": "A", "d": "B"}, {"y": "H"}), Rule({"e": "C", "d": "A"}, {"y": "L"})]
+    assert FuzzySystem((e, d), (y,), rules).uses_fast_cells
+    system = FuzzySystem((change(e), d), (y,), rules)
+    assert not system.uses_fast_cells
+    x = _points(system, np.random.default_rng(2), 200)
+    g = _general(system)
+    np.testing.assert_allclose(system.evaluate(x), np.array([g.infer(xi) for xi in x]),
+                               rtol=0, atol=ATOL)
+
+
+def test_or_rules_and_negations_use_the_general_cells():
+    f = fls1()
+    rules = list(f.rules) + [Rule({"e": "not Z", "de": "PB"}, {"lambda": "PB"}, "or")]
+    system = f.with_options(rules=rules)
+    assert not system.uses_fast_cells
+    assert system.output_modes() == {"lambda": "fast", "beta": "fast"}

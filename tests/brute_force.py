@@ -6,14 +6,71 @@ from __future__ import annotations
 
 import numpy as np
 
-from fuzzysmc.fuzzy import FuzzySystem, Gaussian, LeftShoulder, RightShoulder
+from fuzzysmc.fuzzy import (
+    Bell,
+    DiffSigmoid,
+    FuzzySystem,
+    Gaussian,
+    Gaussian2,
+    LeftShoulder,
+    LinearS,
+    LinearZ,
+    PiShape,
+    ProdSigmoid,
+    RightShoulder,
+    Sigmoid,
+    SShape,
+    ZShape,
+)
 
 N_BRUTE = 1_000_001
 
 
+def _np_sig(a, c, x):
+    return 1.0 / (1.0 + np.exp(-a * (x - c)))
+
+
+def _np_smf(a, b, x):
+    # MATLAB smf.m, written from its documented formula.
+    if a >= b:
+        return (x >= (a + b) / 2).astype(float)
+    y = np.where(x <= a, 0.0, 1.0)
+    m1 = (a < x) & (x <= (a + b) / 2)
+    m2 = ((a + b) / 2 < x) & (x <= b)
+    y[m1] = 2 * ((x[m1] - a) / (b - a)) ** 2
+    y[m2] = 1 - 2 * ((x[m2] - b) / (b - a)) ** 2
+    return y
+
+
 def np_membership(term, x):
-    """Independent numpy membership (np.interp on the vertices; not the kernel's code)."""
-    x = np.asarray(x, dtype=float)
+    """Independent numpy membership (np.interp on the vertices, MATLAB's documented formulas;
+    not the kernel's code)."""
+    x = np.atleast_1d(np.asarray(x, dtype=float))
+    if isinstance(term, Gaussian2):
+        left = np.where(x <= term.c1, np.exp(-0.5 * ((x - term.c1) / term.sigma1) ** 2), 1.0)
+        right = np.where(x >= term.c2, np.exp(-0.5 * ((x - term.c2) / term.sigma2) ** 2), 1.0)
+        return left * right
+    if isinstance(term, Bell):
+        return 1.0 / (1.0 + np.abs((x - term.c) / term.a) ** (2 * term.b))
+    if isinstance(term, Sigmoid):
+        return _np_sig(term.a, term.c, x)
+    if isinstance(term, DiffSigmoid):
+        return np.abs(_np_sig(term.a1, term.c1, x) - _np_sig(term.a2, term.c2, x))
+    if isinstance(term, ProdSigmoid):
+        return _np_sig(term.a1, term.c1, x) * _np_sig(term.a2, term.c2, x)
+    if isinstance(term, SShape):
+        return _np_smf(term.a, term.b, x)
+    if isinstance(term, ZShape):
+        return 1.0 - _np_smf(term.a, term.b, x) if term.a < term.b else \
+            (x <= (term.a + term.b) / 2).astype(float)
+    if isinstance(term, PiShape):
+        return _np_smf(term.a, term.b, x) * (1.0 - _np_smf(term.c, term.d, x))
+    if isinstance(term, LinearS):
+        return (x >= term.a).astype(float) if term.a == term.b else \
+            np.interp(x, [term.a, term.b], [0.0, 1.0])
+    if isinstance(term, LinearZ):
+        return (x < term.a).astype(float) if term.a == term.b else \
+            np.interp(x, [term.a, term.b], [1.0, 0.0])
     if isinstance(term, Gaussian):
         return np.exp(-0.5 * ((x - term.mean) / term.sigma) ** 2)
     if isinstance(term, LeftShoulder):
@@ -60,8 +117,18 @@ def brute_aggregate(system: FuzzySystem, x, n: int = N_BRUTE):
                 for d in degrees:
                     s = s + d - s * d
             s *= r.weight
-            m = np_membership(o.term(cons[o.name]), y)
-            agg = np.maximum(agg, np.minimum(s, m) if system.implication == "min" else s * m)
+            name = cons[o.name]
+            if name.startswith("not "):
+                m = 1.0 - np_membership(o.term(name[4:]), y)
+            else:
+                m = np_membership(o.term(name), y)
+            v = np.minimum(s, m) if system.implication == "min" else s * m
+            if system.aggregation == "max":
+                agg = np.maximum(agg, v)
+            elif system.aggregation == "sum":
+                agg = agg + v
+            else:
+                agg = agg + v - agg * v
         sets.append((y, agg, o.default))
     return sets
 
@@ -83,7 +150,47 @@ def brute_defuzz(y, agg, default, method):
         return y[i - 1] + (0.5 * area - cum[i - 1]) / max(cum[i] - cum[i - 1], 1e-300) * (
             y[i] - y[i - 1])
     top = agg.max()
-    return float(np.mean(y[agg >= top - 1e-12 * top]))
+    at_top = y[agg >= top - 1e-12 * top]
+    if method == "som":
+        return float(at_top.min())
+    if method == "lom":
+        return float(at_top.max())
+    return float(np.mean(at_top))
+
+
+def sugeno_evaluate(system: FuzzySystem, x) -> np.ndarray:
+    """MATLAB's Sugeno output, sum_r w_r z_r / sum_r w_r (wtaver) or sum_r w_r z_r (wtsum),
+    written directly from the documentation."""
+    xc = [min(max(float(xv), v.lo), v.hi) for v, xv in zip(system.inputs, x, strict=True)]
+    mu = {(v.name, t.name): float(np_membership(t, np.array([xi]))[0])
+          for v, xi in zip(system.inputs, xc, strict=True) for t in v.terms}
+    out = []
+    for o in system.outputs:
+        num = den = 0.0
+        for r in system.rules:
+            cons = dict(r.consequent)
+            if o.name not in cons:
+                continue
+            d = [1.0 - mu[(v, t[4:])] if t.startswith("not ") else mu[(v, t)]
+                 for v, t in r.antecedent]
+            if r.connective == "and":
+                w = min(d) if system.and_method == "min" else float(np.prod(d))
+            elif system.or_method == "max":
+                w = max(d)
+            else:
+                w = 0.0
+                for di in d:
+                    w = w + di - w * di
+            w *= r.weight
+            p = o.term(cons[o.name]).params()
+            z = p[0] if len(p) == 1 else float(np.dot(p[:-1], xc) + p[-1])
+            num += w * z
+            den += w
+        if den <= 0:
+            out.append(o.default)
+        else:
+            out.append(num / den if system.defuzzification == "wtaver" else num)
+    return np.array(out)
 
 
 def brute_evaluate(system: FuzzySystem, x, n: int = N_BRUTE) -> np.ndarray:

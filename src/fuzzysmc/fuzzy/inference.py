@@ -104,7 +104,9 @@ H_W_LEAVES = 30
 H_MAX_LEAVES = 31
 H_WORK_SIZE = 32
 H_ALL_FAST = 33
-HEADER_SIZE = 34
+H_W_BPTS = 34
+H_MAX_BPTS = 35
+HEADER_SIZE = 36
 
 HEADER_FIELDS: dict[str, int] = {
     name[2:].lower(): value for name, value in dict(globals()).items()
@@ -189,6 +191,9 @@ _MOM_RTOL = 1e-12
 QUAD_RTOL = 1e-11
 QUAD_MAX_DEPTH = 48
 QUAD_MAX_LEAVES = 4096
+# Samples per static interval that locate the kinks of the aggregated set; most kinks kept.
+QUAD_SCAN = 32
+QUAD_MAX_BPTS = 1024
 
 # Gauss-Kronrod (7, 15) nodes and weights (QUADPACK qk15).
 _XGK = np.array([0.991455371120812639206854697526329, 0.949107912342758524526189684047851,
@@ -435,24 +440,132 @@ def _gk15(fis_i, fis_f, work, o, a, b, mid):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _implied(fis_i, fis_f, g, alpha, clip, y):
+    mu = _term_mu(fis_i, fis_f, g, y)
+    return min(mu, alpha) if clip else mu * alpha
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _sign_changes(fis_i, fis_f, g1, a1, g2, a2, clip, lo, hi, work, wbp, nb, max_b):
+    """Append to ``work[wbp + nb:]`` the points of (lo, hi) where ``phi`` changes sign, found on
+    ``QUAD_SCAN`` samples and refined by bisection: ``phi = mu_g1 - a1`` (a clip point) when
+    ``g2 < 0``, else the difference of the implied terms (g1, a1) and (g2, a2). Returns the new
+    count."""
+    step = (hi - lo) / QUAD_SCAN
+    prev_y = lo
+    prev = 0.0
+    for i in range(QUAD_SCAN + 1):
+        y = lo + i * step if i < QUAD_SCAN else hi
+        if g2 < 0:
+            cur = _term_mu(fis_i, fis_f, g1, y) - a1
+        else:
+            cur = (_implied(fis_i, fis_f, g1, a1, clip, y)
+                   - _implied(fis_i, fis_f, g2, a2, clip, y))
+        if i > 0 and ((prev < 0.0 < cur) or (cur < 0.0 < prev)) and nb < max_b:
+            left = prev_y
+            right = y
+            for _ in range(60):
+                m = 0.5 * (left + right)
+                if g2 < 0:
+                    v = _term_mu(fis_i, fis_f, g1, m) - a1
+                else:
+                    v = (_implied(fis_i, fis_f, g1, a1, clip, m)
+                         - _implied(fis_i, fis_f, g2, a2, clip, m))
+                if (v < 0.0) == (prev < 0.0):
+                    left = m
+                else:
+                    right = m
+            work[wbp + nb] = 0.5 * (left + right)
+            nb += 1
+        if cur != 0.0:
+            prev = cur
+            prev_y = y
+    return nb
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _quad_breakpoints(fis_i, fis_f, work, o):
+    """The pieces the quadrature of output ``o`` starts from, sorted in ``work[w_bpts:]``: the
+    static knots and, inside each static interval, the kinks of the aggregated set (the clip
+    points of every active term or rule with min implication and, with max aggregation, the
+    crossings of two active implied terms). An adaptive rule can miss a kink next to the end of
+    an interval (its halves then agree); cutting there makes every piece smooth. Returns the
+    number of points."""
+    base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
+    n_static = fis_i[base_o + OUT_N_STATIC]
+    f_static = fis_i[base_o + OUT_F_STATIC]
+    first = fis_i[base_o + OUT_FIRST]
+    nt = fis_i[base_o + OUT_N_TERMS]
+    clip = fis_i[H_IMPLICATION] == IMP_MIN
+    per_rule = fis_i[H_PER_RULE] == 1
+    wbp = fis_i[H_W_BPTS]
+    max_b = fis_i[H_MAX_BPTS] - 1
+    n_in = fis_i[H_N_IN]
+    stride = 1 + n_in + fis_i[H_N_OUT]
+    off_r = fis_i[H_OFF_RULES]
+    w_rules = fis_i[H_W_RULES]
+    nb = 0
+    for k in range(n_static - 1):
+        lo = fis_f[f_static + k]
+        hi = fis_f[f_static + k + 1]
+        if nb < max_b:
+            work[wbp + nb] = lo
+            nb += 1
+        if not hi > lo:
+            continue
+        start = nb
+        if per_rule:
+            if clip:
+                for r in range(fis_i[H_N_RULES]):
+                    alpha = work[w_rules + r]
+                    code = fis_i[off_r + r * stride + 1 + n_in + o]
+                    if alpha > 0.0 and code > 0:
+                        nb = _sign_changes(fis_i, fis_f, code - 1, alpha, -1, 0.0, clip, lo, hi,
+                                           work, wbp, nb, max_b)
+        else:
+            for g in range(first, first + nt):
+                alpha = work[g]
+                if not alpha > 0.0:
+                    continue
+                if clip:
+                    nb = _sign_changes(fis_i, fis_f, g, alpha, -1, 0.0, clip, lo, hi, work,
+                                       wbp, nb, max_b)
+                if fis_i[H_AGGREGATION] == AGG_MAX:
+                    for g2 in range(g + 1, first + nt):
+                        if work[g2] > 0.0:
+                            nb = _sign_changes(fis_i, fis_f, g, alpha, g2, work[g2], clip, lo,
+                                               hi, work, wbp, nb, max_b)
+        # Sort this interval's kinks (few: insertion sort).
+        for i in range(start + 1, nb):
+            v = work[wbp + i]
+            j = i - 1
+            while j >= start and work[wbp + j] > v:
+                work[wbp + j + 1] = work[wbp + j]
+                j -= 1
+            work[wbp + j + 1] = v
+    work[wbp + nb] = fis_f[f_static + n_static - 1]
+    return nb + 1
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _quad_output(fis_i, fis_f, work, o, method):
     """Defuzzify output ``o`` by adaptive quadrature (``MODE_QUAD``)."""
-    base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
     fo = fis_i[H_F_OFF_OUT] + OUTF_STRIDE * o
     lo = fis_f[fo + OUTF_LO]
     hi = fis_f[fo + OUTF_HI]
     width = hi - lo
     mid = 0.5 * (lo + hi)
-    n_static = fis_i[base_o + OUT_N_STATIC]
-    f_static = fis_i[base_o + OUT_F_STATIC]
     if method == DEFUZZ_MOM or method == DEFUZZ_SOM or method == DEFUZZ_LOM:
         return _quad_maxima(fis_i, fis_f, work, o, method, lo, hi)
+    # The pieces (knots and kinks) are in work[w_bpts:].
+    n_static = _quad_breakpoints(fis_i, fis_f, work, o)
+    f_static = fis_i[H_W_BPTS]
     # A first estimate of the area sets the absolute tolerances.
     area0 = 0.0
     for k in range(n_static - 1):
-        ka, _, _, _ = _gk15(fis_i, fis_f, work, o, fis_f[f_static + k], fis_f[f_static + k + 1],
+        ka, _, _, _ = _gk15(fis_i, fis_f, work, o, work[f_static + k], work[f_static + k + 1],
                             mid)
-        area0 += ka
+        area0 += abs(ka)
     if not area0 > 0.0:
         area0 = 1e-300
     tol_area = QUAD_RTOL * area0 / width
@@ -465,38 +578,56 @@ def _quad_output(fis_i, fis_f, work, o, method):
     area = 0.0
     moment = 0.0
     for k in range(n_static - 1):
-        # Depth-first, left half first: leaves are accepted in increasing y.
-        top = 0
-        work[ws] = fis_f[f_static + k]
-        work[ws + 1] = fis_f[f_static + k + 1]
+        # Depth-first, left half first: leaves are accepted in increasing y. Each stack entry is
+        # an interval with its Kronrod estimates; it is accepted when the estimates of its two
+        # halves add up to it (more robust at kinks than the Kronrod - Gauss difference alone)
+        # and the halves' sum is kept.
+        a0 = work[f_static + k]
+        b0 = work[f_static + k + 1]
+        ka, _, km, _ = _gk15(fis_i, fis_f, work, o, a0, b0, mid)
+        work[ws] = a0
+        work[ws + 1] = b0
         work[ws + 2] = 0.0
+        work[ws + 3] = ka
+        work[ws + 4] = km
         top = 1
         while top > 0:
             top -= 1
-            a = work[ws + 3 * top]
-            b = work[ws + 3 * top + 1]
-            depth = work[ws + 3 * top + 2]
-            ka, ga, km, gm = _gk15(fis_i, fis_f, work, o, a, b, mid)
+            q = ws + 5 * top
+            a = work[q]
+            b = work[q + 1]
+            depth = work[q + 2]
+            ka = work[q + 3]
+            km = work[q + 4]
+            m = 0.5 * (a + b)
+            la, _, lm, _ = _gk15(fis_i, fis_f, work, o, a, m, mid)
+            ra, _, rm, _ = _gk15(fis_i, fis_f, work, o, m, b, mid)
             h = b - a
-            converged = (abs(ka - ga) <= tol_area * h and abs(km - gm) <= tol_moment * h)
-            if (converged or depth >= QUAD_MAX_DEPTH or n_leaves >= max_leaves - 1
+            converged = (abs(ka - la - ra) <= tol_area * h and abs(km - lm - rm) <= tol_moment * h)
+            if (converged or depth >= QUAD_MAX_DEPTH or n_leaves >= max_leaves - 2
                     or h <= 1e-15 * width):
-                area += ka
-                moment += km
+                area += la + ra
+                moment += lm + rm
                 if store:
                     q = wleaf + 3 * n_leaves
                     work[q] = a
-                    work[q + 1] = b
-                    work[q + 2] = ka
-                n_leaves += 1
+                    work[q + 1] = m
+                    work[q + 2] = la
+                    work[q + 3] = m
+                    work[q + 4] = b
+                    work[q + 5] = ra
+                n_leaves += 2
                 continue
-            m = 0.5 * (a + b)
-            work[ws + 3 * top] = m
-            work[ws + 3 * top + 1] = b
-            work[ws + 3 * top + 2] = depth + 1.0
-            work[ws + 3 * top + 3] = a
-            work[ws + 3 * top + 4] = m
-            work[ws + 3 * top + 5] = depth + 1.0
+            work[q] = m
+            work[q + 1] = b
+            work[q + 2] = depth + 1.0
+            work[q + 3] = ra
+            work[q + 4] = rm
+            work[q + 5] = a
+            work[q + 6] = m
+            work[q + 7] = depth + 1.0
+            work[q + 8] = la
+            work[q + 9] = lm
             top += 2
     if not area > 0.0:
         return fis_f[fo + OUTF_DEFAULT]

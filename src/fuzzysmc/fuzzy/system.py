@@ -753,9 +753,11 @@ class FuzzySystem:
         w_lines = w_breaks + 2 + max_cover
         w_pieces = w_lines + 5 * max_cover
         w_stack = w_pieces + 4 * n_pieces
-        w_leaves = w_stack + (3 * (inf.QUAD_MAX_DEPTH + 3) if needs_quad else 0)
+        w_leaves = w_stack + (5 * (inf.QUAD_MAX_DEPTH + 3) if needs_quad else 0)
         store_leaves = needs_quad and self.defuzzification == "bisector"
-        work_size = w_leaves + (3 * inf.QUAD_MAX_LEAVES if store_leaves else 0)
+        w_bpts = w_leaves + (3 * inf.QUAD_MAX_LEAVES if store_leaves else 0)
+        max_bpts = inf.QUAD_MAX_BPTS if needs_quad else 0
+        work_size = w_bpts + max_bpts
         inf.encode_header(
             ints, n_in=n_in, n_out=n_out, n_rules=n_rules, n_terms=n_terms,
             fis_type=inf.TYPE_CODES[self.fis_type], and_method=inf.AND_CODES[self.and_method],
@@ -768,7 +770,8 @@ class FuzzySystem:
             off_rules=off_rules, off_groups=off_groups, f_off_in=f_off_in,
             f_off_out=f_off_out, f_off_rules=f_off_rules, w_x=w_x, w_sums=w_sums,
             w_rules=w_rules, w_breaks=w_breaks, w_lines=w_lines, w_pieces=w_pieces,
-            w_stack=w_stack, w_leaves=w_leaves, max_leaves=inf.QUAD_MAX_LEAVES,
+            w_stack=w_stack, w_leaves=w_leaves, max_leaves=inf.QUAD_MAX_LEAVES, w_bpts=w_bpts,
+            max_bpts=max_bpts,
             work_size=work_size)
         return CompiledFIS(ints=ints, floats=floats, work_size=int(work_size),
                            input_names=self.input_names, output_names=self.output_names,

@@ -304,6 +304,9 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
             if abs(k) > len(v.terms):
                 raise fail(n, f"rule {quote_line(line)}: output {v.name!r} has no term {abs(k)} "
                               f"(it has {len(v.terms)})")
+            if k < 0 and fis_type == "sugeno":
+                raise fail(n, f"rule {quote_line(line)}: a Sugeno conclusion cannot be negated "
+                              f"(output {v.name!r})")
             c_map[v.name] = ("not " if k < 0 else "") + v.terms[abs(k) - 1].name
         if not a_map or not c_map:
             raise fail(n, f"rule {quote_line(line)}: has no "

@@ -271,3 +271,13 @@ def test_evaluate_rejects_bad_shapes_and_names():
         f.evaluate({"e": 0.0, "de": 0.0, "z": 1.0})
     with pytest.raises(ConfigError, match="missing"):
         f(e=0.1)
+
+
+def test_docstring_examples_of_the_fuzzy_package_run():
+    import doctest
+    import importlib
+
+    for name in ("system", "terms", "inference", "fis", "fll", "paper", "csvio"):
+        module = importlib.import_module(f"fuzzysmc.fuzzy.{name}")
+        result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+        assert result.failed == 0, name

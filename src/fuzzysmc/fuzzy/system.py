@@ -1,4 +1,5 @@
-"""Linguistic variables, rules and the Mamdani :class:`FuzzySystem`, with its flat compiled form.
+"""Linguistic variables, rules and the (Mamdani or Sugeno) :class:`FuzzySystem`, with its flat
+compiled form.
 
 A system is an immutable, validated description. :meth:`FuzzySystem.compile` turns it into the two
 flat arrays that the compiled :func:`fuzzysmc.fuzzy.inference.infer` evaluates; every evaluation,
@@ -10,7 +11,8 @@ Examples
 ...                             uniform_triangles)
 >>> err = InputVariable("e", (-1.0, 1.0), uniform_triangles(("N", "Z", "P"), -1.0, 1.0))
 >>> gain = OutputVariable("k", (0.0, 1.0), uniform_triangles(("S", "M", "L"), 0.0, 1.0))
->>> fis = FuzzySystem([err], [gain], [Rule.parse("if e is N or e is P then k is L"),
+>>> fis = FuzzySystem([err], [gain], [Rule.parse("if e is N then k is L"),
+...                                   Rule.parse("if e is P then k is L"),
 ...                                   Rule.parse("if e is Z then k is S")])
 >>> round(fis(e=0.0)["k"], 6)   # only "S" fires: centroid of its part inside [0, 1]
 0.166667

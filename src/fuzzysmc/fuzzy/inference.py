@@ -1058,15 +1058,26 @@ def infer(fis_i, fis_f, work, inputs, outputs):
     Notes
     -----
     Systems whose inputs use fast cells and whose outputs are all fast centroids or Sugeno
-    levels run the short path below; every other system runs :func:`_infer_general`. The split
-    is for speed: numba can drop the atomic reference counting of the array arguments only in
-    a small function, and in the large general one it costs about as much as this whole path.
-    The fast path computes the same memberships, firing strengths and areas as the general
-    one (tests/test_fuzzy_fast.py checks it).
+    levels (:attr:`CompiledFIS.all_fast`) run :func:`infer_fast`; every other system runs the
+    general engine. They compute the same memberships, firing strengths and areas
+    (tests/test_fuzzy_fast.py checks it).
     """
-    if fis_i[H_ALL_FAST] == 0:
+    if fis_i[H_ALL_FAST] == 1:
+        infer_fast(fis_i, fis_f, work, inputs, outputs)
+    else:
         _infer_general(fis_i, fis_f, work, inputs, outputs)
-        return
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def infer_fast(fis_i, fis_f, work, inputs, outputs):
+    """:func:`infer` for a system with :attr:`CompiledFIS.all_fast` (two uniform triangular
+    partitions, "and" rules of one term of each, fast-centroid or Sugeno outputs); arguments
+    as :func:`infer`. Undefined for other systems.
+
+    It calls no function that takes an array, so numba drops the atomic reference counting of
+    its array arguments: called directly from a compiled loop it is faster than :func:`infer`
+    (whose dispatch keeps that counting, about 40 ns per call on the CI machine).
+    """
     n_out = fis_i[H_N_OUT]
     off_in = fis_i[H_OFF_IN]
     f_off_in = fis_i[H_F_OFF_IN]

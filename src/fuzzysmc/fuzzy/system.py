@@ -270,6 +270,11 @@ class CompiledFIS:
     normalized: bool = False
 
     @property
+    def all_fast(self) -> bool:
+        """True if :func:`fuzzysmc.fuzzy.inference.infer_fast` may evaluate this system."""
+        return bool(self.ints[_inf.H_ALL_FAST])
+
+    @property
     def n_inputs(self) -> int:
         return len(self.input_names)
 

@@ -3,7 +3,10 @@
 Measures
 --------
 * ns per scalar call of :func:`fuzzysmc.fuzzy.infer` inside a compiled loop (FLS1 with both
-  outputs, FLS2), the way the controllers call it;
+  outputs, FLS2), the way the controllers call it; the same through
+  :func:`fuzzysmc.fuzzy.inference.infer_fast` (the fast path called directly) and through the
+  general engine (the system compiled without the fast path, as before it existed); the example
+  Sugeno K supervisor and a smooth Mamdani system (adaptive quadrature);
 * batch evaluations per second of :meth:`FuzzySystem.evaluate` (all cores);
 * scikit-fuzzy (its control API when networkx is installed, else the same Mamdani inference
   written with its functional API) and pyfuzzylite (a .fll export, per point and vectorised) on
@@ -18,25 +21,35 @@ import argparse
 import os
 import platform
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
 from numba import njit
 
-from fuzzysmc.fuzzy import fls1, fls2, infer
+from fuzzysmc.fuzzy import fls1, fls2, infer, read_fis
 from fuzzysmc.fuzzy.fll import to_fll
+from fuzzysmc.fuzzy.inference import infer_fast
+
+EXAMPLE_FIS = Path(__file__).resolve().parents[1] / "examples" / "sugeno_k_supervisor.fis"
 
 
-@njit(nogil=True)  # not cached: its cache could not see edits to the kernels it inlines
-def _scalar_loop(fis_i, fis_f, work, xs, out):
-    acc = 0.0
-    x = np.empty(xs.shape[1])
-    for i in range(xs.shape[0]):
-        for j in range(xs.shape[1]):
-            x[j] = xs[i, j]
-        infer(fis_i, fis_f, work, x, out)
-        acc += out[0]
-    return acc
+def _make_loop(kernel):
+    @njit(nogil=True)  # not cached: its cache could not see edits to the kernels it inlines
+    def loop(fis_i, fis_f, work, xs, out):
+        acc = 0.0
+        x = np.empty(xs.shape[1])
+        for i in range(xs.shape[0]):
+            for j in range(xs.shape[1]):
+                x[j] = xs[i, j]
+            kernel(fis_i, fis_f, work, x, out)
+            acc += out[0]
+        return acc
+    return loop
+
+
+_scalar_loop = _make_loop(infer)
+_fast_loop = _make_loop(infer_fast)
 
 
 def median_time(fn, repeats: int) -> float:
@@ -49,12 +62,25 @@ def median_time(fn, repeats: int) -> float:
     return float(np.median(times))
 
 
-def scalar_ns(system, xs, repeats):
-    c = system.compile()
+def scalar_ns(system, xs, repeats, path="infer"):
+    """ns per call: path "infer" (the entry point), "fast" (infer_fast directly) or
+    "general" (infer on the system compiled without the fast path)."""
+    c = system._compile(False, fast=False) if path == "general" else system.compile()
+    loop = _fast_loop if path == "fast" else _scalar_loop
     work = c.new_work()
     out = np.empty(c.n_outputs)
-    t = median_time(lambda: _scalar_loop(c.ints, c.floats, work, xs, out), repeats)
+    t = median_time(lambda: loop(c.ints, c.floats, work, xs, out), repeats)
     return 1e9 * t / xs.shape[0]
+
+
+def smooth_system():
+    """FLS1 with Gaussian output terms: the adaptive-quadrature path."""
+    from fuzzysmc.fuzzy import Gaussian, OutputVariable
+
+    f = fls1()
+    outs = tuple(OutputVariable(v.name, v.range, tuple(Gaussian(t.name, t.b, 0.1)
+                                                       for t in v.terms)) for v in f.outputs)
+    return f.with_options(outputs=outs, name="FLS1-gauss")
 
 
 def batch_rate(system, xs, repeats):
@@ -146,8 +172,21 @@ def main() -> None:
           f"{args.repeats} x {args.scalar} calls)")
     ns1 = scalar_ns(f1, x1, args.repeats)
     ns2 = scalar_ns(f2, x2, args.repeats)
-    print(f"  FLS1 (lambda and beta)   {ns1:8.1f} ns/call")
-    print(f"  FLS2 (K)                 {ns2:8.1f} ns/call")
+    fast1 = scalar_ns(f1, x1, args.repeats, "fast")
+    fast2 = scalar_ns(f2, x2, args.repeats, "fast")
+    gen1 = scalar_ns(f1, x1, args.repeats, "general")
+    gen2 = scalar_ns(f2, x2, args.repeats, "general")
+    sug = read_fis(EXAMPLE_FIS)
+    ns_sug = scalar_ns(sug, x2, args.repeats)
+    fast_sug = scalar_ns(sug, x2, args.repeats, "fast")
+    n_smooth = max(1, args.scalar // 100)
+    ns_smooth = scalar_ns(smooth_system(), x1[:n_smooth], max(1, args.repeats // 2))
+    print(f"  {'':28s} {'infer':>10s} {'infer_fast':>11s} {'general':>10s}  (ns/call)")
+    print(f"  {'FLS1 (lambda and beta)':28s} {ns1:10.1f} {fast1:11.1f} {gen1:10.1f}")
+    print(f"  {'FLS2 (K)':28s} {ns2:10.1f} {fast2:11.1f} {gen2:10.1f}")
+    print(f"  {'Sugeno K example (9 rules)':28s} {ns_sug:10.1f} {fast_sug:11.1f}")
+    print(f"  {'FLS1, Gaussian outputs':28s} {ns_smooth:10.1f}   (adaptive quadrature, "
+          f"{n_smooth} calls)")
 
     xb1 = rng.uniform(-1, 1, (args.batch, 2))
     xb2 = rng.uniform(0, 1, (args.batch, 2))

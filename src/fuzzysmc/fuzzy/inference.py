@@ -799,7 +799,7 @@ def _uniform_centroid(fis_f, work, fs, first, nt, clip):
     return area, moment
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _infer_general(fis_i, fis_f, work, inputs, outputs):
     """:func:`infer` for every system (arguments as there).
 
@@ -989,8 +989,12 @@ def _infer_general(fis_i, fis_f, work, inputs, outputs):
 
     # Defuzzification, one output at a time.
     method = fis_i[H_DEFUZZ]
+    store = method != DEFUZZ_CENTROID  # the centroid needs only the running sums
     clip = fis_i[H_IMPLICATION] == IMP_MIN
     normalize = fis_i[H_NORMALIZE] == 1
+    wb = fis_i[H_W_BREAKS]
+    wl = fis_i[H_W_LINES]
+    wp = fis_i[H_W_PIECES]
     n_quad = 0
     for o in range(n_out):
         fo = f_off_out + OUTF_STRIDE * o
@@ -1024,7 +1028,288 @@ def _infer_general(fis_i, fis_f, work, inputs, outputs):
                     fired = True
                     break
             if fired:
-                y_out = _exact_output(fis_i, fis_f, work, o, method, clip, default)
+                area = 0.0  # twice the area and six times the first moment: divide once at the end
+                moment = 0.0
+                n_pieces = 0
+                # The range is cut at the terms' vertices (sorted at compile time); on each static
+                # interval every term is a precompiled line, listed only where non-zero. Inside an
+                # interval the extra breakpoints are the clip points, and the crossings of the
+                # clipped lines, which the envelope walk below finds.
+                n_static = fis_i[base_o + OUT_N_STATIC]
+                f_breaks = fis_i[base_o + OUT_F_STATIC]
+                i_cover = fis_i[base_o + OUT_I_COVER]
+                # f_lines + 3 q: the slot of cover-list entry q.
+                f_lines = fis_i[base_o + OUT_F_LINES] - 3 * (i_cover + n_static)
+                for k in range(n_static - 1):
+                    x0 = fis_f[f_breaks + k]
+                    x1 = fis_f[f_breaks + k + 1]
+                    # Active terms here as lines: value at x0, slope, clip level (the first two also
+                    # in registers for the common case of a partition).
+                    n_lines = 0
+                    v0a = sa = ca = ia = v0b = sb = cb = ib = 0.0
+                    for q in range(fis_i[i_cover + k], fis_i[i_cover + k + 1]):
+                        alpha = work[fis_i[q]]
+                        if alpha <= 0.0:
+                            continue
+                        v0 = fis_f[f_lines + 3 * q]
+                        s = fis_f[f_lines + 3 * q + 1]
+                        inv_s = fis_f[f_lines + 3 * q + 2]  # no division at run time
+                        if not clip:
+                            v0 *= alpha
+                            s *= alpha
+                            alpha = np.inf
+                        if n_lines == 0:
+                            v0a, sa, ca, ia = v0, s, alpha, inv_s
+                        elif n_lines == 1:
+                            v0b, sb, cb, ib = v0, s, alpha, inv_s
+                        ln = wl + 3 * n_lines
+                        work[ln] = v0
+                        work[ln + 1] = s
+                        work[ln + 2] = alpha
+                        n_lines += 1
+                    if n_lines == 0:
+                        continue
+                    if n_lines <= 2:
+                        # Sub-intervals split at the (at most two) clip points; on each, one or two
+                        # lines, so at most one crossing. Clip points only with min implication (a
+                        # scaled line has no plateau).
+                        p1 = x1
+                        p2 = x1
+                        if clip and sa != 0.0:
+                            xc = x0 + (ca - v0a) * ia
+                            if xc > x0 and xc < x1:
+                                p1 = xc
+                        if clip and n_lines == 2 and sb != 0.0:
+                            xc = x0 + (cb - v0b) * ib
+                            if xc > x0 and xc < x1:
+                                if xc < p1:
+                                    p2 = p1
+                                    p1 = xc
+                                else:
+                                    p2 = xc
+                        for seg in range(3):
+                            if seg == 0:
+                                a = x0
+                                b = p1
+                            elif seg == 1:
+                                a = p1
+                                b = p2
+                            else:
+                                a = p2
+                                b = x1
+                            if not b > a:
+                                continue
+                            sm = 0.5 * (a + b)
+                            if v0a + sa * (sm - x0) > ca:
+                                fa = ca
+                                fb = ca
+                            else:
+                                fa = v0a + sa * (a - x0)
+                                fb = v0a + sa * (b - x0)
+                            xm = b
+                            fm = fb
+                            if n_lines == 2:
+                                if v0b + sb * (sm - x0) > cb:
+                                    ga = cb
+                                    gb = cb
+                                else:
+                                    ga = v0b + sb * (a - x0)
+                                    gb = v0b + sb * (b - x0)
+                                da = fa - ga
+                                db = fb - gb
+                                if da <= 0.0 and db <= 0.0:
+                                    fa = ga
+                                    fb = gb
+                                    fm = gb
+                                elif da < 0.0 or db < 0.0:
+                                    t = da / (da - db)
+                                    xm = a + t * (b - a)
+                                    fm = fa + t * (fb - fa)
+                                    fa = max(fa, ga)
+                                    fb = max(fb, gb)
+                            # Exact integrals of mu and y mu over the pieces [a, xm], [xm, b].
+                            h1 = xm - a
+                            h2 = b - xm
+                            area += h1 * (fa + fm) + h2 * (fm + fb)
+                            moment += (h1 * (a * (2.0 * fa + fm) + xm * (fa + 2.0 * fm))
+                                       + h2 * (xm * (2.0 * fm + fb) + b * (fm + 2.0 * fb)))
+                            if store:
+                                pq = wp + 4 * n_pieces
+                                work[pq] = a
+                                work[pq + 1] = xm
+                                work[pq + 2] = fa
+                                work[pq + 3] = fm
+                                work[pq + 4] = xm
+                                work[pq + 5] = b
+                                work[pq + 6] = fm
+                                work[pq + 7] = fb
+                            n_pieces += 2
+                        continue
+                    # General case: sorted clip points, then the envelope walk on each piece.
+                    nb = wb + 1
+                    for j in range(n_lines):
+                        ln = wl + 3 * j
+                        s = work[ln + 1]
+                        if s != 0.0:
+                            xc = x0 + (work[ln + 2] - work[ln]) / s
+                            if xc > x0 and xc < x1:
+                                i = nb - 1  # insertion keeps the clip points sorted
+                                while i > wb and work[i] > xc:
+                                    work[i + 1] = work[i]
+                                    i -= 1
+                                work[i + 1] = xc
+                                nb += 1
+                    work[wb] = x0
+                    work[nb] = x1
+                    nb += 1
+                    lv = wl + 3 * n_lines  # lines on one sub-interval: value at its start, slope
+                    for i in range(wb, nb - 1):
+                        a = work[i]
+                        b = work[i + 1]
+                        if not b > a:
+                            continue
+                        sm = 0.5 * (a + b)
+                        cur = 0
+                        for j in range(n_lines):
+                            ln = wl + 3 * j
+                            if work[ln] + work[ln + 1] * (sm - x0) > work[ln + 2]:
+                                work[lv + 2 * j] = work[ln + 2]
+                                work[lv + 2 * j + 1] = 0.0
+                            else:
+                                work[lv + 2 * j] = work[ln] + work[ln + 1] * (a - x0)
+                                work[lv + 2 * j + 1] = work[ln + 1]
+                            vj = work[lv + 2 * j]
+                            vc = work[lv + 2 * cur]
+                            if vj > vc or (vj == vc
+                                           and work[lv + 2 * j + 1] > work[lv + 2 * cur + 1]):
+                                cur = j
+                        # The upper envelope of lines is convex: walk it left to right, switching to
+                        # the steeper line that overtakes the current one first.
+                        x = a
+                        while True:
+                            vc0 = work[lv + 2 * cur]
+                            sc = work[lv + 2 * cur + 1]
+                            fa = vc0 + sc * (x - a)
+                            best_x = b
+                            best = -1
+                            for j in range(n_lines):
+                                sj = work[lv + 2 * j + 1]
+                                if sj > sc:
+                                    vjx = work[lv + 2 * j] + sj * (x - a)
+                                    # Rounding can put the crossing a hair left of x: never back.
+                                    xc = max(x, x + (fa - vjx) / (sj - sc))
+                                    if xc < best_x or (xc == best_x and best >= 0
+                                                       and sj > work[lv + 2 * best + 1]):
+                                        best_x = xc
+                                        best = j
+                            if best_x > x:
+                                # Exact integrals of mu and y mu over the linear piece.
+                                fb = vc0 + sc * (best_x - a)
+                                h = best_x - x
+                                area += h * (fa + fb)
+                                moment += h * (x * (2.0 * fa + fb) + best_x * (fa + 2.0 * fb))
+                                if store:
+                                    pq = wp + 4 * n_pieces
+                                    work[pq] = x
+                                    work[pq + 1] = best_x
+                                    work[pq + 2] = fa
+                                    work[pq + 3] = fb
+                                n_pieces += 1
+                            if best < 0:
+                                break
+                            x = best_x
+                            cur = best
+                if not area > 0.0:
+                    y_out = default
+                elif method == DEFUZZ_CENTROID:
+                    y_out = moment / (3.0 * area)
+                elif method == DEFUZZ_BISECTOR:
+                    # The point that halves the area. Where the half is reached on a zero-membership
+                    # gap (any point of it halves the area), the middle of the gap, so that mirrored
+                    # systems give mirrored results: y_lo / y_hi are where the running area reaches
+                    # half -/+ a rounding tolerance.
+                    half = 0.25 * area
+                    tol = 1e-12 * half
+                    acc = 0.0
+                    y_lo = work[wp]
+                    y_hi = work[wp + 4 * (n_pieces - 1) + 1]
+                    found_lo = False
+                    for i in range(n_pieces):
+                        q = wp + 4 * i
+                        ya = work[q]
+                        fa = work[q + 2]
+                        fb = work[q + 3]
+                        h = work[q + 1] - ya
+                        a_i = 0.5 * h * (fa + fb)
+                        if a_i > 0.0:
+                            slope = (fb - fa) / h
+                            for side in range(2):
+                                target = half - tol if side == 0 else half + tol
+                                if (side == 0 and found_lo) or acc + a_i < target:
+                                    continue
+                                if side == 1 and acc + a_i == target:
+                                    continue
+                                r = max(target - acc, 0.0)
+                                # fa u + slope u^2 / 2 = r for u in [0, h], cancellation-free form.
+                                den = fa + math.sqrt(max(fa * fa + 2.0 * slope * r, 0.0))
+                                u = 2.0 * r / den if den > 0.0 else 0.0
+                                y = ya + min(max(u, 0.0), h)
+                                if side == 0:
+                                    y_lo = y
+                                    found_lo = True
+                                else:
+                                    y_hi = y
+                            if acc + a_i > half + tol:
+                                break
+                        acc += a_i
+                    y_out = 0.5 * (y_lo + y_hi)
+                else:
+                    # Maxima: the set where mu is maximal; its centroid (mean of its points if it
+                    # has no length), as MATLAB and scikit-fuzzy define mom on their grids, or its
+                    # smallest / largest point.
+                    top = 0.0
+                    for i in range(n_pieces):
+                        q = wp + 4 * i
+                        top = max(top, work[q + 2], work[q + 3])
+                    tol = _MOM_RTOL * top
+                    length = 0.0
+                    first_moment = 0.0
+                    n_points = 0
+                    point_sum = 0.0
+                    last_point = -np.inf
+                    smallest = np.inf
+                    largest = -np.inf
+                    for i in range(n_pieces):
+                        q = wp + 4 * i
+                        ya = work[q]
+                        yb = work[q + 1]
+                        fa_top = work[q + 2] >= top - tol
+                        fb_top = work[q + 3] >= top - tol
+                        if fa_top and fb_top:
+                            length += yb - ya
+                            first_moment += 0.5 * (yb * yb - ya * ya)
+                        if fa_top:
+                            smallest = min(smallest, ya)
+                            largest = max(largest, ya)
+                            if ya != last_point:
+                                point_sum += ya
+                                n_points += 1
+                                last_point = ya
+                        if fb_top:
+                            smallest = min(smallest, yb)
+                            largest = max(largest, yb)
+                            if yb != last_point:
+                                point_sum += yb
+                                n_points += 1
+                                last_point = yb
+                    if method == DEFUZZ_SOM:
+                        y_out = smallest
+                    elif method == DEFUZZ_LOM:
+                        y_out = largest
+                    elif length > 0.0:
+                        y_out = first_moment / length
+                    else:
+                        y_out = point_sum / n_points
         if normalize:
             lo = fis_f[fo + OUTF_LO]
             y_out = (y_out - lo) / (fis_f[fo + OUTF_HI] - lo)
@@ -1180,302 +1465,6 @@ def infer_fast(fis_i, fis_f, work, inputs, outputs):
             y = (y - lo) / (fis_f[fo + OUTF_HI] - lo)
             y = 0.0 if y < 0.0 else (1.0 if y > 1.0 else y)
         outputs[o] = np.nan if nan_input else y
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _exact_output(fis_i, fis_f, work, o, method, clip, default):
-    """Exact defuzzification of output ``o`` (``MODE_EXACT``: piecewise-linear terms, max
-    aggregation), its activations in ``work``. A separate function so that :func:`infer` stays
-    small enough for numba to prune its reference counting."""
-    store = method != DEFUZZ_CENTROID  # the centroid needs only the running sums
-    base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
-    wb = fis_i[H_W_BREAKS]
-    wl = fis_i[H_W_LINES]
-    wp = fis_i[H_W_PIECES]
-    result = default
-    area = 0.0  # twice the area and six times the first moment: divide once at the end
-    moment = 0.0
-    n_pieces = 0
-    # The range is cut at the terms' vertices (sorted at compile time); on each static
-    # interval every term is a precompiled line, listed only where non-zero. Inside an
-    # interval the extra breakpoints are the clip points, and the crossings of the
-    # clipped lines, which the envelope walk below finds.
-    n_static = fis_i[base_o + OUT_N_STATIC]
-    f_breaks = fis_i[base_o + OUT_F_STATIC]
-    i_cover = fis_i[base_o + OUT_I_COVER]
-    # f_lines + 3 q: the slot of cover-list entry q.
-    f_lines = fis_i[base_o + OUT_F_LINES] - 3 * (i_cover + n_static)
-    for k in range(n_static - 1):
-        x0 = fis_f[f_breaks + k]
-        x1 = fis_f[f_breaks + k + 1]
-        # Active terms here as lines: value at x0, slope, clip level (the first two also
-        # in registers for the common case of a partition).
-        n_lines = 0
-        v0a = sa = ca = ia = v0b = sb = cb = ib = 0.0
-        for q in range(fis_i[i_cover + k], fis_i[i_cover + k + 1]):
-            alpha = work[fis_i[q]]
-            if alpha <= 0.0:
-                continue
-            v0 = fis_f[f_lines + 3 * q]
-            s = fis_f[f_lines + 3 * q + 1]
-            inv_s = fis_f[f_lines + 3 * q + 2]  # no division at run time
-            if not clip:
-                v0 *= alpha
-                s *= alpha
-                alpha = np.inf
-            if n_lines == 0:
-                v0a, sa, ca, ia = v0, s, alpha, inv_s
-            elif n_lines == 1:
-                v0b, sb, cb, ib = v0, s, alpha, inv_s
-            ln = wl + 3 * n_lines
-            work[ln] = v0
-            work[ln + 1] = s
-            work[ln + 2] = alpha
-            n_lines += 1
-        if n_lines == 0:
-            continue
-        if n_lines <= 2:
-            # Sub-intervals split at the (at most two) clip points; on each, one or two
-            # lines, so at most one crossing. Clip points only with min implication (a
-            # scaled line has no plateau).
-            p1 = x1
-            p2 = x1
-            if clip and sa != 0.0:
-                xc = x0 + (ca - v0a) * ia
-                if xc > x0 and xc < x1:
-                    p1 = xc
-            if clip and n_lines == 2 and sb != 0.0:
-                xc = x0 + (cb - v0b) * ib
-                if xc > x0 and xc < x1:
-                    if xc < p1:
-                        p2 = p1
-                        p1 = xc
-                    else:
-                        p2 = xc
-            for seg in range(3):
-                if seg == 0:
-                    a = x0
-                    b = p1
-                elif seg == 1:
-                    a = p1
-                    b = p2
-                else:
-                    a = p2
-                    b = x1
-                if not b > a:
-                    continue
-                sm = 0.5 * (a + b)
-                if v0a + sa * (sm - x0) > ca:
-                    fa = ca
-                    fb = ca
-                else:
-                    fa = v0a + sa * (a - x0)
-                    fb = v0a + sa * (b - x0)
-                xm = b
-                fm = fb
-                if n_lines == 2:
-                    if v0b + sb * (sm - x0) > cb:
-                        ga = cb
-                        gb = cb
-                    else:
-                        ga = v0b + sb * (a - x0)
-                        gb = v0b + sb * (b - x0)
-                    da = fa - ga
-                    db = fb - gb
-                    if da <= 0.0 and db <= 0.0:
-                        fa = ga
-                        fb = gb
-                        fm = gb
-                    elif da < 0.0 or db < 0.0:
-                        t = da / (da - db)
-                        xm = a + t * (b - a)
-                        fm = fa + t * (fb - fa)
-                        fa = max(fa, ga)
-                        fb = max(fb, gb)
-                # Exact integrals of mu and y mu over the pieces [a, xm], [xm, b].
-                h1 = xm - a
-                h2 = b - xm
-                area += h1 * (fa + fm) + h2 * (fm + fb)
-                moment += (h1 * (a * (2.0 * fa + fm) + xm * (fa + 2.0 * fm))
-                           + h2 * (xm * (2.0 * fm + fb) + b * (fm + 2.0 * fb)))
-                if store:
-                    pq = wp + 4 * n_pieces
-                    work[pq] = a
-                    work[pq + 1] = xm
-                    work[pq + 2] = fa
-                    work[pq + 3] = fm
-                    work[pq + 4] = xm
-                    work[pq + 5] = b
-                    work[pq + 6] = fm
-                    work[pq + 7] = fb
-                n_pieces += 2
-            continue
-        # General case: sorted clip points, then the envelope walk on each piece.
-        nb = wb + 1
-        for j in range(n_lines):
-            ln = wl + 3 * j
-            s = work[ln + 1]
-            if s != 0.0:
-                xc = x0 + (work[ln + 2] - work[ln]) / s
-                if xc > x0 and xc < x1:
-                    i = nb - 1  # insertion keeps the clip points sorted
-                    while i > wb and work[i] > xc:
-                        work[i + 1] = work[i]
-                        i -= 1
-                    work[i + 1] = xc
-                    nb += 1
-        work[wb] = x0
-        work[nb] = x1
-        nb += 1
-        lv = wl + 3 * n_lines  # lines on one sub-interval: value at its start, slope
-        for i in range(wb, nb - 1):
-            a = work[i]
-            b = work[i + 1]
-            if not b > a:
-                continue
-            sm = 0.5 * (a + b)
-            cur = 0
-            for j in range(n_lines):
-                ln = wl + 3 * j
-                if work[ln] + work[ln + 1] * (sm - x0) > work[ln + 2]:
-                    work[lv + 2 * j] = work[ln + 2]
-                    work[lv + 2 * j + 1] = 0.0
-                else:
-                    work[lv + 2 * j] = work[ln] + work[ln + 1] * (a - x0)
-                    work[lv + 2 * j + 1] = work[ln + 1]
-                vj = work[lv + 2 * j]
-                vc = work[lv + 2 * cur]
-                if vj > vc or (vj == vc
-                               and work[lv + 2 * j + 1] > work[lv + 2 * cur + 1]):
-                    cur = j
-            # The upper envelope of lines is convex: walk it left to right, switching to
-            # the steeper line that overtakes the current one first.
-            x = a
-            while True:
-                vc0 = work[lv + 2 * cur]
-                sc = work[lv + 2 * cur + 1]
-                fa = vc0 + sc * (x - a)
-                best_x = b
-                best = -1
-                for j in range(n_lines):
-                    sj = work[lv + 2 * j + 1]
-                    if sj > sc:
-                        vjx = work[lv + 2 * j] + sj * (x - a)
-                        # Rounding can put the crossing a hair left of x: never back.
-                        xc = max(x, x + (fa - vjx) / (sj - sc))
-                        if xc < best_x or (xc == best_x and best >= 0
-                                           and sj > work[lv + 2 * best + 1]):
-                            best_x = xc
-                            best = j
-                if best_x > x:
-                    # Exact integrals of mu and y mu over the linear piece.
-                    fb = vc0 + sc * (best_x - a)
-                    h = best_x - x
-                    area += h * (fa + fb)
-                    moment += h * (x * (2.0 * fa + fb) + best_x * (fa + 2.0 * fb))
-                    if store:
-                        pq = wp + 4 * n_pieces
-                        work[pq] = x
-                        work[pq + 1] = best_x
-                        work[pq + 2] = fa
-                        work[pq + 3] = fb
-                    n_pieces += 1
-                if best < 0:
-                    break
-                x = best_x
-                cur = best
-    if not area > 0.0:
-        result = default
-    elif method == DEFUZZ_CENTROID:
-        result = moment / (3.0 * area)
-    elif method == DEFUZZ_BISECTOR:
-        # The point that halves the area. Where the half is reached on a zero-membership
-        # gap (any point of it halves the area), the middle of the gap, so that mirrored
-        # systems give mirrored results: y_lo / y_hi are where the running area reaches
-        # half -/+ a rounding tolerance.
-        half = 0.25 * area
-        tol = 1e-12 * half
-        acc = 0.0
-        y_lo = work[wp]
-        y_hi = work[wp + 4 * (n_pieces - 1) + 1]
-        found_lo = False
-        for i in range(n_pieces):
-            q = wp + 4 * i
-            ya = work[q]
-            fa = work[q + 2]
-            fb = work[q + 3]
-            h = work[q + 1] - ya
-            a_i = 0.5 * h * (fa + fb)
-            if a_i > 0.0:
-                slope = (fb - fa) / h
-                for side in range(2):
-                    target = half - tol if side == 0 else half + tol
-                    if (side == 0 and found_lo) or acc + a_i < target:
-                        continue
-                    if side == 1 and acc + a_i == target:
-                        continue
-                    r = max(target - acc, 0.0)
-                    # fa u + slope u^2 / 2 = r for u in [0, h], cancellation-free form.
-                    den = fa + math.sqrt(max(fa * fa + 2.0 * slope * r, 0.0))
-                    u = 2.0 * r / den if den > 0.0 else 0.0
-                    y = ya + min(max(u, 0.0), h)
-                    if side == 0:
-                        y_lo = y
-                        found_lo = True
-                    else:
-                        y_hi = y
-                if acc + a_i > half + tol:
-                    break
-            acc += a_i
-        result = 0.5 * (y_lo + y_hi)
-    else:
-        # Maxima: the set where mu is maximal; its centroid (mean of its points if it
-        # has no length), as MATLAB and scikit-fuzzy define mom on their grids, or its
-        # smallest / largest point.
-        top = 0.0
-        for i in range(n_pieces):
-            q = wp + 4 * i
-            top = max(top, work[q + 2], work[q + 3])
-        tol = _MOM_RTOL * top
-        length = 0.0
-        first_moment = 0.0
-        n_points = 0
-        point_sum = 0.0
-        last_point = -np.inf
-        smallest = np.inf
-        largest = -np.inf
-        for i in range(n_pieces):
-            q = wp + 4 * i
-            ya = work[q]
-            yb = work[q + 1]
-            fa_top = work[q + 2] >= top - tol
-            fb_top = work[q + 3] >= top - tol
-            if fa_top and fb_top:
-                length += yb - ya
-                first_moment += 0.5 * (yb * yb - ya * ya)
-            if fa_top:
-                smallest = min(smallest, ya)
-                largest = max(largest, ya)
-                if ya != last_point:
-                    point_sum += ya
-                    n_points += 1
-                    last_point = ya
-            if fb_top:
-                smallest = min(smallest, yb)
-                largest = max(largest, yb)
-                if yb != last_point:
-                    point_sum += yb
-                    n_points += 1
-                    last_point = yb
-        if method == DEFUZZ_SOM:
-            result = smallest
-        elif method == DEFUZZ_LOM:
-            result = largest
-        elif length > 0.0:
-            result = first_moment / length
-        else:
-            result = point_sum / n_points
-    return result
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

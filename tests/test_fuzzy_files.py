@@ -115,8 +115,10 @@ BAD_FILES = [
     (_mutate("MF1='cool':'gbellmf',[50 2 100]", "MF1='cool':'gbellmf',[0 2 100]"),
      "line 25: MF1: .*width a must not be 0"),
     (SUGENO[:SUGENO.index("[Output1]")], "line 6: NumOutputs=1 but the file has sections none"),
-    (SUGENO[:SUGENO.index("[Rules]") + 8] + "1 2, 1 (1", "line 37: NumRules=4 but \\[Rules\\] has 1"),
-    (_mutate("1 2, 1 (1) : 1", "1 2, 1 (1) : 1 " + "x" * 5000), "line 37: rule '1 2, 1 \\(1\\) : 1 x{40,}\\.\\.\\.'"),
+    (SUGENO[:SUGENO.index("[Rules]") + 8] + "1 2, 1 (1",
+     "line 37: NumRules=4 but \\[Rules\\] has 1"),
+    (_mutate("1 2, 1 (1) : 1", "1 2, 1 (1) : 1 " + "x" * 5000),
+     "line 37: rule '1 2, 1 \\(1\\) : 1 x{40,}\\.\\.\\.'"),
 ]
 
 

@@ -76,8 +76,8 @@ def test_paper_systems_take_the_fast_path_and_agree_with_the_general_engine():
         g = _general(system)
         for i, xi in enumerate(x):
             general[i] = g.infer(xi)
-        # Measured: at most 5.6e-16 (a few ulp), well inside the 1e-15 the paper allows.
-        assert np.abs(fast - general).max() <= 1e-15
+        # The same memberships, strengths and envelope arithmetic: bit for bit.
+        np.testing.assert_array_equal(fast, general)
 
 
 @settings(max_examples=60, deadline=None)
@@ -96,7 +96,7 @@ def test_random_uniform_grids_fast_equals_general(n0, n1, n_out, lo0, lo1, w0, w
     fast = system.evaluate(x)
     g = _general(system)
     general = np.array([g.infer(xi) for xi in x])
-    np.testing.assert_allclose(fast, general, rtol=0, atol=ATOL * out_w)
+    np.testing.assert_array_equal(fast, general)
 
 
 def test_sugeno_on_uniform_inputs_fast_equals_general():

@@ -14,10 +14,13 @@ Paths inside :func:`infer`
   non-zero; the cell is found by arithmetic (one multiplication, one correction step against
   the stored peaks), and only the (at most four) rules of those cells are fired. The
   memberships use the same formulas as the general path, so the firing strengths are identical.
+  :func:`infer_fast` is this path, with the fast centroid or Sugeno outputs, as one small
+  function; :func:`infer` dispatches to it.
 * **Fast centroid** (``MODE_FAST``): a Mamdani output with max aggregation, centroid and a uniform
   triangular partition spanning exactly its range. Between two neighbouring peaks only those two
-  terms are non-zero, and the envelope of the two clipped (or scaled) lines has at most four
-  linear pieces in closed form; their area and first moment are summed.
+  terms are non-zero, so the exact envelope's two-line case applies to every interval directly
+  (same helpers, same order of operations: bit-identical to ``MODE_EXACT``), without walking the
+  cover lists.
 * **Exact envelope** (``MODE_EXACT``): max aggregation and piecewise-linear terms. Rules sharing
   an output term are merged first: ``max_r min(alpha_r, mu_T) = min(max_r alpha_r, mu_T)`` and
   ``max_r alpha_r mu_T = (max_r alpha_r) mu_T``. The range is cut at the term vertices (sorted
@@ -756,45 +759,126 @@ def _quad_maxima(fis_i, fis_f, work, o, method, lo, hi):
     return first_moment / length if length > 0.0 else 0.5 * (smallest + largest)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _clip_points(x0, x1, n_lines, v0a, sa, ca, ia, v0b, sb, cb, ib, clip):
+    """The (at most two) clip points inside (x0, x1) of one or two lines (value at x0, slope,
+    clip level, inverse slope), sorted; x1 where there is none. Clip points only with min
+    implication (a scaled line has no plateau)."""
+    p1 = x1
+    p2 = x1
+    if clip and sa != 0.0:
+        xc = x0 + (ca - v0a) * ia
+        if xc > x0 and xc < x1:
+            p1 = xc
+    if clip and n_lines == 2 and sb != 0.0:
+        xc = x0 + (cb - v0b) * ib
+        if xc > x0 and xc < x1:
+            if xc < p1:
+                p2 = p1
+                p1 = xc
+            else:
+                p2 = xc
+    return p1, p2
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _envelope_piece(a, b, x0, n_lines, v0a, sa, ca, v0b, sb, cb):
+    """The upper envelope of one or two clipped lines on [a, b] (no clip point inside): values
+    at a, at the crossing xm (b if none) and at b, as (fa, xm, fm, fb)."""
+    sm = 0.5 * (a + b)
+    if v0a + sa * (sm - x0) > ca:
+        fa = ca
+        fb = ca
+    else:
+        fa = v0a + sa * (a - x0)
+        fb = v0a + sa * (b - x0)
+    xm = b
+    fm = fb
+    if n_lines == 2:
+        if v0b + sb * (sm - x0) > cb:
+            ga = cb
+            gb = cb
+        else:
+            ga = v0b + sb * (a - x0)
+            gb = v0b + sb * (b - x0)
+        da = fa - ga
+        db = fb - gb
+        if da <= 0.0 and db <= 0.0:
+            fa = ga
+            fb = gb
+            fm = gb
+        elif da < 0.0 or db < 0.0:
+            t = da / (da - db)
+            xm = a + t * (b - a)
+            fm = fa + t * (fb - fa)
+            fa = max(fa, ga)
+            fb = max(fb, gb)
+    return fa, xm, fm, fb
+
+
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _uniform_centroid(fis_f, work, fs, first, nt, clip):
+def _uniform_centroid(fis_i, fis_f, work, base_o, clip):
     """Twice the area and six times the first moment of the aggregated set of a ``MODE_FAST``
-    output: terms ``first .. first + nt`` (activations in ``work``) with peaks
-    ``fis_f[fs : fs + nt]``, min (``clip``) or product implication."""
-    # Uniform triangular partition over exactly the range: on [q_j, q_j+1] only terms
-    # j (falling, activation A) and j + 1 (rising, B) are non-zero. With
-    # u = (y - q_j) / h the envelope of the clipped lines min(A, 1 - u) and min(B, u)
-    # is A on [0, p1], falls to the crossing (u*, c), rises to p3 and is B on [p3, 1];
-    # with scaled lines A (1 - u), B u it has two pieces. Written without
-    # data-dependent branches (an interval with A = B = 0 adds zero).
+    output (a uniform triangular partition spanning exactly its range, max aggregation).
+
+    Between two neighbouring peaks only those two terms are non-zero, so each static interval
+    has at most two lines and the exact path's two-line case applies directly (same helpers,
+    same order of operations: the result is bit-identical to ``MODE_EXACT``), without walking
+    the cover lists.
+    """
+    nt = fis_i[base_o + OUT_N_TERMS]
+    first = fis_i[base_o + OUT_FIRST]
+    f_breaks = fis_i[base_o + OUT_F_STATIC]
+    i_cover = fis_i[base_o + OUT_I_COVER]
+    # f_lines + 3 q: the slot of cover-list entry q.
+    f_lines = fis_i[base_o + OUT_F_LINES] - 3 * (i_cover + nt)
     area = 0.0
     moment = 0.0
     act_a = work[first]
-    for j in range(nt - 1):
-        act_b = work[first + j + 1]
-        q0 = fis_f[fs + j]
-        h = fis_f[fs + j + 1] - q0
-        if clip:
-            c = min(min(act_a, act_b), 0.5)
-            us = act_a if act_a == c else (1.0 - act_b if act_b == c else 0.5)
-            p1 = min(us, 1.0 - act_a)
-            p3 = max(us, act_b)
-            # Twice the area and six times the first moment in u.
-            f2 = (2.0 * act_a * p1 + (us - p1) * (act_a + c)
-                  + (p3 - us) * (c + act_b) + 2.0 * act_b * (1.0 - p3))
-            m6 = (3.0 * act_a * p1 * p1
-                  + (us - p1) * (p1 * (2.0 * act_a + c) + us * (act_a + 2.0 * c))
-                  + (p3 - us) * (us * (2.0 * c + act_b) + p3 * (c + 2.0 * act_b))
-                  + 3.0 * act_b * (1.0 - p3 * p3))
-        else:
-            s_ab = act_a + act_b
-            us = act_a / s_ab if s_ab > 0.0 else 0.0
-            c = act_b * us  # = A B / (A + B)
-            f2 = us * (act_a + c) + (1.0 - us) * (c + act_b)
-            m6 = (us * us * (act_a + 2.0 * c)
-                  + (1.0 - us) * (us * (2.0 * c + act_b) + (c + 2.0 * act_b)))
-        area += h * f2
-        moment += h * (3.0 * q0 * f2 + h * m6)
+    for k in range(nt - 1):
+        act_b = work[first + k + 1]
+        if act_a > 0.0 or act_b > 0.0:
+            x0 = fis_f[f_breaks + k]
+            x1 = fis_f[f_breaks + k + 1]
+            q = fis_i[i_cover + k]  # entries q (term k, falling) and q + 1 (term k + 1)
+            n_lines = 0
+            v0a = sa = ca = ia = v0b = sb = cb = ib = 0.0
+            for side in range(2):
+                alpha = act_a if side == 0 else act_b
+                if alpha <= 0.0:
+                    continue
+                ln = f_lines + 3 * (q + side)
+                v0 = fis_f[ln]
+                s = fis_f[ln + 1]
+                inv_s = fis_f[ln + 2]
+                if not clip:
+                    v0 *= alpha
+                    s *= alpha
+                    alpha = np.inf
+                if n_lines == 0:
+                    v0a, sa, ca, ia = v0, s, alpha, inv_s
+                else:
+                    v0b, sb, cb, ib = v0, s, alpha, inv_s
+                n_lines += 1
+            p1, p2 = _clip_points(x0, x1, n_lines, v0a, sa, ca, ia, v0b, sb, cb, ib, clip)
+            for seg in range(3):
+                if seg == 0:
+                    a = x0
+                    b = p1
+                elif seg == 1:
+                    a = p1
+                    b = p2
+                else:
+                    a = p2
+                    b = x1
+                if not b > a:
+                    continue
+                fa, xm, fm, fb = _envelope_piece(a, b, x0, n_lines, v0a, sa, ca, v0b, sb, cb)
+                h1 = xm - a
+                h2 = b - xm
+                area += h1 * (fa + fm) + h2 * (fm + fb)
+                moment += (h1 * (a * (2.0 * fa + fm) + xm * (fa + 2.0 * fm))
+                           + h2 * (xm * (2.0 * fm + fb) + b * (fm + 2.0 * fb)))
         act_a = act_b
     return area, moment
 
@@ -1016,8 +1100,7 @@ def _infer_general(fis_i, fis_f, work, inputs, outputs):
                 num = work[w_sums + 2 * o]
                 y_out = num / den if method == DEFUZZ_WTAVER else num
         elif mode == MODE_FAST:
-            area, moment = _uniform_centroid(fis_f, work, fis_i[base_o + OUT_F_STATIC], first,
-                                             nt, clip)
+            area, moment = _uniform_centroid(fis_i, fis_f, work, base_o, clip)
             if area > 0.0:
                 y_out = moment / (3.0 * area)
         else:
@@ -1070,23 +1153,10 @@ def _infer_general(fis_i, fis_f, work, inputs, outputs):
                     if n_lines == 0:
                         continue
                     if n_lines <= 2:
-                        # Sub-intervals split at the (at most two) clip points; on each, one or two
-                        # lines, so at most one crossing. Clip points only with min implication (a
-                        # scaled line has no plateau).
-                        p1 = x1
-                        p2 = x1
-                        if clip and sa != 0.0:
-                            xc = x0 + (ca - v0a) * ia
-                            if xc > x0 and xc < x1:
-                                p1 = xc
-                        if clip and n_lines == 2 and sb != 0.0:
-                            xc = x0 + (cb - v0b) * ib
-                            if xc > x0 and xc < x1:
-                                if xc < p1:
-                                    p2 = p1
-                                    p1 = xc
-                                else:
-                                    p2 = xc
+                        # Sub-intervals split at the (at most two) clip points; on each, one or
+                        # two lines, so at most one crossing.
+                        p1, p2 = _clip_points(x0, x1, n_lines, v0a, sa, ca, ia, v0b, sb, cb,
+                                              ib, clip)
                         for seg in range(3):
                             if seg == 0:
                                 a = x0
@@ -1099,34 +1169,8 @@ def _infer_general(fis_i, fis_f, work, inputs, outputs):
                                 b = x1
                             if not b > a:
                                 continue
-                            sm = 0.5 * (a + b)
-                            if v0a + sa * (sm - x0) > ca:
-                                fa = ca
-                                fb = ca
-                            else:
-                                fa = v0a + sa * (a - x0)
-                                fb = v0a + sa * (b - x0)
-                            xm = b
-                            fm = fb
-                            if n_lines == 2:
-                                if v0b + sb * (sm - x0) > cb:
-                                    ga = cb
-                                    gb = cb
-                                else:
-                                    ga = v0b + sb * (a - x0)
-                                    gb = v0b + sb * (b - x0)
-                                da = fa - ga
-                                db = fb - gb
-                                if da <= 0.0 and db <= 0.0:
-                                    fa = ga
-                                    fb = gb
-                                    fm = gb
-                                elif da < 0.0 or db < 0.0:
-                                    t = da / (da - db)
-                                    xm = a + t * (b - a)
-                                    fm = fa + t * (fb - fa)
-                                    fa = max(fa, ga)
-                                    fb = max(fb, gb)
+                            fa, xm, fm, fb = _envelope_piece(a, b, x0, n_lines, v0a, sa, ca,
+                                                             v0b, sb, cb)
                             # Exact integrals of mu and y mu over the pieces [a, xm], [xm, b].
                             h1 = xm - a
                             h2 = b - xm
@@ -1455,9 +1499,7 @@ def infer_fast(fis_i, fis_f, work, inputs, outputs):
             if den > 0.0:
                 y = work[w_sums + 2 * o] / den if wtaver else work[w_sums + 2 * o]
         else:
-            area, moment = _uniform_centroid(fis_f, work, fis_i[base_o + OUT_F_STATIC],
-                                             fis_i[base_o + OUT_FIRST],
-                                             fis_i[base_o + OUT_N_TERMS], clip)
+            area, moment = _uniform_centroid(fis_i, fis_f, work, base_o, clip)
             if area > 0.0:
                 y = moment / (3.0 * area)
         if fis_i[H_NORMALIZE] == 1:

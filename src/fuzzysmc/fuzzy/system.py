@@ -618,9 +618,6 @@ class FuzzySystem:
                        and all(conn == "and" and ante[0] > 0 and ante[1] > 0
                                for ante, _, conn, _ in self._encoded_rules))
 
-        # The short kernel path: fast cells, and every output a fast centroid or Sugeno level.
-        all_fast = fast_inputs and not per_rule and all(
-            m in (inf.MODE_FAST, inf.MODE_SUGENO) for m in modes)
         stride = 1 + n_in + n_out
         off_in = inf.HEADER_SIZE
         off_out = off_in + inf.IN_STRIDE * n_in
@@ -696,9 +693,7 @@ class FuzzySystem:
             first = term_first[n_in + o]
             mode = modes[o]
             i_cover = f_lines = 0
-            if mode == inf.MODE_FAST:
-                static = list(out_peaks[o] or ())
-            elif mode == inf.MODE_EXACT:
+            if mode in (inf.MODE_FAST, inf.MODE_EXACT):
                 static = sorted({v.lo, v.hi} | {x for t in v.terms for x in t.vertices()
                                                  if v.lo < x < v.hi})
             elif mode == inf.MODE_QUAD:
@@ -709,7 +704,7 @@ class FuzzySystem:
                 static = [v.lo, v.hi]
             f_static = len(floats_l)
             floats_l.extend(static)
-            if mode == inf.MODE_EXACT:
+            if mode in (inf.MODE_FAST, inf.MODE_EXACT):
                 i_cover = len(ints_l)
                 n_int = len(static) - 1
                 ints_l.extend([0] * (n_int + 1))
@@ -734,6 +729,14 @@ class FuzzySystem:
                     # Sub-intervals (<= 1 + one clip point per line) times envelope pieces.
                     pieces_o += (1 + n_cover) * max(n_cover, 2)
                 ints_l[i_cover + n_int] = len(ints_l)
+                if mode == inf.MODE_FAST:
+                    # The fast centroid reads entries (k, k + 1) of interval k; a partition
+                    # whose feet are a rounding away from the peaks has other intervals: exact.
+                    covers = [ints_l[ints_l[i_cover + k]:ints_l[i_cover + k + 1]]
+                              for k in range(n_int)]
+                    if (len(static) != len(v.terms)
+                            or covers != [[first + k, first + k + 1] for k in range(n_int)]):
+                        mode = modes[o] = inf.MODE_EXACT
                 f_lines = len(floats_l)
                 floats_l.extend(lines)
                 n_pieces = max(n_pieces, pieces_o)
@@ -751,6 +754,9 @@ class FuzzySystem:
             floats_l[fo + inf.OUTF_DEFAULT] = v.default
         ints = np.array(ints_l, dtype=np.int64)
         floats = np.array(floats_l, dtype=np.float64)
+        # The short kernel path: fast cells, and every output a fast centroid or Sugeno level.
+        all_fast = fast_inputs and not per_rule and all(
+            m in (inf.MODE_FAST, inf.MODE_SUGENO) for m in modes)
 
         # Scratch layout, in the order of the inference module's docstring.
         w_x = n_terms

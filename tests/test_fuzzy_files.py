@@ -197,3 +197,12 @@ def test_outputs_are_written_atomically(tmp_path, monkeypatch):
         _io.atomic_write_text(target, "new")
     assert target.read_text(encoding="utf-8") == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.fis"]
+
+
+def test_output_path_is_checked_before_any_work(tmp_path, capsys):
+    # The .fis file does not even exist: the bad output folder is reported first.
+    code = main(["fuzzy", "eval", str(tmp_path / "none.fis"), "--inputs", "x.csv",
+                 "--out", str(tmp_path / "missing" / "out.csv")])
+    assert code == 2 and "folder" in capsys.readouterr().err
+    code = main(["fuzzy", "export", "paper-fls1", "--format", "fis", "--out", str(tmp_path)])
+    assert code == 2 and "is a directory" in capsys.readouterr().err

@@ -16,6 +16,8 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
+from typing import TYPE_CHECKING
+
 from ._version import __version__
 from .errors import ConfigError, FuzzysmcError
 
@@ -48,6 +50,9 @@ def _bounded(name: str, value: int, lo: int, hi: int, what: str) -> int:
     if not lo <= value <= hi:
         raise ConfigError(f"{name} {value}: must be an integer in [{lo}, {hi}] ({what})")
     return value
+
+if TYPE_CHECKING:
+    from .fuzzy import FuzzySystem
 
 EPILOG_MAIN = """examples:
   fuzzysmc reproduce --out paper-results      reproduce the paper's figures, metrics and report
@@ -471,7 +476,7 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
     ev.set_defaults(func=_cmd_fuzzy_eval)
 
 
-def _fuzzy_source(source: str, orientation: str):
+def _fuzzy_source(source: str, orientation: str) -> FuzzySystem:
     from .fuzzy import fls1, fls2
     from .fuzzy.fis import read_fis
 
@@ -486,9 +491,11 @@ def _fuzzy_source(source: str, orientation: str):
 
 
 def _cmd_fuzzy_export(args: argparse.Namespace) -> int:
+    from .fuzzy._io import check_writable
     from .fuzzy.fis import write_fis
     from .fuzzy.fll import write_fll
 
+    check_writable(args.out)
     system = _fuzzy_source(args.source, args.orientation)
     if args.format == "fis":
         path = write_fis(system, args.out)
@@ -502,9 +509,12 @@ def _cmd_fuzzy_export(args: argparse.Namespace) -> int:
 def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from .fuzzy._io import check_writable
     from .fuzzy.csvio import read_inputs_csv, write_results_csv
     from .fuzzy.fis import read_fis
 
+    if args.out != "-":
+        check_writable(args.out)
     system = read_fis(args.file)
     x = read_inputs_csv(args.inputs, system.input_names)
     y = system.evaluate(x) if x.shape[0] else np.empty((0, len(system.outputs)))

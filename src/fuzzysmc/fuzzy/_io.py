@@ -18,6 +18,22 @@ def quote_line(text: str, limit: int = QUOTE_LIMIT) -> str:
     return repr(text if len(text) <= limit else text[:limit] + "...")
 
 
+def check_writable(path: str | Path) -> Path:
+    """Fail early (before any work) if ``path`` cannot be written: an empty name, a directory,
+    a missing or unwritable folder. Returns the path."""
+    p = Path(path)
+    if not str(path).strip():
+        raise ConfigError("output path is empty")
+    if p.is_dir():
+        raise ConfigError(f"cannot write {p}: it is a directory")
+    folder = p.parent if str(p.parent) else Path(".")
+    if not folder.is_dir():
+        raise ConfigError(f"cannot write {p}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise ConfigError(f"cannot write {p}: folder {folder} is not writable")
+    return p
+
+
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically: a temporary file in the same folder,
     flushed and fsynced, then renamed over ``path``; an existing file is never left half

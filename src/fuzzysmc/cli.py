@@ -16,8 +16,6 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-from typing import TYPE_CHECKING
-
 from ._version import __version__
 from .errors import ConfigError, FuzzysmcError
 
@@ -50,9 +48,6 @@ def _bounded(name: str, value: int, lo: int, hi: int, what: str) -> int:
     if not lo <= value <= hi:
         raise ConfigError(f"{name} {value}: must be an integer in [{lo}, {hi}] ({what})")
     return value
-
-if TYPE_CHECKING:
-    from .fuzzy import FuzzySystem
 
 EPILOG_MAIN = """examples:
   fuzzysmc reproduce --out paper-results      reproduce the paper's figures, metrics and report
@@ -476,7 +471,7 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
     ev.set_defaults(func=_cmd_fuzzy_eval)
 
 
-def _fuzzy_source(source: str, orientation: str) -> FuzzySystem:
+def _fuzzy_source(source: str, orientation: str):  # -> FuzzySystem
     from .fuzzy import fls1, fls2
     from .fuzzy.fis import read_fis
 

@@ -12,7 +12,11 @@ Measures
   written with its functional API) and pyfuzzylite (a .fll export, per point and vectorised) on
   the same inputs, with the ratios to fuzzysmc.
 
-Run: ``python bench/bench_fuzzy.py [--repeats 7] [--batch 1000000] [--peer-points 200]``
+Run: ``python bench/bench_fuzzy.py [--repeats 7] [--batch 1000000] [--peer-points 200]
+[--baseline SRC]``. With ``--baseline`` (the ``src`` folder of another checkout, e.g. made with
+``git worktree add /tmp/base main``), that version's ``infer`` is timed on its own FLS1 / FLS2
+in the same process, alternating with this version's, and the ratios are printed: the fair
+before/after on a noisy machine.
 """
 
 from __future__ import annotations
@@ -71,6 +75,46 @@ def scalar_ns(system, xs, repeats, path="infer"):
     out = np.empty(c.n_outputs)
     t = median_time(lambda: loop(c.ints, c.floats, work, xs, out), repeats)
     return 1e9 * t / xs.shape[0]
+
+
+def baseline_ab(src: str, repeats: int, n: int) -> None:
+    """Interleaved medians: the baseline checkout's infer against this one's infer and
+    infer_fast, on the paper's systems."""
+    import importlib
+    import shutil
+    import sys
+    import tempfile
+
+    tmp = Path(tempfile.mkdtemp(prefix="fuzzysmc-baseline-"))
+    shutil.copytree(Path(src) / "fuzzysmc", tmp / "fuzzysmc_baseline",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    sys.path.insert(0, str(tmp))
+    base = importlib.import_module("fuzzysmc_baseline.fuzzy")
+    base_loop = _make_loop(importlib.import_module("fuzzysmc_baseline.fuzzy.inference").infer)
+    rng = np.random.default_rng(1)
+    cases = []
+    for label, ours, theirs, lo in (("FLS1", fls1(), base.fls1(), -1.0),
+                                    ("FLS2", fls2("text"), base.fls2("text"), 0.0)):
+        xs = rng.uniform(lo, 1.0, (n, 2))
+        for who, loop, system in (("baseline infer", base_loop, theirs),
+                                  ("this infer", _scalar_loop, ours),
+                                  ("this infer_fast", _fast_loop, ours)):
+            c = system.compile()
+            work = c.new_work()
+            out = np.empty(c.n_outputs)
+            loop(c.ints, c.floats, work, xs, out)
+            cases.append((label, who, loop, c, work, out, xs, []))
+    for _ in range(repeats):
+        for _, _, loop, c, work, out, xs, times in cases:
+            t0 = time.perf_counter()
+            loop(c.ints, c.floats, work, xs, out)
+            times.append(time.perf_counter() - t0)
+    print(f"\nbaseline {src} against this version, interleaved (median of {repeats} x {n} calls)")
+    ref: dict[str, float] = {}
+    for label, who, *_, xs, times in cases:
+        ns = 1e9 * float(np.median(times)) / xs.shape[0]
+        ref.setdefault(label, ns)
+        print(f"  {label} {who:18s} {ns:8.1f} ns/call   x{ref[label] / ns:5.2f} vs baseline")
 
 
 def smooth_system():
@@ -159,6 +203,8 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=1_000_000, help="rows per batch timing")
     ap.add_argument("--peer-points", type=int, default=200,
                     help="points evaluated by scikit-fuzzy / pyfuzzylite (they are slow)")
+    ap.add_argument("--baseline", metavar="SRC", default=None,
+                    help="src folder of another checkout: interleaved before/after of infer")
     args = ap.parse_args()
 
     print(f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__},"
@@ -187,6 +233,9 @@ def main() -> None:
     print(f"  {'Sugeno K example (9 rules)':28s} {ns_sug:10.1f} {fast_sug:11.1f}")
     print(f"  {'FLS1, Gaussian outputs':28s} {ns_smooth:10.1f}   (adaptive quadrature, "
           f"{n_smooth} calls)")
+
+    if args.baseline:
+        baseline_ab(args.baseline, max(args.repeats, 15), min(args.scalar, 100_000))
 
     xb1 = rng.uniform(-1, 1, (args.batch, 2))
     xb2 = rng.uniform(0, 1, (args.batch, 2))

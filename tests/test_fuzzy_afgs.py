@@ -102,9 +102,11 @@ def test_toml_paths_are_relative_to_the_toml_file_and_to_dict_replays(tmp_path):
     assert ctrl.user_fls2 == read_fis(EXAMPLE)
     saved = ctrl.to_dict()
     assert "[System]" in saved["fls2"]["fis"]  # the .fis text itself, not a path
-    again = controller_from_dict({"type": "AFGS-ISMC", "fls2": saved["fls2"]}, P)
-    np.testing.assert_array_equal(again._fls2.ints, ctrl._fls2.ints)
-    np.testing.assert_array_equal(again._fls2.floats, ctrl._fls2.floats)
+    for data in ({"type": "AFGS-ISMC", "fls2": saved["fls2"]}, saved):  # saved: the whole dict
+        again = controller_from_dict(data, P)
+        assert again.name == ctrl.name == "AFGS-ISMC (user FLS2)"
+        np.testing.assert_array_equal(again._fls2.ints, ctrl._fls2.ints)
+        np.testing.assert_array_equal(again._fls2.floats, ctrl._fls2.floats)
 
 
 @pytest.mark.parametrize("make, match", [
@@ -115,7 +117,7 @@ def test_toml_paths_are_relative_to_the_toml_file_and_to_dict_replays(tmp_path):
         [OutputVariable("K", (0, 1), uniform_triangles(("L", "H"), 0, 1))],
         ["if a is L then K is H"])), "has 3 inputs"),
     (lambda: fs.AFGSISMC(P, fls2="/nonexistent/k.fis"), "no such file"),
-    (lambda: controller_from_dict({"type": "ISMC", "fls2": "k.fis"}, P), "only for AFGS-ISMC"),
+    (lambda: controller_from_dict({"type": "ISMC", "fls2": "k.fis"}, P), "only for AFGSISMC"),
     (lambda: controller_from_dict({"type": "AFGS-ISMC", "fls2": 3}, P), "expected the path"),
 ])
 def test_bad_supervisors_name_what_is_missing(make, match):

@@ -184,6 +184,8 @@ def test_eval_to_a_closed_pipe_is_quiet(tmp_path):
 
 def test_outputs_are_written_atomically(tmp_path, monkeypatch):
     # A failure while writing leaves the previous file untouched and no temporary file.
+    import os
+
     from fuzzysmc.fuzzy import _io
 
     target = tmp_path / "out.fis"
@@ -192,7 +194,7 @@ def test_outputs_are_written_atomically(tmp_path, monkeypatch):
     def boom(*args, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(_io.os, "fsync", boom)
+    monkeypatch.setattr(os, "fsync", boom)
     with pytest.raises(Exception, match="No space left on device"):
         _io.atomic_write_text(target, "new")
     assert target.read_text(encoding="utf-8") == "old"
@@ -200,9 +202,11 @@ def test_outputs_are_written_atomically(tmp_path, monkeypatch):
 
 
 def test_output_path_is_checked_before_any_work(tmp_path, capsys):
-    # The .fis file does not even exist: the bad output folder is reported first.
+    # The .fis file does not even exist: the unusable output path is reported first.
+    blocker = tmp_path / "a-file"
+    blocker.write_text("", encoding="utf-8")
     code = main(["fuzzy", "eval", str(tmp_path / "none.fis"), "--inputs", "x.csv",
-                 "--out", str(tmp_path / "missing" / "out.csv")])
-    assert code == 2 and "folder" in capsys.readouterr().err
+                 "--out", str(blocker / "out.csv")])
+    assert code == 2 and "cannot create its folder" in capsys.readouterr().err
     code = main(["fuzzy", "export", "paper-fls1", "--format", "fis", "--out", str(tmp_path)])
-    assert code == 2 and "is a directory" in capsys.readouterr().err
+    assert code == 2 and "is a folder" in capsys.readouterr().err

@@ -517,15 +517,9 @@ def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
         write_results_csv(args.out, system.input_names, system.output_names, x, y)
         print(f"wrote {args.out} ({x.shape[0]} rows)", file=sys.stderr)
         return 0
-    try:
-        write_results_csv(sys.stdout, system.input_names, system.output_names, x, y)
-        sys.stdout.flush()
-    except BrokenPipeError:
-        # The reader went away (e.g. `| head`): stop quietly, and keep Python from reporting
-        # the same error again when it flushes stdout at exit.
-        import os
-
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    # A reader that goes away (`| head`) is a BrokenPipeError, which main() ends quietly.
+    write_results_csv(sys.stdout, system.input_names, system.output_names, x, y)
+    sys.stdout.flush()
     return 0
 
 

@@ -1,13 +1,12 @@
-"""File helpers of the fuzzy package: atomic text writes, strict text reads, short quotes of
-offending lines for error messages."""
+"""File helpers of the fuzzy package: strict text reads, short quotes of offending lines for
+error messages, and the package's shared atomic writes (:mod:`fuzzysmc.files`)."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
-from ..errors import ConfigError, FileFormatError
+from ..errors import FileFormatError
+from ..files import check_output_file, write_text
 
 #: Longest piece of an offending line quoted in an error message.
 QUOTE_LIMIT = 60
@@ -19,52 +18,16 @@ def quote_line(text: str, limit: int = QUOTE_LIMIT) -> str:
 
 
 def check_writable(path: str | Path) -> Path:
-    """Fail early (before any work) if ``path`` cannot be written: an empty name, a directory,
-    a missing or unwritable folder. Returns the path."""
-    p = Path(path)
-    if not str(path).strip():
-        raise ConfigError("output path is empty")
-    if p.is_dir():
-        raise ConfigError(f"cannot write {p}: it is a directory")
-    folder = p.parent if str(p.parent) else Path(".")
-    if not folder.is_dir():
-        raise ConfigError(f"cannot write {p}: folder {folder} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise ConfigError(f"cannot write {p}: folder {folder} is not writable")
-    return p
+    """Fail before any work if ``path`` cannot be written (the shared
+    :func:`fuzzysmc.files.check_output_file`)."""
+    return check_output_file(path, label="output file")
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` atomically: a temporary file in the same folder,
-    flushed and fsynced, then renamed over ``path``; an existing file is never left half
-    written. Returns the path; a failure is a :class:`ConfigError` naming it."""
-    p = Path(path)
-    folder = p.parent if str(p.parent) else Path(".")
-    if p.is_dir():
-        raise ConfigError(f"cannot write {p}: it is a directory")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise ConfigError(f"cannot write {p}: {exc.strerror}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)
-    except OSError as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise ConfigError(f"cannot write {p}: {exc.strerror}") from None
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return p
+    """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically with the shared
+    :func:`fuzzysmc.files.write_text`: a temporary file in the same folder, flushed and
+    fsynced, then renamed over ``path``; an existing file is never left half written."""
+    return write_text(path, text)
 
 
 def read_text(path: str | Path) -> str:

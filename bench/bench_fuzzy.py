@@ -87,7 +87,7 @@ def baseline_ab(src: str, repeats: int, n: int) -> None:
 
     tmp = Path(tempfile.mkdtemp(prefix="fuzzysmc-baseline-"))
     shutil.copytree(Path(src) / "fuzzysmc", tmp / "fuzzysmc_baseline",
-                    ignore=shutil.ignore_patterns("__pycache__"))
+                    symlinks=True, ignore=shutil.ignore_patterns("__pycache__"))
     sys.path.insert(0, str(tmp))
     base = importlib.import_module("fuzzysmc_baseline.fuzzy")
     base_loop = _make_loop(importlib.import_module("fuzzysmc_baseline.fuzzy.inference").infer)

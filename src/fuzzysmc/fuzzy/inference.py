@@ -15,7 +15,7 @@ Paths inside :func:`infer`
   the stored peaks), and only the (at most four) rules of those cells are fired. The
   memberships use the same formulas as the general path, so the firing strengths are identical.
   :func:`infer_fast` is this path, with the fast centroid or Sugeno outputs, as one small
-  function; :func:`infer` dispatches to it.
+  function; :func:`infer` runs it for such systems.
 * **Fast centroid** (``MODE_FAST``): a Mamdani output with max aggregation, centroid and a uniform
   triangular partition spanning exactly its range. Between two neighbouring peaks only those two
   terms are non-zero, so the exact envelope's two-line case applies to every interval directly
@@ -449,6 +449,14 @@ def _implied(fis_i, fis_f, g, alpha, clip, y):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _phi(fis_i, fis_f, g1, a1, g2, a2, clip, y):
+    """``mu_g1(y) - a1`` when ``g2 < 0``, else implied term (g1, a1) minus implied (g2, a2)."""
+    if g2 < 0:
+        return _term_mu(fis_i, fis_f, g1, y) - a1
+    return _implied(fis_i, fis_f, g1, a1, clip, y) - _implied(fis_i, fis_f, g2, a2, clip, y)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _sign_changes(fis_i, fis_f, g1, a1, g2, a2, clip, lo, hi, work, wbp, nb, max_b):
     """Append to ``work[wbp + nb:]`` the points of (lo, hi) where ``phi`` changes sign, found on
     ``QUAD_SCAN`` samples and refined by bisection: ``phi = mu_g1 - a1`` (a clip point) when
@@ -459,22 +467,13 @@ def _sign_changes(fis_i, fis_f, g1, a1, g2, a2, clip, lo, hi, work, wbp, nb, max
     prev = 0.0
     for i in range(QUAD_SCAN + 1):
         y = lo + i * step if i < QUAD_SCAN else hi
-        if g2 < 0:
-            cur = _term_mu(fis_i, fis_f, g1, y) - a1
-        else:
-            cur = (_implied(fis_i, fis_f, g1, a1, clip, y)
-                   - _implied(fis_i, fis_f, g2, a2, clip, y))
+        cur = _phi(fis_i, fis_f, g1, a1, g2, a2, clip, y)
         if i > 0 and ((prev < 0.0 < cur) or (cur < 0.0 < prev)) and nb < max_b:
             left = prev_y
             right = y
             for _ in range(60):
                 m = 0.5 * (left + right)
-                if g2 < 0:
-                    v = _term_mu(fis_i, fis_f, g1, m) - a1
-                else:
-                    v = (_implied(fis_i, fis_f, g1, a1, clip, m)
-                         - _implied(fis_i, fis_f, g2, a2, clip, m))
-                if (v < 0.0) == (prev < 0.0):
+                if (_phi(fis_i, fis_f, g1, a1, g2, a2, clip, m) < 0.0) == (prev < 0.0):
                     left = m
                 else:
                     right = m
@@ -883,9 +882,10 @@ def _uniform_centroid(fis_i, fis_f, work, base_o, clip):
     return area, moment
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _infer_general(fis_i, fis_f, work, inputs, outputs):
-    """:func:`infer` for every system (arguments as there).
+# --- the kernel --------------------------------------------------------------------------------
+@njit(cache=True, nogil=True, error_model="numpy")
+def infer(fis_i, fis_f, work, inputs, outputs):
+    """Evaluate one crisp input vector (allocation-free).
 
     Parameters
     ----------
@@ -905,12 +905,14 @@ def _infer_general(fis_i, fis_f, work, inputs, outputs):
 
     Notes
     -----
-    Written as one function on purpose: a call that passes an array to a helper that numba
-    does not inline makes it keep atomic reference-count updates of the array arguments on
-    every call, which costs about as much as the fast path itself. Only scalar helpers are
-    called; the quadrature outputs (the one path that needs array helpers) are computed by a
-    single call at the end, taken only by systems that have such outputs.
+    Systems whose inputs use fast cells and whose outputs are all fast centroids or Sugeno
+    levels (:attr:`CompiledFIS.all_fast`) run :func:`infer_fast`; every other system runs the
+    general engine. They compute the same memberships, firing strengths and areas
+    (tests/test_fuzzy_fast.py checks it).
     """
+    if fis_i[H_ALL_FAST] == 1:
+        infer_fast(fis_i, fis_f, work, inputs, outputs)
+        return
     n_in = fis_i[H_N_IN]
     n_out = fis_i[H_N_OUT]
     n_terms = fis_i[H_N_TERMS]
@@ -1363,40 +1365,6 @@ def _infer_general(fis_i, fis_f, work, inputs, outputs):
         _quad_outputs(fis_i, fis_f, work, outputs)
 
 
-# --- the kernel --------------------------------------------------------------------------------
-@njit(cache=True, nogil=True, error_model="numpy")
-def infer(fis_i, fis_f, work, inputs, outputs):
-    """Evaluate one crisp input vector (allocation-free).
-
-    Parameters
-    ----------
-    fis_i : int64[:]
-        Integer part of the compiled system (:attr:`CompiledFIS.ints`).
-    fis_f : float64[:]
-        Float part of the compiled system (:attr:`CompiledFIS.floats`).
-    work : float64[:]
-        Scratch, length >= :attr:`CompiledFIS.work_size`; overwritten.
-    inputs : float64[:]
-        ``(n_in,)`` crisp inputs in the variables' units; clamped to each variable's range.
-        A NaN input makes every output NaN.
-    outputs : float64[:]
-        ``(n_out,)`` written: crisp outputs; an output for which no rule fires gets its
-        variable's default value. A system compiled with ``normalized=True`` writes each
-        output mapped linearly from its range onto [0, 1] (clipped to it).
-
-    Notes
-    -----
-    Systems whose inputs use fast cells and whose outputs are all fast centroids or Sugeno
-    levels (:attr:`CompiledFIS.all_fast`) run :func:`infer_fast`; every other system runs the
-    general engine. They compute the same memberships, firing strengths and areas
-    (tests/test_fuzzy_fast.py checks it).
-    """
-    if fis_i[H_ALL_FAST] == 1:
-        infer_fast(fis_i, fis_f, work, inputs, outputs)
-    else:
-        _infer_general(fis_i, fis_f, work, inputs, outputs)
-
-
 @njit(cache=True, nogil=True, error_model="numpy")
 def infer_fast(fis_i, fis_f, work, inputs, outputs):
     """:func:`infer` for a system with :attr:`CompiledFIS.all_fast` (two uniform triangular
@@ -1405,7 +1373,7 @@ def infer_fast(fis_i, fis_f, work, inputs, outputs):
 
     It calls no function that takes an array, so numba drops the atomic reference counting of
     its array arguments: called directly from a compiled loop it is faster than :func:`infer`
-    (whose dispatch keeps that counting, about 40 ns per call on the CI machine).
+    (which keeps that counting: about 50 ns per call on the CI machine).
     """
     n_out = fis_i[H_N_OUT]
     off_in = fis_i[H_OFF_IN]
@@ -1423,7 +1391,7 @@ def infer_fast(fis_i, fis_f, work, inputs, outputs):
         work[g] = 0.0
     for k in range(2 * n_out):
         work[w_sums + k] = 0.0
-    # The cell of each input by arithmetic (see _infer_general for the formulas).
+    # The cell of each input by arithmetic (see infer for the formulas).
     x0 = inputs[0]
     x1 = inputs[1]
     nan_input = x0 != x0 or x1 != x1

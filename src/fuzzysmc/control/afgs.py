@@ -119,6 +119,12 @@ class AFGSISMC(SlidingModeController):
             return paper().compile()  # outputs already on [0, 1]: the paper's exact numbers
         return user.select_outputs(SUPERVISOR_OUTPUTS[role]).compile(normalized=True)
 
+    def sliding_config(self) -> sl.SlidingConfig:
+        # Supervisors of uniform triangular partitions run the engine's allocation-free fast
+        # path (the same numbers bit for bit, tests/test_fuzzy_fast.py).
+        return super().sliding_config()._replace(fls1_fast=bool(self._fls1.all_fast),
+                                                 fls2_fast=bool(self._fls2.all_fast))
+
     def _supervisors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         a, b = self._fls1, self._fls2
         return a.ints, a.floats, b.ints, b.floats

@@ -57,7 +57,7 @@ from ..channels import (
     X_PHI,
     X_THETA,
 )
-from ..fuzzy.inference import infer
+from ..fuzzy.inference import infer, infer_fast
 from ..mixer import MixerCoefficients, mix_rotors, yaw_limits
 from ..model import ModelCoefficients, rates
 
@@ -108,6 +108,8 @@ class SlidingConfig(NamedTuple):
     ds_time_constant: float         # s
     cos_floor: float                # floor on cos(phi) cos(theta) in eq. (18)
     fls1_error_sign: float          # +1: FLS1 sees e = x - x_d; -1: x_d - x (eq. 7's sign)
+    fls1_fast: bool                 # FLS1 / FLS2 qualify for the fuzzy engine's fast path
+    fls2_fast: bool                 # (infer_fast, bit-identical to infer, no refcounting)
     model: ModelCoefficients        # nominal model, ground contact off (pure drift f(x))
     mixer: MixerCoefficients        # nominal rotor allocation
     channels: np.ndarray            # CHANNEL_CONFIG records in channel order (z, phi, theta, psi)
@@ -168,7 +170,10 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, memory, chann
             # FLS1 (Tables I-II, eq. 22): lambda and beta from the scaled (e, de).
             fuzzy_in[0] = cfg.fls1_error_sign * e / gains.e_scale
             fuzzy_in[1] = cfg.fls1_error_sign * de / gains.de_scale
-            infer(fis1_i, fis1_f, work1, fuzzy_in, fuzzy_out)
+            if cfg.fls1_fast:
+                infer_fast(fis1_i, fis1_f, work1, fuzzy_in, fuzzy_out)
+            else:
+                infer(fis1_i, fis1_f, work1, fuzzy_in, fuzzy_out)
             lambda_ = gains.lambda_min + (gains.lambda_max - gains.lambda_min) * fuzzy_out[0]
             beta = gains.beta_min + (gains.beta_max - gains.beta_min) * fuzzy_out[1]
         else:
@@ -208,7 +213,10 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, memory, chann
             # FLS2 (Table III, eq. 23): K from the scaled |s| and |ds|.
             fuzzy_in[0] = abs(sliding_surface) / gains.s_scale
             fuzzy_in[1] = abs(ds) / gains.ds_scale
-            infer(fis2_i, fis2_f, work2, fuzzy_in, fuzzy_out)
+            if cfg.fls2_fast:
+                infer_fast(fis2_i, fis2_f, work2, fuzzy_in, fuzzy_out)
+            else:
+                infer(fis2_i, fis2_f, work2, fuzzy_in, fuzzy_out)
             K = gains.K_min + (gains.K_max - gains.K_min) * fuzzy_out[0]
         else:
             K = gains.K

@@ -108,6 +108,7 @@ class SlidingModeController(Controller):
             lambda_inside_integral=c.surface_form == "integral",
             ds_time_constant=float(c.ds_time_constant), cos_floor=float(c.cos_floor),
             fls1_error_sign=1.0 if c.fls1_error == "x - x_d" else -1.0,
+            fls1_fast=False, fls2_fast=False,
             # The law needs the pure drift f(x): no ground reaction in the nominal model.
             model=model_coefficients(self.params, ground=False),
             mixer=mixer_coefficients(self.params), channels=channels)

@@ -40,7 +40,7 @@ class CacheWarning(UserWarning):
 try:  # numba internals: if they move, numba's own behaviour applies
     from numba.core import caching as _caching
 except ImportError:  # pragma: no cover
-    _caching = None
+    _caching = None  # type: ignore[assignment]
 
 
 def _is_package_file(path: str) -> bool:
@@ -51,7 +51,7 @@ def _is_package_file(path: str) -> bool:
 
 
 if _caching is not None:
-    class _NoCacheLocator(_caching.InTreeCacheLocator):  # type: ignore[misc, name-defined]
+    class _NoCacheLocator(_caching.InTreeCacheLocator):
         """The locator of last resort, for fuzzysmc's files only. Kernels that get it are
         switched to no caching by :func:`stamp_package_kernels`; until then (and for a kernel
         it does not reach) it caches into a private temporary folder removed at exit."""
@@ -79,7 +79,7 @@ if _caching is not None:
     if not any(c.__name__ == "_NoCacheLocator" for c in _impl._locator_classes):
         _impl._locator_classes = [*_impl._locator_classes, _NoCacheLocator]
 else:  # pragma: no cover
-    _NoCacheLocator = None  # type: ignore[assignment, misc]
+    _NoCacheLocator = None  # type: ignore[misc]
 
 _warned = False
 
@@ -99,10 +99,11 @@ def stamp(dispatcher: CPUDispatcher) -> None:
     cache = getattr(dispatcher, "_cache", None)
     cache_file = getattr(cache, "_cache_file", None)
     source_stamp = getattr(cache_file, "_source_stamp", None)
-    if source_stamp is None or getattr(dispatcher, "_fuzzysmc_stamped", False):
+    if cache_file is None or source_stamp is None \
+            or getattr(dispatcher, "_fuzzysmc_stamped", False):
         return
     cache_file._source_stamp = (source_stamp, package_digest())
-    dispatcher._fuzzysmc_stamped = True
+    dispatcher._fuzzysmc_stamped = True  # type: ignore[attr-defined]
 
 
 def _without_cache(dispatcher: CPUDispatcher) -> bool:
@@ -112,7 +113,7 @@ def _without_cache(dispatcher: CPUDispatcher) -> bool:
     locator = getattr(impl, "_locator", None)
     if _NoCacheLocator is None or not isinstance(locator, _NoCacheLocator):
         return False
-    dispatcher._cache = _caching.NullCache()
+    dispatcher._cache = _caching.NullCache()  # type: ignore[attr-defined]
     return True
 
 

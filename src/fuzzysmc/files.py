@@ -528,7 +528,8 @@ class OutputFolder:
         old: list[str] = []
         marker = _read_marker(complete) if complete.exists() else None
         if marker is not None and isinstance(marker.get("files"), list):
-            old += [e.get("path") for e in marker["files"] if isinstance(e, dict)]
+            old += [str(e["path"]) for e in marker["files"]
+                    if isinstance(e, dict) and isinstance(e.get("path"), str)]
         old += _read_journal(journal)
         try:
             # Removing the marker first: from here on the folder never claims to be complete.

@@ -55,6 +55,7 @@ from typing import Any
 import numpy as np
 
 from .control.position import POSITION_OPTIONS, PositionController
+from .control.smc import SlidingModeController
 from .errors import ConfigError, FileFormatError
 from .files import OutputFolder, atomic_write
 from .params import QuadrotorParams
@@ -118,6 +119,9 @@ def mission_from_dict(data: Mapping[str, Any], base_dir: str | Path | None = Non
         if key not in POSITION_OPTIONS:
             raise ConfigError(f"position.{key}: unknown field (known: {list(POSITION_OPTIONS)}; "
                               "the inner law is [controller], the vehicle [vehicle])")
+    if not isinstance(inner, SlidingModeController):
+        raise ConfigError(f"controller.type = {inner.name!r}: a mission's inner law must be SMC, "
+                          "ISMC or AFGS-ISMC")
     controller = PositionController(inner.params, inner, **position)
     start = m.get("start", (0.0, 0.0, 0.0))
     if isinstance(start, (str, bytes)) or not isinstance(start, (list, tuple)) \
@@ -131,8 +135,10 @@ def mission_from_dict(data: Mapping[str, Any], base_dir: str | Path | None = Non
         duration = _number("mission.duration", m["duration"])
     else:
         ts = _number("mission.Ts", m.get("Ts", 1e-3))
-        planned = Scenario(trajectory=trajectory, x0=x0, duration=ts, Ts=ts,
-                           approach=m.get("approach", True)).flight_trajectory.duration
+        flown = Scenario(trajectory=trajectory, x0=tuple(x0), duration=ts, Ts=ts,
+                         approach=m.get("approach", True)).flight_trajectory
+        assert flown is not None  # the scenario has a trajectory
+        planned = flown.duration
         if not math.isfinite(planned):
             raise ConfigError(f"mission.duration: missing; a {trajectory.type_name} never ends, "
                               "so the mission must say how long to fly (s)")
@@ -148,7 +154,7 @@ def mission_from_dict(data: Mapping[str, Any], base_dir: str | Path | None = Non
     if not isinstance(name, str):
         raise ConfigError(f"mission.name = {name!r}: must be a string")
     scenario = Scenario(duration=duration, Ts=m.get("Ts", 1e-3), substeps=m.get("substeps", 1),
-                        x0=x0, trajectory=trajectory, approach=m.get("approach", True),
+                        x0=tuple(x0), trajectory=trajectory, approach=m.get("approach", True),
                         disturbances=dist, name=name)
     tolerance = _number("mission.tolerance", m.get("tolerance", DEFAULT_TOLERANCE))
     if tolerance <= 0:

@@ -247,7 +247,7 @@ class QuadrotorParams:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> QuadrotorParams:
+    def from_dict(cls, data: Mapping[str, Any]) -> QuadrotorParams:
         """Build from a mapping such as a TOML table; unknown keys are rejected by name."""
         if not isinstance(data, Mapping):
             raise ConfigError(f"QuadrotorParams: expected a table of fields, got {data!r}")
@@ -255,6 +255,6 @@ class QuadrotorParams:
         for key in data:
             if key not in known:
                 raise ConfigError(f"QuadrotorParams.{key}: unknown field (known: {sorted(known)})")
-        values = {k: (math.inf if isinstance(v, str) and v == "inf" else v)
-                  for k, v in data.items()}
+        values: dict[str, Any] = {k: (math.inf if isinstance(v, str) and v == "inf" else v)
+                                  for k, v in data.items()}
         return cls(**values)

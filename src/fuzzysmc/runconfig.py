@@ -75,7 +75,8 @@ _TOP_LEVEL = ("vehicle", "controller", "scenario")
 
 
 def _all_subclasses(cls: type) -> list[type]:
-    out = []
+    out: list[type] = []
+    sub: type
     for sub in cls.__subclasses__():
         out.append(sub)
         out.extend(_all_subclasses(sub))
@@ -394,7 +395,7 @@ def load_replay(path: str | Path) -> Replay:
     if not isinstance(label, str):
         raise FileFormatError(f"{side}: label = {_short(label)}: must be a string")
     return Replay(params, controller, scenario, decimation, label, side,
-                  csv_path if csv_path.is_file() else None, int(version),
+                  csv_path if csv_path.is_file() else None, int(version or 0),
                   config.get("fuzzysmc_version"))
 
 

@@ -105,16 +105,19 @@ def _default_channels() -> dict[str, ChannelConfig]:
     # Chosen for the paper's vehicle and flight (docs/controllers.md): on the sliding surface the
     # error obeys e'' + lambda e' + beta e = 0, and the ranges keep it near critical damping
     # (z: natural frequency about 2 rad/s; attitude about 4 rad/s) within the rotors' authority.
-    attitude = {"lambda_range": (2.0, 10.0), "beta_range": (2.0, 20.0), "boundary_layer": 0.2,
-                "e_scale": 1.0, "de_scale": 4.0, "s_scale": 0.2, "ds_scale": 5.0}
+    def attitude(k_range: tuple[float, float]) -> ChannelConfig:
+        return ChannelConfig(lambda_range=(2.0, 10.0), beta_range=(2.0, 20.0), K_range=k_range,
+                             boundary_layer=0.2, e_scale=1.0, de_scale=4.0, s_scale=0.2,
+                             ds_scale=5.0)
+
     return {
         "z": ChannelConfig(lambda_range=(2.0, 6.0), beta_range=(1.0, 7.0), K_range=(1.0, 12.0),
                            boundary_layer=0.5, e_scale=4.0, de_scale=2.0, s_scale=1.0,
                            ds_scale=5.0),
-        "phi": ChannelConfig(K_range=(0.02, 0.3), **attitude),
-        "theta": ChannelConfig(K_range=(0.02, 0.3), **attitude),
+        "phi": attitude((0.02, 0.3)),
+        "theta": attitude((0.02, 0.3)),
         # Yaw authority is small (the drag torque d w^2 is 1 % of the thrust b w^2).
-        "psi": ChannelConfig(K_range=(0.005, 0.05), **attitude),
+        "psi": attitude((0.005, 0.05)),
     }
 
 

@@ -101,11 +101,13 @@ _EMPTY_F = np.zeros(0, dtype=np.float64)
 
 
 def _unused_mixer() -> MixerCoefficients:
-    return MixerCoefficients(*([0.0] * 8), rotor_limits=False, priority=False)
+    return MixerCoefficients(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, rotor_limits=False,
+                             priority=False)
 
 
 def _unused_sliding() -> SlidingConfig:
-    model = ModelCoefficients(*([0.0] * 16), physical_friction=False, ground=False)
+    model = ModelCoefficients(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                              0.0, 0.0, 0.0, 0.0, physical_friction=False, ground=False)
     return SlidingConfig(False, False, False, False, 0.0, 1.0, 1.0, False, False, model,
                          _unused_mixer(), np.zeros(4, dtype=CHANNEL_CONFIG))
 

@@ -28,7 +28,7 @@ def _four(name: str, value: Sequence[float]) -> tuple[float, float, float, float
     if len(v) != 4 or not all(math.isfinite(a) for a in v):
         raise ConfigError(f"OpenLoop.{name} = {value!r}: expected four finite numbers "
                           "(u1 in N, u2..u4 in N m)")
-    return v  # type: ignore[return-value]
+    return v
 
 
 class OpenLoop(Controller):

@@ -206,6 +206,9 @@ class PositionController(Controller):
             raise ConfigError(f"PositionController.inner = {inner_table!r}: expected a "
                               "controller table")
         inner = controller_from_dict(dict(inner_table), nominal)
+        if not isinstance(inner, SlidingModeController):
+            raise ConfigError(f"PositionController.inner = {inner.name!r}: the inner law must be "
+                              "SMC, ISMC or AFGS-ISMC")
         ctrl = cls(nominal, inner, **{k: data[k] for k in POSITION_OPTIONS if k in data})
         if "name" in data and data["name"] != ctrl.name:
             raise ConfigError(f"PositionController.name = {data['name']!r}: this description "

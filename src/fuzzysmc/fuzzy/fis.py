@@ -298,16 +298,16 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
                               f"(it has {len(v.terms)})")
             a_map[v.name] = ("not " if k < 0 else "") + v.terms[abs(k) - 1].name
         c_map = {}
-        for v, k in zip(outputs, cons, strict=True):
+        for out_var, k in zip(outputs, cons, strict=True):
             if k == 0:
                 continue
-            if abs(k) > len(v.terms):
-                raise fail(n, f"rule {quote_line(line)}: output {v.name!r} has no term {abs(k)} "
-                              f"(it has {len(v.terms)})")
+            if abs(k) > len(out_var.terms):
+                raise fail(n, f"rule {quote_line(line)}: output {out_var.name!r} has no term "
+                              f"{abs(k)} (it has {len(out_var.terms)})")
             if k < 0 and fis_type == "sugeno":
                 raise fail(n, f"rule {quote_line(line)}: a Sugeno conclusion cannot be negated "
-                              f"(output {v.name!r})")
-            c_map[v.name] = ("not " if k < 0 else "") + v.terms[abs(k) - 1].name
+                              f"(output {out_var.name!r})")
+            c_map[out_var.name] = ("not " if k < 0 else "") + out_var.terms[abs(k) - 1].name
         if not a_map or not c_map:
             raise fail(n, f"rule {quote_line(line)}: has no "
                           f"{'premise' if not a_map else 'conclusion'} (all indices 0)")
@@ -316,8 +316,8 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
         except ConfigError as exc:
             raise fail(n, str(exc)) from None
     try:
-        return FuzzySystem(inputs, outputs, rules, name=name or "fis", fis_type=fis_type,
-                           **options)  # type: ignore[arg-type]
+        return FuzzySystem(tuple(inputs), tuple(outputs), tuple(rules), name=name or "fis",
+                           fis_type=fis_type, **options)  # type: ignore[arg-type]
     except ConfigError as exc:
         raise FileFormatError(f"{source}: {exc}") from None
 

@@ -123,15 +123,15 @@ def to_fll(system: FuzzySystem, resolution: int = 10_000) -> str:
         lines += [f"InputVariable: {variables[v.name]}", "  enabled: true",
                   f"  range: {_nums(v.lo, v.hi)}", "  lock-range: true"]
         lines += [f"  term: {terms[v.name][t.name]} {_term(t)}" for t in v.terms]
-    defuzz = _DEFUZZ[system.defuzzification]
+    defuzz = _DEFUZZ[str(system.defuzzification)]  # always set by FuzzySystem
     defuzz += " TakagiSugeno" if sugeno else f" {resolution}"
-    for v in system.outputs:
+    for out_var in system.outputs:
         aggregation = "none" if sugeno else _SNORM[system.aggregation]
-        lines += [f"OutputVariable: {variables[v.name]}", "  enabled: true",
-                  f"  range: {_nums(v.lo, v.hi)}", "  lock-range: false",
+        lines += [f"OutputVariable: {variables[out_var.name]}", "  enabled: true",
+                  f"  range: {_nums(out_var.lo, out_var.hi)}", "  lock-range: false",
                   f"  aggregation: {aggregation}", f"  defuzzifier: {defuzz}",
-                  f"  default: {_num(v.default)}", "  lock-previous: false"]
-        lines += [f"  term: {terms[v.name][t.name]} {_term(t)}" for t in v.terms]
+                  f"  default: {_num(out_var.default_value)}", "  lock-previous: false"]
+        lines += [f"  term: {terms[out_var.name][t.name]} {_term(t)}" for t in out_var.terms]
     lines += ["RuleBlock: rules", "  enabled: true",
               f"  conjunction: {_TNORM[system.and_method]}",
               f"  disjunction: {_SNORM[system.or_method]}",
@@ -147,8 +147,8 @@ def _rule(r: Rule, variables: dict[str, str], terms: dict[str, dict[str, str]]) 
         name = term[4:].strip() if neg else term
         return f"{variables[var]} is {'not ' if neg else ''}{terms[var][name]}"
 
-    ante = f" {r.connective} ".join(clause(v, t) for v, t in r.antecedent)
-    cons = " and ".join(clause(v, t) for v, t in r.consequent)
+    ante = f" {r.connective} ".join(clause(v, t) for v, t in r.premises)
+    cons = " and ".join(clause(v, t) for v, t in r.conclusions)
     w = "" if r.weight == 1.0 else f" with {r.weight!r}"
     return f"if {ante} then {cons}{w}"
 

@@ -25,6 +25,7 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -34,9 +35,9 @@ from . import inference as _inf
 from .terms import LeftShoulder, RightShoulder, Term, Trapezoid, check_name
 
 
-def _range(owner: str, value: object) -> tuple[float, float]:
+def _range(owner: str, value: Any) -> tuple[float, float]:
     try:
-        lo, hi = (float(v) for v in value)  # type: ignore[union-attr]
+        lo, hi = (float(v) for v in value)
     except (TypeError, ValueError):
         raise ConfigError(f"{owner}.range = {value!r}: must be a pair (lo, hi)") from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
@@ -119,6 +120,11 @@ class OutputVariable(Variable):
             raise ConfigError(f"{owner}.default = {d!r}: must lie in range {self.range}")
         object.__setattr__(self, "default", d)
 
+    @property
+    def default_value(self) -> float:
+        """``default`` as resolved by the constructor (the range middle when not given)."""
+        return cast(float, self.default)
+
 
 _RULE_RE = re.compile(r"^\s*if\s+(?P<ante>.+?)\s+then\s+(?P<cons>.+?)"
                       r"(?:\s+with\s+(?P<w>\S+))?\s*$", re.IGNORECASE)
@@ -167,6 +173,16 @@ class Rule:
             raise ConfigError(f"Rule {self}: weight = {w!r}: must be in [0, 1]")
         object.__setattr__(self, "weight", w)
 
+    @property
+    def premises(self) -> tuple[tuple[str, str], ...]:
+        """The antecedent as ``(variable, term)`` pairs, in the order written."""
+        return cast("tuple[tuple[str, str], ...]", self.antecedent)
+
+    @property
+    def conclusions(self) -> tuple[tuple[str, str], ...]:
+        """The consequent as ``(output, term)`` pairs, in the order written."""
+        return cast("tuple[tuple[str, str], ...]", self.consequent)
+
     @classmethod
     def parse(cls, text: str) -> Rule:
         """Parse the fuzzylite-style text form, e.g. ``"if e is NB and de is Z then lambda is
@@ -203,8 +219,8 @@ class Rule:
                    weight=weight)
 
     def __str__(self) -> str:
-        ante = f" {self.connective} ".join(f"{v} is {t}" for v, t in self.antecedent)
-        cons = " and ".join(f"{v} is {t}" for v, t in self.consequent)
+        ante = f" {self.connective} ".join(f"{v} is {t}" for v, t in self.premises)
+        cons = " and ".join(f"{v} is {t}" for v, t in self.conclusions)
         w = "" if self.weight == 1.0 else f" with {self.weight!r}"
         return f"if {ante} then {cons}{w}"
 
@@ -415,9 +431,9 @@ class FuzzySystem:
                 if t.sugeno:
                     raise ConfigError(f"{owner}: input {v.name!r} term {t.name!r} is a Sugeno "
                                       "output level, not a membership function")
-        for v in outputs:
-            if not isinstance(v, OutputVariable):
-                raise ConfigError(f"{owner}.outputs: {v!r} is not an OutputVariable")
+        for out_var in outputs:
+            if not isinstance(out_var, OutputVariable):
+                raise ConfigError(f"{owner}.outputs: {out_var!r} is not an OutputVariable")
         names = [v.name for v in inputs + outputs]
         for n in names:
             if names.count(n) > 1:
@@ -443,14 +459,14 @@ class FuzzySystem:
             if self.defuzzification not in _SUGENO_DEFUZZ:
                 raise ConfigError(f"{owner}.defuzzification = {self.defuzzification!r}: a "
                                   "Sugeno system needs 'wtaver' or 'wtsum'")
-            for v in outputs:
-                for t in v.terms:
+            for out_var in outputs:
+                for t in out_var.terms:
                     if not t.sugeno:
-                        raise ConfigError(f"{owner}: Sugeno output {v.name!r} term {t.name!r} "
-                                          f"is a membership function ({t.kind}); Sugeno "
+                        raise ConfigError(f"{owner}: Sugeno output {out_var.name!r} term "
+                                          f"{t.name!r} is a membership function ({t.kind}); Sugeno "
                                           "outputs need constant or linear terms")
                     if t.kind == "linear" and len(t.params()) != len(inputs) + 1:
-                        raise ConfigError(f"{owner}: output {v.name!r} term {t.name!r} has "
+                        raise ConfigError(f"{owner}: output {out_var.name!r} term {t.name!r} has "
                                           f"{len(t.params())} coefficients; a linear term "
                                           f"needs {len(inputs) + 1} (one per input, then the "
                                           "constant)")
@@ -479,7 +495,7 @@ class FuzzySystem:
                 raise ConfigError(f"{owner}.rules: {r!r} is not a Rule")
             ante = [0] * len(inputs)
             cons: list[tuple[int, bool] | None] = [None] * len(outputs)
-            for var, term in r.antecedent:
+            for var, term in r.premises:
                 if var not in in_index:
                     raise ConfigError(f"{owner}: rule '{r}' names unknown input variable "
                                       f"{var!r} (inputs: {', '.join(in_index)})")
@@ -490,7 +506,7 @@ class FuzzySystem:
                 except ConfigError as exc:
                     raise ConfigError(f"{owner}: rule '{r}': {exc}") from None
                 ante[vi] = -(k + 1) if neg else k + 1
-            for var, term in r.consequent:
+            for var, term in r.conclusions:
                 if var not in out_index:
                     raise ConfigError(f"{owner}: rule '{r}' names unknown output variable "
                                       f"{var!r} (outputs: {', '.join(out_index)})")
@@ -577,13 +593,14 @@ class FuzzySystem:
         for v in self.inputs:
             blocks.append([(t.code, t.encoded(), t) for t in v.terms])
         complement_index: list[dict[int, int]] = []
-        for o, v in enumerate(self.outputs):
-            block = [(t.code, t.encoded(), t) for t in v.terms]
+        for o, out_var in enumerate(self.outputs):
+            block: list[tuple[int, tuple[float, ...], Term]] = [
+                (t.code, t.encoded(), t) for t in out_var.terms]
             extra: dict[int, int] = {}
             for _, cons, _, _ in self._encoded_rules:
                 c = cons[o]
                 if c is not None and c[1] and c[0] not in extra:
-                    t = v.terms[c[0]]
+                    t = out_var.terms[c[0]]
                     extra[c[0]] = len(block)
                     block.append((t.code + inf.TERM_NOT, t.encoded(), t))
             complement_index.append(extra)
@@ -598,12 +615,12 @@ class FuzzySystem:
         # Modes of the outputs.
         modes = []
         out_peaks: list[list[float] | None] = []
-        for o, v in enumerate(self.outputs):
+        for o, out_var in enumerate(self.outputs):
             peaks = None
             if sugeno:
                 mode = inf.MODE_SUGENO
-            elif self.aggregation == "max" and all(t.piecewise_linear for t in v.terms):
-                peaks = (_partition_peaks(v, output=True)
+            elif self.aggregation == "max" and all(t.piecewise_linear for t in out_var.terms):
+                peaks = (_partition_peaks(out_var, output=True)
                          if fast and self.defuzzification == "centroid"
                          and not complement_index[o] else None)
                 mode = inf.MODE_FAST if peaks is not None else inf.MODE_EXACT
@@ -674,10 +691,10 @@ class FuzzySystem:
         for r, (ante, cons, conn, weight) in enumerate(ordered):
             base = off_rules + r * stride
             ints_l[base] = inf.CONN_AND if conn == "and" else inf.CONN_OR
-            for v, k in enumerate(ante):
+            for vi, k in enumerate(ante):
                 # Local 1-based term index -> global 1-based index, sign kept for "not".
                 if k != 0:
-                    ints_l[base + 1 + v] = (1 if k > 0 else -1) * (term_first[v] + abs(k))
+                    ints_l[base + 1 + vi] = (1 if k > 0 else -1) * (term_first[vi] + abs(k))
             for o, c in enumerate(cons):
                 if c is not None:
                     local = complement_index[o][c[0]] if c[1] else c[0]
@@ -688,20 +705,22 @@ class FuzzySystem:
         max_cover = 1
         n_pieces = 1
         needs_quad = False
-        for o, v in enumerate(self.outputs):
+        for o, out_var in enumerate(self.outputs):
             block = blocks[n_in + o]
             first = term_first[n_in + o]
             mode = modes[o]
             i_cover = f_lines = 0
             if mode in (inf.MODE_FAST, inf.MODE_EXACT):
-                static = sorted({v.lo, v.hi} | {x for t in v.terms for x in t.vertices()
-                                                 if v.lo < x < v.hi})
+                lo, hi = out_var.lo, out_var.hi
+                static = sorted({lo, hi} | {x for t in out_var.terms for x in t.vertices()
+                                             if lo < x < hi})
             elif mode == inf.MODE_QUAD:
                 needs_quad = True
-                static = sorted({v.lo, v.hi} | {x for t in v.terms for x in t.knots()
-                                                 if v.lo < x < v.hi})
+                lo, hi = out_var.lo, out_var.hi
+                static = sorted({lo, hi} | {x for t in out_var.terms for x in t.knots()
+                                             if lo < x < hi})
             else:
-                static = [v.lo, v.hi]
+                static = [out_var.lo, out_var.hi]
             f_static = len(floats_l)
             floats_l.extend(static)
             if mode in (inf.MODE_FAST, inf.MODE_EXACT):
@@ -716,11 +735,12 @@ class FuzzySystem:
                     xm = 0.5 * (x0 + x1)
                     n_cover = 0
                     for j, (code, params, _) in enumerate(block):
-                        mu = inf.membership(code, *params, xm)
+                        mu = inf.membership(code, *params, xm)  # type: ignore[call-arg]
                         if mu > 0.0:
                             # The term is linear on (x0, x1): store its value at x0, its slope
                             # and the slope's inverse (for the clip points).
-                            slope = inf.membership_slope(code, *params, xm)
+                            slope = inf.membership_slope(  # type: ignore[call-arg]
+                                code, *params, xm)
                             ints_l.append(first + j)
                             lines.extend((mu - slope * (xm - x0), slope,
                                           1.0 / slope if slope != 0.0 else 0.0))
@@ -734,7 +754,7 @@ class FuzzySystem:
                     # whose feet are a rounding away from the peaks has other intervals: exact.
                     covers = [ints_l[ints_l[i_cover + k]:ints_l[i_cover + k + 1]]
                               for k in range(n_int)]
-                    if (len(static) != len(v.terms)
+                    if (len(static) != len(out_var.terms)
                             or covers != [[first + k, first + k + 1] for k in range(n_int)]):
                         mode = modes[o] = inf.MODE_EXACT
                 f_lines = len(floats_l)
@@ -749,9 +769,9 @@ class FuzzySystem:
             ints_l[ob + inf.OUT_I_COVER] = i_cover
             ints_l[ob + inf.OUT_F_LINES] = f_lines
             fo = f_off_out + inf.OUTF_STRIDE * o
-            floats_l[fo + inf.OUTF_LO] = v.lo
-            floats_l[fo + inf.OUTF_HI] = v.hi
-            floats_l[fo + inf.OUTF_DEFAULT] = v.default
+            floats_l[fo + inf.OUTF_LO] = out_var.lo
+            floats_l[fo + inf.OUTF_HI] = out_var.hi
+            floats_l[fo + inf.OUTF_DEFAULT] = out_var.default_value
         ints = np.array(ints_l, dtype=np.int64)
         floats = np.array(floats_l, dtype=np.float64)
         # The short kernel path: fast cells, and every output a fast centroid or Sugeno level.
@@ -771,13 +791,15 @@ class FuzzySystem:
         w_bpts = w_leaves + (3 * inf.QUAD_MAX_LEAVES if store_leaves else 0)
         max_bpts = inf.QUAD_MAX_BPTS if needs_quad else 0
         work_size = w_bpts + max_bpts
+        # fis_type and defuzzification are always set by __post_init__.
+        fis_type, defuzzification = cast(str, self.fis_type), cast(str, self.defuzzification)
         inf.encode_header(
             ints, n_in=n_in, n_out=n_out, n_rules=n_rules, n_terms=n_terms,
-            fis_type=inf.TYPE_CODES[self.fis_type], and_method=inf.AND_CODES[self.and_method],
+            fis_type=inf.TYPE_CODES[fis_type], and_method=inf.AND_CODES[self.and_method],
             or_method=inf.OR_CODES[self.or_method],
             implication=inf.IMPLICATION_CODES[self.implication],
             aggregation=inf.AGGREGATION_CODES[self.aggregation],
-            defuzz=inf.DEFUZZ_CODES[self.defuzzification], per_rule=int(per_rule),
+            defuzz=inf.DEFUZZ_CODES[defuzzification], per_rule=int(per_rule),
             fast_inputs=int(fast_inputs), all_fast=int(all_fast), normalize=int(normalized),
             resolution=self.resolution, off_in=off_in, off_out=off_out, off_terms=off_terms,
             off_rules=off_rules, off_groups=off_groups, f_off_in=f_off_in,
@@ -828,7 +850,7 @@ class FuzzySystem:
             shape = cols[0].shape
             x = np.stack([col.ravel() for col in cols], axis=1)
         else:
-            x = np.asarray(inputs, dtype=np.float64)  # type: ignore[arg-type]
+            x = np.asarray(inputs, dtype=np.float64)
             if x.ndim == 1:
                 single = True
                 x = x[None, :]
@@ -873,9 +895,9 @@ class FuzzySystem:
         keep = set(names)
         rules = []
         for r in self.rules:
-            cons = {v: t for v, t in r.consequent if v in keep}
+            cons = {v: t for v, t in r.conclusions if v in keep}
             if cons:
-                rules.append(Rule(dict(r.antecedent), cons, r.connective, r.weight))
+                rules.append(Rule(dict(r.premises), cons, r.connective, r.weight))
         return self.with_options(outputs=outputs, rules=tuple(rules))
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 from ..analysis.metrics import CHANNEL_INPUT, CHANNELS
@@ -64,9 +65,9 @@ def surface_makers() -> dict[str, Callable[[], Any]]:
     for fid, name, sym in (("fig04", "lambda", "\u03bb"), ("fig05", "beta", "\u03b2")):
         X, Y, Z = surface(f1, name)
         title = f"FLS1: fuzzy surface of {sym}_i (Table {'I' if name == 'lambda' else 'II'})"
-        makers[fid] = (lambda X=X, Y=Y, Z=Z, sym=sym, title=title: plots.surface_figure(
-            X, Y, Z, xlabel="e (normalised)", ylabel="de (normalised)",
-            zlabel=f"{sym} (normalised)", title=title))
+        makers[fid] = partial(plots.surface_figure, X, Y, Z, xlabel="e (normalised)",
+                              ylabel="de (normalised)", zlabel=f"{sym} (normalised)",
+                              title=title)
     grids = []
     for orientation in paper.ORIENTATIONS:
         X, Y, Z = surface(paper.fls2(orientation), "K")
@@ -86,12 +87,10 @@ def figure_makers(results: Sequence[Result], gains_of: Sequence[Result],
 
     makers = surface_makers()
     for i, ch in enumerate(CHANNELS):
-        makers[f"fig{7 + i:02d}"] = (lambda ch=ch: plots.gains_figure(
-            gains_of, ch, t_dist, units=gain_units(ch)))
-        makers[f"fig{11 + i:02d}"] = (lambda ch=ch: plots.step_response_figure(
-            results, ch, t_dist))
-        makers[f"fig{15 + i:02d}"] = (lambda ch=ch: plots.control_law_figure(
-            results, ch, t_dist))
+        makers[f"fig{7 + i:02d}"] = partial(plots.gains_figure, gains_of, ch, t_dist,
+                                            units=gain_units(ch))
+        makers[f"fig{11 + i:02d}"] = partial(plots.step_response_figure, results, ch, t_dist)
+        makers[f"fig{15 + i:02d}"] = partial(plots.control_law_figure, results, ch, t_dist)
     limits = (params.w_min, params.w_max) if params.rotor_limits else None
     makers["rotors"] = lambda: plots.rotor_speeds_figure(results, limits)
     makers["path"] = lambda: plots.flight_path_figure(results)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -209,10 +210,12 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         run_files = {r.label: folder.file(f"runs/{slug(r.label)}.csv") for r in results}
         folder.files([f"runs/{sidecar_path(p).name}" for p in run_files.values()])
         folder.files([f"figures/{spec.stem}{ext}" for spec in FIGURES for ext in (".png", ".svg")])
+        def draw(spec_id: str, stem: str) -> list[Path]:
+            return plots.save_figure(makers[spec_id](), out / "figures" / stem)
+
         jobs: list[tuple[str, Callable[[], Any]]] = [
-            (f"run:{r.label}", lambda r=r: _save_run(r, run_files[r.label])) for r in results]
-        jobs += [(f"figure:{spec.id}", lambda spec=spec: plots.save_figure(
-            makers[spec.id](), out / "figures" / spec.stem)) for spec in FIGURES]
+            (f"run:{r.label}", partial(_save_run, r, run_files[r.label])) for r in results]
+        jobs += [(f"figure:{spec.id}", partial(draw, spec.id, spec.stem)) for spec in FIGURES]
         # Load (or, on a fresh installation, build) matplotlib's font cache here, once, rather
         # than in every forked worker.
         from matplotlib import font_manager

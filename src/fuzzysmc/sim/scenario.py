@@ -82,7 +82,7 @@ def _from_table(where: str, cls: type, data: Mapping[str, Any], kwargs: dict[str
                 what: str) -> Any:
     """``cls(**kwargs)`` for a table ``data``: errors say where the table is, and fields marked
     :data:`REQUIRED` must be in it (their defaults would fly something else silently)."""
-    missing = [f.name for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+    missing = [f.name for f in dataclasses.fields(cls)
                if f.metadata.get("required") and f.name not in data]
     try:
         obj = cls(**kwargs)
@@ -91,7 +91,7 @@ def _from_table(where: str, cls: type, data: Mapping[str, Any], kwargs: dict[str
         note = f" (and {', '.join(missing)}, which {what} needs, is missing)" if missing else ""
         raise ConfigError(f"{prefix}{exc}{note}") from None
     if missing:
-        f = next(f for f in dataclasses.fields(cls) if f.name == missing[0])  # type: ignore
+        f = next(f for f in dataclasses.fields(cls) if f.name == missing[0])
         raise ConfigError(f"{where}.{f.name}: missing; {what} needs it (its default "
                           f"{f.default!r} would fly something else silently)")
     return obj

@@ -633,7 +633,7 @@ def _as_case(item: Any, i: int) -> Case:
                       "(params, controller, scenario[, label])")
 
 
-def simulate_many(cases: Iterable[tuple[QuadrotorParams, Controller, Scenario]] | Iterable[Case],
+def simulate_many(cases: Iterable[Case] | Iterable[tuple[Any, ...]],
                   *, workers: int | None = None,
                   progress: Callable[[int, int], None] | None = None,
                   decimation: int = 1) -> list[Result]:

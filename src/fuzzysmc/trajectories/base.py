@@ -212,8 +212,9 @@ class Trajectory:
             yaw_rate, yaw_acceleration (N,) in rad, rad/s, rad/s^2.
         """
         d = self.flat_outputs(t)
-        return TrajectorySample(*(np.ascontiguousarray(d[k, :, :3]) for k in range(ORDERS)),
-                                d[0, :, 3].copy(), d[1, :, 3].copy(), d[2, :, 3].copy())
+        pos, vel, acc, jerk, snap = (np.ascontiguousarray(d[k, :, :3]) for k in range(ORDERS))
+        return TrajectorySample(pos, vel, acc, jerk, snap, d[0, :, 3].copy(), d[1, :, 3].copy(),
+                                d[2, :, 3].copy())
 
     @property
     def start(self) -> np.ndarray:
@@ -243,7 +244,7 @@ class Trajectory:
         fields = [f for f in dataclasses.fields(cls) if f.init]  # type: ignore[arg-type]
         required = [f.name for f in fields
                     if f.default is dataclasses.MISSING
-                    and f.default_factory is dataclasses.MISSING]  # type: ignore[misc]
+                    and f.default_factory is dataclasses.MISSING]
         check_keys(where, data, [f.name for f in fields] + ["type"], required)
         kind = data.get("type", cls.type_name)
         require(kind == cls.type_name, where, "type", kind, f"must be {cls.type_name!r}")

@@ -51,9 +51,9 @@ def test_surfaces_writes_the_three_figures(tmp_path, capsys):
     assert main(["surfaces", "--out", str(tmp_path), "--points", "9"]) == 0
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == sorted(f"{stem}.{ext}" for stem in (
-        "fig04_surface_lambda", "fig05_surface_beta", "fig06_surface_K_text",
-        "fig06_surface_K_paper") for ext in ("png", "csv"))
-    with (tmp_path / "fig06_surface_K_text.csv").open() as fh:
+        "fig04_lambda_surface", "fig05_beta_surface", "fig06_K_surface_text",
+        "fig06_K_surface_paper") for ext in ("png", "csv"))
+    with (tmp_path / "fig06_K_surface_text.csv").open() as fh:
         rows = list(csv.reader(fh))
     assert rows[0] == ["s", "ds", "K"] and len(rows) == 82
     data = np.array(rows[1:], dtype=float)

@@ -388,7 +388,7 @@ EPILOG_SURFACES = """examples:
                                                     III orientations) as PNG + CSV grids
   fuzzysmc surfaces --out figs --orientation text --format svg --points 81
 
-writes into DIR: fig04_surface_lambda, fig05_surface_beta, fig06_surface_K_<orientation>
+writes into DIR: fig04_lambda_surface, fig05_beta_surface, fig06_K_surface_<orientation>
 (.png|.svg|.pdf and .csv with columns input 1, input 2, output).
 """
 

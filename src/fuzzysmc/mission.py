@@ -50,20 +50,23 @@ import tomllib
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .control.position import POSITION_OPTIONS, PositionController
 from .control.smc import SlidingModeController
 from .errors import ConfigError, FileFormatError
-from .files import OutputFolder, atomic_write
+from .files import OutputFolder
 from .params import QuadrotorParams
 from .runconfig import controller_from_dict
 from .sim.result import Result, sidecar_path
 from .sim.scenario import Disturbance, Scenario
 from .sim.simulate import simulate
 from .trajectories import as_trajectory
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 _TABLES = ("mission", "trajectory", "controller", "position", "vehicle")
 _MISSION_KEYS = ("name", "duration", "Ts", "substeps", "start", "start_yaw", "approach",
@@ -375,14 +378,11 @@ def metrics_markdown(name: str, label: str, m: TrackingMetrics) -> str:
 
 
 # ============================================================================== figures
-def path_figure(result: Result, title: str = "") -> Any:
+def path_figure(result: Result, title: str = "") -> Figure:
     """3D path of the vehicle and its reference, m."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig = plt.figure(figsize=(7, 6))
+    fig = Figure(figsize=(7, 6), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     ref = result.position_ref
     ax.plot(result.x[:, 6], result.x[:, 8], result.x[:, 10], color="C0", lw=2.0, alpha=0.7,
@@ -398,15 +398,13 @@ def path_figure(result: Result, title: str = "") -> Any:
     return fig
 
 
-def tracking_figure(result: Result, errors: bool = False, title: str = "") -> Any:
+def tracking_figure(result: Result, errors: bool = False, title: str = "") -> Figure:
     """Per axis (x, y, z, yaw) the flown value and the reference, or (``errors``) their
     difference, over time."""
-    import matplotlib
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    fig = Figure(figsize=(8, 9), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
     series = [(result.x[:, 6], result.position_ref[:, 0], "x", "m"),
               (result.x[:, 8], result.position_ref[:, 1], "y", "m"),
               (result.x[:, 10], result.position_ref[:, 2], "z", "m"),
@@ -428,21 +426,10 @@ def tracking_figure(result: Result, errors: bool = False, title: str = "") -> An
         axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("t (s)")
     fig.suptitle(title or ("tracking errors" if errors else "tracking"))
-    fig.tight_layout()
     return fig
 
 
 # =========================================================================== writing
-def _save_figure(fig: Any, path: Path) -> None:
-    import matplotlib.pyplot as plt
-
-    try:
-        with atomic_write(path, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=120)
-    finally:
-        plt.close(fig)
-
-
 @dataclass
 class MissionReport:
     """What :func:`fly_mission` flew and wrote."""
@@ -466,6 +453,8 @@ def fly_mission(mission: Mission, out: str | Path | None = None, *,
                                max_tilt=mission.controller.max_tilt)
     files: list[Path] = []
     if folder is not None:
+        from .analysis.plots import save_figure
+
         stem = "".join(c if c.isalnum() or c in "-_." else "_" for c in mission.name) or "run"
         with folder:
             csv, _ = folder.files([f"{stem}.csv", sidecar_path(f"{stem}.csv").name])
@@ -479,6 +468,6 @@ def fly_mission(mission: Mission, out: str | Path | None = None, *,
             for fig, name in ((path_figure(result, title), "path_3d.png"),
                               (tracking_figure(result, False, title), "tracking.png"),
                               (tracking_figure(result, True, title), "tracking_error.png")):
-                _save_figure(fig, folder.file(name))
+                save_figure(fig, folder.file(name).with_suffix(""), formats=("png",))  # atomic
         files = [folder.path / name for name in folder.written]
     return MissionReport(mission, result, metrics, files)

@@ -2,7 +2,8 @@
 
 Figures are built on :class:`matplotlib.figure.Figure` objects directly (no pyplot, no screen,
 no global backend switch): saving goes through the Agg renderer for PNG and the SVG backend for
-SVG. Every function returns the figure; :func:`save_figure` writes it as PNG and SVG.
+SVG. Every function returns the figure; :func:`save_figure` writes it (PNG and SVG by default,
+PDF on request).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CHANNEL_TITLES",
+    "FIGURE_FORMATS",
     "control_law_figure",
     "flight_path_figure",
     "gains_figure",
@@ -48,18 +50,29 @@ def _colour(i: int) -> str:
     return PALETTE[i % len(PALETTE)]
 
 
-def save_figure(fig: Figure, base: str | Path) -> list[Path]:
-    """Write ``fig`` to ``base.png`` and ``base.svg``, each atomically (drawn into a temporary
-    file, then renamed: an interrupted save leaves no half-written image); return both paths."""
+FIGURE_FORMATS = ("png", "svg", "pdf")
+
+
+def save_figure(fig: Figure, base: str | Path,
+                formats: Sequence[str] = ("png", "svg")) -> list[Path]:
+    """Write ``fig`` to ``base.<format>`` for each of ``formats`` (png, svg, pdf), each
+    atomically (drawn into a temporary file, then renamed: an interrupted save leaves no
+    half-written image); return the paths in the order of ``formats``."""
+    for f in formats:
+        if f not in FIGURE_FORMATS:
+            raise ValueError(f"save_figure.formats: {f!r} is not one of "
+                             f"{', '.join(FIGURE_FORMATS)}")
     base = Path(base)
     out = []
-    # A fixed salt makes the SVG element ids, hence the files, identical from run to run.
+    # A fixed salt makes the SVG element ids, hence the files, identical from run to run; no
+    # creation date in SVG and PDF for the same reason.
     with matplotlib.rc_context({"svg.hashsalt": "fuzzysmc"}):
-        for ext in (".png", ".svg"):
-            p = base.with_suffix(ext)
+        for f in formats:
+            p = base.with_name(f"{base.name}.{f}")
             with atomic_write(p, "wb") as fh:
-                fig.savefig(fh, format=ext[1:], dpi=DPI,
-                            metadata={"Date": None} if ext == ".svg" else None)
+                fig.savefig(fh, format=f, dpi=DPI,
+                            metadata={"CreationDate": None} if f == "pdf"
+                            else {"Date": None} if f == "svg" else None)
             out.append(p)
     return out
 
@@ -276,8 +289,10 @@ def flight_path_figure(results: Sequence[Result]) -> Figure:
 
 
 def surface_figure(X: np.ndarray, Y: np.ndarray, Z: np.ndarray, *, xlabel: str, ylabel: str,
-                   zlabel: str, title: str) -> Figure:
-    """A fuzzy control surface ``Z(X, Y)`` (Figs 4-6) as a shaded 3D surface."""
+                   zlabel: str, title: str,
+                   zlim: tuple[float, float] | None = None) -> Figure:
+    """A fuzzy control surface ``Z(X, Y)`` (Figs 4-6) as a shaded 3D surface; ``zlim`` fixes
+    the z axis (the output variable's range)."""
     fig = Figure(figsize=(7.0, 5.6), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     ax.plot_surface(X, Y, Z, cmap="viridis", linewidth=0, antialiased=True, rstride=1,
@@ -285,6 +300,8 @@ def surface_figure(X: np.ndarray, Y: np.ndarray, Z: np.ndarray, *, xlabel: str, 
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_zlabel(zlabel)
+    if zlim is not None:
+        ax.set_zlim(*zlim)
     ax.set_title(title)
     ax.view_init(elev=28, azim=-130)
     return fig

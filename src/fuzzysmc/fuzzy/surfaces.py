@@ -12,7 +12,9 @@ Examples
 from __future__ import annotations
 
 import csv
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,6 +22,9 @@ from ..errors import ConfigError
 from ..files import atomic_write
 from .paper import ORIENTATIONS, fls1, fls2
 from .system import FuzzySystem
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def surface(system: FuzzySystem, output: str, x_input: str | None = None,
@@ -55,37 +60,40 @@ def surface(system: FuzzySystem, output: str, x_input: str | None = None,
     return X, Y, system.evaluate(cols)[..., k]
 
 
-def plot_surface(system: FuzzySystem, output: str, path: str | Path, *,
-                 x_input: str | None = None, y_input: str | None = None, n: int = 41,
-                 title: str | None = None) -> Path:
-    """Draw one surface as a 3-D plot (PNG, SVG or PDF by the file suffix); return the path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def surface_plot(system: FuzzySystem, output: str, *, x_input: str | None = None,
+                 y_input: str | None = None, n: int = 41, title: str | None = None,
+                 labels: tuple[str, str, str] | None = None) -> Figure:
+    """The surface of ``output`` as a 3-D :class:`~matplotlib.figure.Figure`, its z axis on the
+    output's range; ``labels`` (x, y, z) default to the variable names."""
+    from ..analysis.plots import surface_figure
 
     X, Y, Z = surface(system, output, x_input, y_input, n)
     xi = x_input or system.input_names[0]
     yi = y_input or system.input_names[1]
-    fig = plt.figure(figsize=(6.0, 4.6))
-    ax = fig.add_subplot(projection="3d")
-    ax.plot_surface(X, Y, Z, cmap="viridis", edgecolor="k", linewidth=0.2, antialiased=True)
-    ax.set_xlabel(xi)
-    ax.set_ylabel(yi)
-    ax.set_zlabel(output)
-    ax.set_zlim(system.output(output).lo, system.output(output).hi)
-    ax.view_init(elev=28, azim=-130)
-    ax.set_title(title or f"{system.name}: {output}({xi}, {yi})")
-    fig.tight_layout()
+    xlabel, ylabel, zlabel = labels or (xi, yi, output)
+    out = system.output(output)
+    return surface_figure(X, Y, Z, xlabel=xlabel, ylabel=ylabel, zlabel=zlabel,
+                          title=title or f"{system.name}: {output}({xi}, {yi})",
+                          zlim=(out.lo, out.hi))
+
+
+def plot_surface(system: FuzzySystem, output: str, path: str | Path, *,
+                 x_input: str | None = None, y_input: str | None = None, n: int = 41,
+                 title: str | None = None) -> Path:
+    """Draw one surface as a 3-D plot (PNG, SVG or PDF by the file suffix, written
+    atomically); return the path."""
+    from ..analysis.plots import FIGURE_FORMATS, save_figure
+
     p = Path(path)
+    fmt = p.suffix[1:].lower()
+    if fmt not in FIGURE_FORMATS:
+        raise ConfigError(f"plot_surface.path = {str(path)!r}: the suffix must be one of "
+                          f"{', '.join('.' + f for f in FIGURE_FORMATS)}")
+    fig = surface_plot(system, output, x_input=x_input, y_input=y_input, n=n, title=title)
     try:
-        with atomic_write(p, "wb") as fh:  # no half-written image if interrupted
-            fig.savefig(fh, format=p.suffix[1:].lower() or None, dpi=120)
+        return save_figure(fig, p.with_suffix(""), formats=(fmt,))[0]
     except OSError as exc:
         raise ConfigError(f"cannot write {p}: {exc.strerror}") from None
-    finally:
-        plt.close(fig)
-    return p
 
 
 def write_surface_csv(system: FuzzySystem, output: str, path: str | Path, n: int = 41) -> Path:
@@ -103,11 +111,46 @@ def write_surface_csv(system: FuzzySystem, output: str, path: str | Path, n: int
     return p
 
 
+@dataclass(frozen=True)
+class PaperSurface:
+    """One of the paper's Figs 4-6: the system, its output, the file stem and the labels.
+
+    ``fuzzysmc reproduce`` and ``fuzzysmc surfaces`` both draw from this list, so the two
+    write the same file names and titles.
+    """
+
+    stem: str
+    output: str
+    orientation: str | None  # FLS2's Table III reading; None for FLS1
+    title: str
+    labels: tuple[str, str, str]
+
+    def system(self) -> FuzzySystem:
+        return fls1() if self.orientation is None else fls2(self.orientation)
+
+
+def paper_surface_list(orientations: tuple[str, ...] = ORIENTATIONS) -> list[PaperSurface]:
+    """Figs 4 and 5 (lambda, beta of FLS1) and Fig. 6 (K of FLS2) once per orientation."""
+    out = [PaperSurface(f"fig0{4 + k}_{name}_surface", name, None,
+                        f"FLS1: fuzzy surface of {sym}_i (Table {table})",
+                        ("e (normalised)", "de (normalised)", f"{sym} (normalised)"))
+           for k, (name, sym, table) in enumerate((("lambda", "\u03bb", "I"),
+                                                   ("beta", "\u03b2", "II")))]
+    out += [PaperSurface(f"fig06_K_surface_{o}", "K", o,
+                         f"FLS2: fuzzy surface of K_i (Table III, orientation '{o}')",
+                         ("|s| (normalised)", "|ds| (normalised)", "K (normalised)"))
+            for o in orientations]
+    return out
+
+
 def paper_surfaces(out_dir: str | Path, orientations: tuple[str, ...] = ORIENTATIONS,
                    n: int = 41, fmt: str = "png") -> list[Path]:
-    """The paper's Figs 4-6: lambda and beta of FLS1, K of FLS2 in each orientation, as plots
-    (``fmt`` png, svg or pdf) and CSV grids in ``out_dir``; return the files written."""
-    if fmt not in ("png", "svg", "pdf"):
+    """The paper's Figs 4-6 as plots (``fmt`` png, svg or pdf) and CSV grids in ``out_dir``:
+    ``fig04_lambda_surface``, ``fig05_beta_surface`` and ``fig06_K_surface_<orientation>``
+    (the stems of ``fuzzysmc reproduce``); return the files written."""
+    from ..analysis.plots import FIGURE_FORMATS, save_figure
+
+    if fmt not in FIGURE_FORMATS:
         raise ConfigError(f"paper_surfaces.fmt = {fmt!r}: must be png, svg or pdf")
     for o in orientations:
         if o not in ORIENTATIONS:
@@ -119,15 +162,12 @@ def paper_surfaces(out_dir: str | Path, orientations: tuple[str, ...] = ORIENTAT
     except OSError as exc:
         raise ConfigError(f"cannot create {out}: {exc.strerror}") from None
     files = []
-    f1 = fls1()
-    for fig, name in (("fig04", "lambda"), ("fig05", "beta")):
-        files.append(plot_surface(f1, name, out / f"{fig}_surface_{name}.{fmt}", n=n,
-                                  title=f"FLS1 (Table {'I' if name == 'lambda' else 'II'}): "
-                                        f"{name}(e, de)"))
-        files.append(write_surface_csv(f1, name, out / f"{fig}_surface_{name}.csv", n=n))
-    for o in orientations:
-        f2 = fls2(o)
-        files.append(plot_surface(f2, "K", out / f"fig06_surface_K_{o}.{fmt}", n=n,
-                                  title=f"FLS2 (Table III, {o} orientation): K(|s|, |ds|)"))
-        files.append(write_surface_csv(f2, "K", out / f"fig06_surface_K_{o}.csv", n=n))
+    for spec in paper_surface_list(orientations):
+        system = spec.system()
+        fig = surface_plot(system, spec.output, n=n, title=spec.title, labels=spec.labels)
+        try:
+            files += save_figure(fig, out / spec.stem, formats=(fmt,))
+        except OSError as exc:
+            raise ConfigError(f"cannot write {out / spec.stem}.{fmt}: {exc.strerror}") from None
+        files.append(write_surface_csv(system, spec.output, out / f"{spec.stem}.csv", n=n))
     return files

@@ -55,25 +55,23 @@ def gain_units(channel: str) -> dict[str, str]:
 
 def surface_makers() -> dict[str, Callable[[], Any]]:
     """Figures 4-6: the surfaces are evaluated here (compiled fuzzy kernels, in this process);
-    the returned callables only draw them."""
+    the returned callables only draw them. Titles and labels are those of ``fuzzysmc
+    surfaces`` (:func:`fuzzysmc.fuzzy.surfaces.paper_surface_list`)."""
     from ..analysis import plots
-    from ..fuzzy import paper
-    from ..fuzzy.surfaces import surface
+    from ..fuzzy.surfaces import paper_surface_list, surface
 
-    f1 = paper.fls1()
+    specs = paper_surface_list()
     makers: dict[str, Callable[[], Any]] = {}
-    for fid, name, sym in (("fig04", "lambda", "\u03bb"), ("fig05", "beta", "\u03b2")):
-        X, Y, Z = surface(f1, name)
-        title = f"FLS1: fuzzy surface of {sym}_i (Table {'I' if name == 'lambda' else 'II'})"
-        makers[fid] = partial(plots.surface_figure, X, Y, Z, xlabel="e (normalised)",
-                              ylabel="de (normalised)", zlabel=f"{sym} (normalised)",
-                              title=title)
-    grids = []
-    for orientation in paper.ORIENTATIONS:
-        X, Y, Z = surface(paper.fls2(orientation), "K")
-        grids.append((orientation, X, Y, Z))
+    for spec in specs[:2]:
+        X, Y, Z = surface(spec.system(), spec.output)
+        xlabel, ylabel, zlabel = spec.labels
+        makers[spec.stem[:5]] = partial(plots.surface_figure, X, Y, Z, xlabel=xlabel,
+                                        ylabel=ylabel, zlabel=zlabel, title=spec.title)
+    # Fig. 6 shows both orientations of Table III side by side on one z axis.
+    grids = [(str(spec.orientation), *surface(spec.system(), "K")) for spec in specs[2:]]
+    xlabel, ylabel, zlabel = specs[2].labels
     makers["fig06"] = lambda: plots.surfaces_side_by_side(
-        grids, xlabel="|s| (normalised)", ylabel="|ds| (normalised)", zlabel="K (normalised)",
+        grids, xlabel=xlabel, ylabel=ylabel, zlabel=zlabel,
         title="FLS2: fuzzy surface of K_i (Table III)")
     return makers
 

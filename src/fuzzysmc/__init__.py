@@ -8,6 +8,7 @@ from __future__ import annotations
 from ._jit import stamp_package_kernels
 from ._version import __version__
 from .analysis.metrics import ChannelMetrics, MetricsSettings, result_metrics
+from .campaign import Campaign, CampaignResult, ControllerSpec, Factor, run_campaign
 from .control.afgs import AFGSISMC
 from .control.base import Controller
 from .control.config import ChannelConfig, ControllerConfig
@@ -87,6 +88,12 @@ __all__ = [
     "read_fis",
     "write_fis",
     "write_fll",
+    # campaigns (issue 11)
+    "Campaign",
+    "CampaignResult",
+    "ControllerSpec",
+    "Factor",
+    "run_campaign",
     # reproduction (issue 5)
     "ChannelMetrics",
     "MetricsSettings",

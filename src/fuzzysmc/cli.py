@@ -13,7 +13,7 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from ._version import __version__
 from .errors import ConfigError, FuzzysmcError
@@ -52,6 +52,8 @@ EPILOG_MAIN = """examples:
   fuzzysmc reproduce --out paper-results      reproduce the paper's figures, metrics and report
   fuzzysmc simulate flight.toml --out run.csv  fly one configured scenario
   fuzzysmc envelope --out envelope            every controller on 200 random set-points
+  fuzzysmc campaign preset paper-robustness --out study.toml
+  fuzzysmc campaign run study.toml --out study  Monte Carlo / grid studies (resumable)
   fuzzysmc surfaces --out surfaces            plot the lambda, beta and K fuzzy surfaces
   fuzzysmc fuzzy export paper-fls1 --format fis --out fls1.fis
   fuzzysmc bench                              time the compiled simulator on this machine
@@ -72,6 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_reproduce(sub)
     _add_simulate(sub)
     _add_envelope(sub)
+    _add_campaign(sub)
     _add_bench(sub)
     _add_surfaces(sub)
     _add_fuzzy(sub)
@@ -292,18 +295,35 @@ EPILOG_ENVELOPE = """examples:
                                                          and AFGS-ISMC (800 flights, ~1 min)
   fuzzysmc envelope --out env --cases 1000 --seed 7
   fuzzysmc envelope --out env --controllers AFGS-ISMC,AFGS-ISMC-paper --cases 50
+  fuzzysmc envelope --out env --scheduler tcp://10.0.0.5:8786      on a Dask cluster
 
 Set-points are drawn uniformly from phi, theta in [-0.9, 0.9] rad, psi in [-1.5, 1.5] rad and
 z in [0.5, 8] m; every flight starts at rest on the ground and lasts 14 s; every other one gets
-the paper's disturbance pulses at t = 7 s. A flight settles when every channel ends inside
-max(2 % of its step, 0.005 rad / 0.01 m) over its last second (docs/controllers.md).
+the paper's disturbance pulses at t = 7 s. A flight settles when every channel holds its
+set-point within max(2 % of its step, 0.005 rad / 0.01 m) over its last second
+(docs/controllers.md). The study is a campaign (docs/campaigns.md): metrics computed in the
+compiled loop, all cores, resumable -- run the same command again after an interruption and it
+continues; a different study in the same DIR is refused.
 
-writes into DIR: flights.csv (one row per flight: case, controller, set-point, disturbed,
-status, settled, settling time, final errors), summary.md (success rates with 95 % Wilson
-intervals, the flights that did not settle), success_rate, map_psi_z, map_phi_theta and
-settling_time_distribution (.png and .svg), and envelope-complete.json last (a folder without
-it is incomplete).
+writes into DIR: campaign.toml and flights.parquet (every flight, all its metrics),
+flights.csv (one row per flight: case, flight, controller, set-point, disturbed, status,
+settled, settling and recovery time, mean abs error over the last second), summary.md (success
+rates with 95 % Wilson intervals, the flights that did not settle), success_rate, map_psi_z,
+map_phi_theta and settling_time_distribution (.png and .svg), and envelope-complete.json last
+(a folder without it is incomplete). `fuzzysmc campaign report DIR` and `fuzzysmc campaign
+replay DIR FLIGHT_ID` work on it.
 """
+
+
+def _add_progress_flags(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--no-progress", action="store_true", help="never draw the progress bar")
+    g.add_argument("--progress", action="store_true",
+                   help="draw the progress bar even when stderr is not a terminal")
+
+
+def _progress(args: argparse.Namespace) -> bool | None:
+    return False if args.no_progress else (True if args.progress else None)
 
 
 def _add_envelope(sub: argparse._SubParsersAction) -> None:
@@ -328,10 +348,9 @@ def _add_envelope(sub: argparse._SubParsersAction) -> None:
                                          f"{', '.join(CONTROLLER_CHOICES)} (default: %(default)s)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="threads for the flights (default: all cores)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--no-progress", action="store_true", help="never draw the progress bar")
-    g.add_argument("--progress", action="store_true",
-                   help="draw the progress bar even when stderr is not a terminal")
+    p.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_progress_flags(p)
     p.set_defaults(func=_cmd_envelope)
 
 
@@ -343,17 +362,212 @@ def _cmd_envelope(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     names = tuple(n.strip() for n in args.controllers.split(",") if n.strip())
     study = EnvelopeStudy(n_cases=args.cases, seed=args.seed, controllers=names)
-    progress = False if args.no_progress else (True if args.progress else None)
-    rep = run_envelope(study, args.out, workers=args.workers, progress=progress)
+    with _dask_client(args.scheduler) as client:
+        rep = run_envelope(study, args.out, workers=args.workers, progress=_progress(args),
+                           client=client)
     for s in rep.summaries:
         print(f"  {s.controller:16s} settled {s.settled:5d} of {s.flights:5d} "
               f"({100 * s.rate:5.1f} %, 95 % CI {100 * s.rate_low:.1f}-{100 * s.rate_high:.1f} "
               f"%)  settling {s.settling_median:.2f} s (p95 {s.settling_p95:.2f} s), "
               f"recovery {s.recovery_median:.2f} s (p95 {s.recovery_p95:.2f} s)")
-    print(f"fuzzysmc envelope: wrote {rep.out_dir / 'flights.csv'}, summary.md and "
-          f"{len(rep.files) - 2} figure files")
+    print(f"fuzzysmc envelope: wrote {rep.out_dir / 'flights.csv'}, flights.parquet, "
+          f"summary.md and {len(rep.files) - 2} figure files")
     return 0
 # --- end envelope ----------------------------------------------------------------------------
+
+
+# --- campaign (issue 11) ---------------------------------------------------------------------
+EPILOG_CAMPAIGN = """examples:
+  fuzzysmc campaign preset paper-robustness --out study.toml            10 000 cases
+  fuzzysmc campaign preset paper-robustness --cases 500 --seed 3 --out small.toml
+  fuzzysmc campaign run study.toml --out study                          all local cores
+  fuzzysmc campaign run study.toml --out study --scheduler tcp://10.0.0.5:8786
+  fuzzysmc campaign report study                                        report.md, report.html
+  fuzzysmc campaign replay study 1234 --out flight-1234.csv             one flight, full record
+
+A campaign flies every controller on every sampled case (factors over vehicle parameters,
+set-points, initial state, disturbances, duration, Ts and controller settings), with the
+metrics computed in the compiled loop, and stores one row per flight in DIR/flights.parquet.
+An interrupted run (Ctrl-C, SIGKILL, a reboot) continues where it stopped when the same command
+is run again. See docs/campaigns.md for the TOML format.
+"""
+
+EPILOG_CAMPAIGN_RUN = """examples:
+  fuzzysmc campaign run study.toml --out study
+  fuzzysmc campaign run study.toml --out study --workers 1
+  fuzzysmc campaign run study.toml --out study --scheduler tcp://10.0.0.5:8786
+
+writes into DIR: campaign.toml (the resolved description, fuzzysmc version, identity),
+parts/part-NNNNNN.parquet while running, flights.parquet at the end (one row per flight:
+flight_id, case_id, controller, each factor, status, settled, disturbed, settling_time,
+recovery_time, samples, t_diverged, saturation_fraction, <channel>_<metric>) and
+campaign-complete.json last. Exit status 0 when every flight has flown, whatever the flights'
+status; 2 for bad input (before anything flies); 130 when interrupted (run it again to
+continue).
+"""
+
+
+def _add_campaign(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("campaign", help="Monte Carlo and grid studies of many flights",
+                       description="Describe, run, report and replay campaigns: thousands of "
+                                   "flights over sampled vehicles, set-points and disturbances, "
+                                   "metrics computed in the compiled loop, stored in Parquet.",
+                       epilog=EPILOG_CAMPAIGN, formatter_class=argparse.RawDescriptionHelpFormatter)
+    csub = p.add_subparsers(dest="campaign_command", metavar="ACTION")
+    csub.required = True
+    pr = csub.add_parser("preset", help="write a ready campaign description (TOML)",
+                         description="Write a ready campaign description. paper-robustness: the "
+                                     "paper's 20 s flight, mass and inertia +-20 %, random "
+                                     "set-points over the operating envelope, random disturbance "
+                                     "pulses, SMC, ISMC-sgn, ISMC-sat and AFGS-ISMC.",
+                         epilog=EPILOG_CAMPAIGN,
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
+    pr.add_argument("name", metavar="NAME", help="paper-robustness")
+    pr.add_argument("--cases", type=int, default=None, metavar="N",
+                    help="number of cases (default: 10000)")
+    pr.add_argument("--seed", type=int, default=None, metavar="S", help="seed (default: 0)")
+    pr.add_argument("--out", metavar="FILE.toml", required=True, help="file to write")
+    pr.set_defaults(func=_cmd_campaign_preset)
+    run = csub.add_parser("run", help="fly a campaign into a folder (resumable)",
+                          description="Fly every flight of a campaign description and store the "
+                                      "rows in DIR/flights.parquet; continue DIR if it holds the "
+                                      "same campaign.",
+                          epilog=EPILOG_CAMPAIGN_RUN,
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+    run.add_argument("description", metavar="FILE.toml", help="campaign description")
+    run.add_argument("--out", metavar="DIR", required=True, help="campaign folder")
+    run.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="local threads (default: all cores)")
+    run.add_argument("--executor", choices=("threads", "processes"), default="threads",
+                     help="local execution (default: %(default)s)")
+    run.add_argument("--scheduler", metavar="ADDR", default=None,
+                     help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_progress_flags(run)
+    run.set_defaults(func=_cmd_campaign_run)
+    rep = csub.add_parser("report", help="write report.md and report.html of a campaign folder",
+                          description="Success rates with 95 % Wilson intervals, metric "
+                                      "distributions, paired comparisons with bootstrap "
+                                      "intervals, maps over two factors and the worst flights "
+                                      "with their replay commands.",
+                          epilog="examples:\n  fuzzysmc campaign report study\n"
+                                 "  fuzzysmc campaign report study --map mass_scale,psi_ref "
+                                 "--reference ISMC-sat\n\nwrites DIR/report.md, "
+                                 "DIR/report.html (self-contained) and DIR/report-figures/.",
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+    rep.add_argument("folder", metavar="DIR", help="campaign folder")
+    rep.add_argument("--reference", metavar="NAME", default=None,
+                     help="controller compared with the others (default: AFGS-ISMC)")
+    rep.add_argument("--map", metavar="X,Y", action="append", default=None,
+                     help="two factors to map (repeatable; default: the first factors)")
+    rep.add_argument("--map-metric", metavar="COLUMN", default="settling_time",
+                     help="metric of the maps besides the success rate (default: %(default)s)")
+    rep.add_argument("--worst", type=int, default=5, metavar="N",
+                     help="worst flights listed per controller (default: %(default)s)")
+    rep.set_defaults(func=_cmd_campaign_report)
+    rp = csub.add_parser("replay", help="re-fly one stored flight with full records",
+                         description="Rebuild one flight of a campaign folder from its "
+                                     "description and stored factor values, fly it with full "
+                                     "records (bit for bit the flight of its row) and write it "
+                                     "as CSV with a JSON sidecar.",
+                         epilog="example:\n  fuzzysmc campaign replay study 1234 --out "
+                                "flight-1234.csv",
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
+    rp.add_argument("folder", metavar="DIR", help="campaign folder")
+    rp.add_argument("flight_id", metavar="FLIGHT_ID", type=int, help="flight_id of the row")
+    rp.add_argument("--out", metavar="FILE.csv", required=True, help="time series to write")
+    rp.set_defaults(func=_cmd_campaign_replay)
+
+
+class _NoClient:
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+def _dask_client(address: str | None) -> Any:
+    """A context manager: a Dask client for ``--scheduler``, or nothing."""
+    if address is None:
+        return _NoClient()
+    from .campaign.dask_runner import client_for
+
+    return client_for(address)
+
+
+def _cmd_campaign_preset(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .campaign.presets import preset
+    from .campaign.store import write_text_atomic
+    from .errors import ConfigError
+
+    campaign = preset(args.name, cases=args.cases, seed=args.seed)
+    out = Path(args.out)
+    if not out.parent.is_dir():
+        raise ConfigError(f"--out {args.out}: folder {out.parent} does not exist")
+    header = (f"fuzzysmc campaign preset {args.name}: {campaign.n_flights} flights "
+              f"({campaign.n_cases} cases x {len(campaign.controllers)} controllers)\n"
+              f"Run it with: fuzzysmc campaign run {out.name} --out DIR")
+    write_text_atomic(out, campaign.to_toml(header))
+    print(f"wrote {out}: {campaign.n_flights} flights ({campaign.n_cases} cases x "
+          f"{len(campaign.controllers)} controllers)")
+    return 0
+
+
+def _cmd_campaign_run(args: argparse.Namespace) -> int:
+    import time
+
+    from .campaign.description import Campaign
+    from .campaign.runner import run_campaign
+    from .errors import ConfigError
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
+    campaign = Campaign.from_toml(args.description)
+    t0 = time.perf_counter()
+    with _dask_client(args.scheduler) as client:
+        result = run_campaign(campaign, args.out, workers=args.workers, client=client,
+                              progress=_progress(args), executor=args.executor)
+    dt = time.perf_counter() - t0
+    total = result.campaign.n_flights
+    rate = f", {result.flown / dt:.1f} flights/s" if result.flown and dt > 0 else ""
+    print(f"fuzzysmc campaign run: {total} flights in {result.out_dir / 'flights.parquet'} "
+          f"({result.flown} flown now in {dt:.1f} s{rate}, {total - result.flown} before)")
+    return 0
+
+
+def _cmd_campaign_report(args: argparse.Namespace) -> int:
+    from .campaign.report import write_report
+    from .errors import ConfigError
+
+    maps = None
+    if args.map:
+        maps = []
+        for m in args.map:
+            parts = [x.strip() for x in m.split(",")]
+            if len(parts) != 2 or not all(parts):
+                raise ConfigError(f"--map {m!r}: expected two factor names, X,Y")
+            maps.append((parts[0], parts[1]))
+    if args.worst < 0:
+        raise ConfigError(f"--worst {args.worst}: expected an integer >= 0")
+    rep = write_report(args.folder, reference=args.reference, maps=maps,
+                       map_metric=args.map_metric, worst=args.worst)
+    for s in rep.success:
+        print(f"  {s.controller:16s} settled {s.settled:6d} of {s.flights:6d} "
+              f"({100 * s.rate:5.1f} %, 95 % CI {100 * s.low:.1f}-{100 * s.high:.1f} %)")
+    print(f"fuzzysmc campaign report: wrote {rep.folder / 'report.html'} and report.md")
+    return 0
+
+
+def _cmd_campaign_replay(args: argparse.Namespace) -> int:
+    from .campaign.replay import replay
+
+    result = replay(args.folder, args.flight_id, args.out)
+    print(f"flight {args.flight_id} ({result.label}): {result.status}, {result.t.size} samples; "
+          f"wrote {args.out} and its JSON sidecar")
+    return 0
+# --- end campaign ----------------------------------------------------------------------------
 
 
 # --- surfaces and fuzzy (issue 3) -----------------------------------------------------------

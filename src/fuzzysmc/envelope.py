@@ -2,68 +2,61 @@
 
 A study is a validated description (:class:`EnvelopeStudy`): the box of set-points, how many are
 drawn and from which seed, the flight (duration, start at rest on the ground), which share of the
-flights gets the disturbance pulses, and the controllers. :meth:`EnvelopeStudy.cases` turns it
-into flights, :func:`flight_outcome` judges one finished flight (settled or not, settling time,
-final errors), and :func:`run_envelope` flies them all and writes the CSV, the figures and a
-summary (``fuzzysmc envelope``). The sampling and the judgement are plain functions of the
-description, so the campaign engine can carry the same study as one of its presets.
+flights gets the disturbance pulses, and the controllers. It is a preset of the campaign engine
+(:meth:`EnvelopeStudy.campaign`, :mod:`fuzzysmc.campaign`): the flights are metrics-only
+(computed in the compiled loop), run on all cores, stored in ``DIR/flights.parquet``
+(resumable; ``fuzzysmc campaign report DIR`` and ``fuzzysmc campaign replay DIR FLIGHT_ID`` work
+on an envelope folder), and :func:`run_envelope` adds the study's own outputs: ``flights.csv``,
+the figures and a summary (``fuzzysmc envelope``).
 
 Judgement (docs/controllers.md, "Operating envelope")
 -----------------------------------------------------
-A channel *ends inside its band* when every sample of the last second is within
-``band = max(0.02 |step|, floor)`` of the set-point, where ``step`` is the set-point minus the
+A flight *settles* when it ran to the end and every channel holds its set-point over the last
+second within ``band = max(0.02 |step|, floor)``, where ``step`` is the set-point minus the
 output at t = 0 and the floor (0.005 rad for the angles, 0.01 m for z) keeps the band meaningful
-for set-points next to the start. A flight *settles* when it ran to the end and every channel
-ends inside its band. Its settling time is the latest channel settling time of the initial step
-(``fuzzysmc.analysis.metrics.settling_time``): over the whole flight when it is not disturbed,
-before the disturbance when it is (NaN if a channel has not settled by then). A disturbed
-flight's recovery time is the latest channel recovery time after the pulses start
-(``fuzzysmc.analysis.metrics.recovery_time``, same band).
+for set-points next to the start (:func:`fuzzysmc.campaign.outcome.outcome`: exact on the
+in-loop metrics where the 2 % band is the larger; where the floor is, the test is on the mean
+absolute error over the last second). Its settling time is the latest channel settling time of
+the initial step (2 % band): over the whole flight when it is not disturbed, before the
+disturbance when it is (NaN if a channel has not settled by then). A disturbed flight's recovery
+time is the latest channel recovery time after the pulses start.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
-import os
-from collections.abc import Callable, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .campaign.controllers import BUILTIN, build_controller
+from .campaign.outcome import BAND_FLOOR as _FLOOR
+from .campaign.stats import wilson_interval
 from .errors import ConfigError, require
 from .params import QuadrotorParams
-from .sim.result import Result
-from .sim.scenario import PAPER_DISTURBANCE_DURATION, PAPER_DISTURBANCES, Disturbance, Scenario
+from .sim.scenario import PAPER_DISTURBANCE_DURATION, Scenario
 
 #: The set-point channels, in the order of the CSV columns and of ``EnvelopeStudy`` ranges.
 SETPOINT_CHANNELS = ("phi", "theta", "psi", "z")
 #: Absolute floor of the 2 % band for set-points close to the start (rad, rad, rad, m).
-BAND_FLOOR = {"phi": 0.005, "theta": 0.005, "psi": 0.005, "z": 0.01}
+BAND_FLOOR = {c: _FLOOR[c] for c in SETPOINT_CHANNELS}
 BAND_FRACTION = 0.02
-#: Controllers a study can fly, by the names the CLI takes.
-CONTROLLER_CHOICES = ("SMC", "ISMC-sgn", "ISMC-sat", "AFGS-ISMC", "AFGS-ISMC-paper")
+#: Controllers a study can fly, by the names the CLI takes (the campaign registry's built-ins).
+CONTROLLER_CHOICES = BUILTIN
 
 _MAX_CASES = 1_000_000
 
 
 def make_controller(name: str, params: QuadrotorParams) -> Any:
     """The controller called ``name`` (one of :data:`CONTROLLER_CHOICES`) with its defaults."""
-    from .control.afgs import AFGSISMC
-    from .control.smc import ISMC, SMC
-
-    makers: dict[str, Callable[[], Any]] = {
-        "SMC": lambda: SMC(params),
-        "ISMC-sgn": lambda: ISMC(params, switching="sgn"),
-        "ISMC-sat": lambda: ISMC(params, switching="sat"),
-        "AFGS-ISMC": lambda: AFGSISMC(params, orientation="text"),
-        "AFGS-ISMC-paper": lambda: AFGSISMC(params, orientation="paper"),
-    }
-    if name not in makers:
+    if name not in CONTROLLER_CHOICES:
         raise ConfigError(f"controller = {name!r}: must be one of {CONTROLLER_CHOICES}")
-    return makers[name]()
+    return build_controller(name, params)
 
 
 def _span(owner: str, name: str, value: Any) -> tuple[float, float]:
@@ -181,15 +174,26 @@ class EnvelopeStudy:
                              math.floor((k + 1) * share) > math.floor(k * share))
                 for k in range(n)]
 
+    def campaign(self, params: QuadrotorParams | None = None) -> Any:
+        """The study as a :class:`fuzzysmc.Campaign` (the same set-points, from the same draw):
+        set-point factors ``phi_ref``, ``theta_ref``, ``psi_ref``, ``z_ref`` and the share
+        factor ``pulses`` that keeps or drops the paper's pulses. ``params``: the vehicle
+        (plant and the controllers' nominal model; default Table IV)."""
+        from .campaign.presets import envelope_campaign
+
+        return envelope_campaign(
+            n_cases=int(self.n_cases), seed=int(self.seed),
+            ranges={c: getattr(self, c) for c in SETPOINT_CHANNELS},
+            duration=float(self.duration), disturbed_share=float(self.disturbed_share),
+            t_disturbance=self.t_disturbance, controllers=self.controllers,
+            vehicle=None if params is None else params.to_dict())
+
     def scenario(self, case: EnvelopeCase) -> Scenario:
-        """The flight of one case: at rest on the ground, constant references from t = 0."""
-        refs = dict(zip(SETPOINT_CHANNELS, case.setpoint, strict=True))
-        dist: tuple[Disturbance, ...] = ()
-        if case.disturbed:
-            dist = tuple(Disturbance.pulse(c, v, self.t_disturbance, PAPER_DISTURBANCE_DURATION)
-                         for c, v in PAPER_DISTURBANCES.items())
-        return Scenario(duration=float(self.duration), references=refs, disturbances=dist,
-                        name=f"envelope-{case.case_id}")
+        """The flight of one case: at rest on the ground, constant references from t = 0
+        (what the study's campaign builds for it)."""
+        values = {f"{c}_ref": v for c, v in zip(SETPOINT_CHANNELS, case.setpoint, strict=True)}
+        values["pulses"] = case.disturbed
+        return self.campaign().build(values, 0)[2].replace(name=f"envelope-{case.case_id}")
 
     def to_dict(self) -> dict[str, Any]:
         """The description as plain values."""
@@ -199,12 +203,16 @@ class EnvelopeStudy:
                 "disturbance_time": self.t_disturbance, "controllers": list(self.controllers)}
 
 
-# ----------------------------------------------------------------------------- judgement
+# ----------------------------------------------------------------------------- outcomes
 @dataclass(frozen=True)
 class FlightOutcome:
-    """How one flight of a study ended (one CSV row)."""
+    """How one flight of a study ended (one row of ``flights.csv``).
+
+    ``sse_final`` is each channel's mean absolute error over the last second (rad or m, in the
+    order phi, theta, psi, z), what the in-loop metrics give of the end of the flight."""
 
     case_id: int
+    flight_id: int
     controller: str
     setpoint: tuple[float, float, float, float]
     disturbed: bool
@@ -212,30 +220,27 @@ class FlightOutcome:
     settled: bool
     settling_time: float
     recovery_time: float
-    final_error: tuple[float, float, float, float]
-    max_error_last_second: tuple[float, float, float, float]
+    sse_final: tuple[float, float, float, float]
 
     def row(self) -> dict[str, Any]:
         """The CSV row (column names: :func:`csv_columns`)."""
-        out: dict[str, Any] = {"case_id": self.case_id, "controller": self.controller}
+        out: dict[str, Any] = {"case_id": self.case_id, "flight_id": self.flight_id,
+                               "controller": self.controller}
         for c, v in zip(SETPOINT_CHANNELS, self.setpoint, strict=True):
             out[f"{c}_ref"] = v
         out.update(disturbed=int(self.disturbed), status=self.status,
                    settled=int(self.settled), settling_time=self.settling_time,
                    recovery_time=self.recovery_time)
-        for c, v in zip(SETPOINT_CHANNELS, self.final_error, strict=True):
-            out[f"{c}_final_error"] = v
-        for c, v in zip(SETPOINT_CHANNELS, self.max_error_last_second, strict=True):
-            out[f"{c}_max_error_last_s"] = v
+        for c, v in zip(SETPOINT_CHANNELS, self.sse_final, strict=True):
+            out[f"{c}_sse_final"] = v
         return out
 
 
 def csv_columns() -> list[str]:
     """Columns of ``flights.csv``, in file order."""
-    return (["case_id", "controller"] + [f"{c}_ref" for c in SETPOINT_CHANNELS]
+    return (["case_id", "flight_id", "controller"] + [f"{c}_ref" for c in SETPOINT_CHANNELS]
             + ["disturbed", "status", "settled", "settling_time", "recovery_time"]
-            + [f"{c}_final_error" for c in SETPOINT_CHANNELS]
-            + [f"{c}_max_error_last_s" for c in SETPOINT_CHANNELS])
+            + [f"{c}_sse_final" for c in SETPOINT_CHANNELS])
 
 
 def band(channel: str, step: float) -> float:
@@ -243,59 +248,24 @@ def band(channel: str, step: float) -> float:
     return max(BAND_FRACTION * abs(step), BAND_FLOOR[channel])
 
 
-def flight_outcome(result: Result, case: EnvelopeCase, controller: str,
-                   t_disturbance: float | None) -> FlightOutcome:
-    """Judge one finished flight of a study (module docstring: band, settled, settling time).
-
-    Parameters
-    ----------
-    result : Result
-        The flight (any decimation).
-    case : EnvelopeCase
-        Its set-point.
-    controller : str
-        The controller's name in the study.
-    t_disturbance : float or None
-        Start of its disturbance pulses, s (None: undisturbed).
-    """
-    from .analysis.metrics import recovery_time, settling_time
-
-    t = result.t
-    final_error = []
-    last_second = []
-    settle = []
-    recover = []
-    inside = result.ok and t.size > 1
-    end = t[-1] if t.size else 0.0
-    last = t >= end - 1.0 if t.size else np.zeros(0, dtype=bool)
-    before = t < t_disturbance if t_disturbance is not None else np.ones(t.size, dtype=bool)
-    for c, target in zip(SETPOINT_CHANNELS, case.setpoint, strict=True):
-        y = result.output(c)
-        err = y - target
-        b = band(c, target - (y[0] if y.size else 0.0))
-        final_error.append(float(err[-1]) if err.size else math.nan)
-        worst = float(np.max(np.abs(err[last]))) if err.size else math.nan
-        last_second.append(worst)
-        inside = inside and worst <= b
-        settle.append(settling_time(t[before], y[before], target, b) if before.any()
-                      else math.nan)
-        if t_disturbance is not None and result.ok:
-            recover.append(recovery_time(t, err, t_disturbance, b))
-    settled = bool(inside)
-    settling = max(settle) if not any(math.isnan(v) for v in settle) else math.nan
-    recovery = (max(recover) if recover and not any(math.isnan(v) for v in recover)
-                else math.nan)
-    return FlightOutcome(case.case_id, controller, case.setpoint, case.disturbed,
-                         result.status, settled, settling, recovery,
-                         tuple(final_error), tuple(last_second))  # type: ignore[arg-type]
+def outcomes_from_columns(cols: Mapping[str, np.ndarray]) -> list[FlightOutcome]:
+    """The study's outcomes from the campaign's rows (``{column: array}``, flight order)."""
+    out = []
+    for i in range(len(cols["flight_id"])):
+        out.append(FlightOutcome(
+            int(cols["case_id"][i]), int(cols["flight_id"][i]), str(cols["controller"][i]),
+            tuple(float(cols[f"{c}_ref"][i]) for c in SETPOINT_CHANNELS),  # type: ignore[arg-type]
+            bool(cols["pulses"][i]), str(cols["status"][i]), bool(cols["settled"][i]),
+            float(cols["settling_time"][i]), float(cols["recovery_time"][i]),
+            tuple(float(cols[f"{c}_sse_final"][i]) for c in SETPOINT_CHANNELS)))  # type: ignore[arg-type]
+    return out
 
 
 # ----------------------------------------------------------------------------- running
 def fly_study(study: EnvelopeStudy, params: QuadrotorParams | None = None, *,
-              workers: int | None = None, chunk: int = 64,
-              progress: Callable[[int, int], None] | None = None) -> list[FlightOutcome]:
-    """Fly every case of ``study`` with every controller; memory stays flat in the number of
-    flights (each flight is judged and dropped; records are kept at every 10th sample).
+              workers: int | None = None, progress: bool | None = False) -> list[FlightOutcome]:
+    """Fly every case of ``study`` with every controller (metrics only, all cores) and judge
+    each flight; nothing is written.
 
     Parameters
     ----------
@@ -305,43 +275,18 @@ def fly_study(study: EnvelopeStudy, params: QuadrotorParams | None = None, *,
         The vehicle (plant and the controllers' nominal model); default Table IV.
     workers : int, optional
         Threads (default: all cores).
-    chunk : int
-        Flights handed to :func:`fuzzysmc.simulate_many` at a time.
-    progress : callable, optional
-        ``progress(done, total)`` after each chunk.
+    progress : bool, optional
+        Progress bar on stderr (default: none).
 
     Returns
     -------
     list of FlightOutcome
         Case-major, controllers in the study's order.
     """
-    from .sim.simulate import simulate_many
+    from .campaign.runner import run_campaign
 
-    params = QuadrotorParams() if params is None else params
-    controllers = {n: make_controller(n, params) for n in study.controllers}
-    flights = [(case, name) for case in study.cases() for name in study.controllers]
-    total = len(flights)
-    out: list[FlightOutcome] = []
-    for start in range(0, total, chunk):
-        part = flights[start:start + chunk]
-        results = simulate_many([(params, controllers[name], study.scenario(case))
-                                 for case, name in part], workers=workers, decimation=10)
-        for (case, name), r in zip(part, results, strict=True):
-            t_d = study.t_disturbance if case.disturbed else None
-            out.append(flight_outcome(r, case, name, t_d))
-        if progress is not None:
-            progress(len(out), total)
-    return out
-
-
-def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a success rate (scipy.stats), as fractions."""
-    from scipy.stats import binomtest
-
-    if n == 0:
-        return math.nan, math.nan
-    ci = binomtest(successes, n).proportion_ci(confidence_level=confidence, method="wilson")
-    return float(ci.low), float(ci.high)
+    result = run_campaign(study.campaign(params), workers=workers, progress=progress)
+    return outcomes_from_columns(result.to_numpy())
 
 
 @dataclass(frozen=True)
@@ -388,25 +333,13 @@ def summarise(outcomes: Sequence[FlightOutcome], controllers: Sequence[str]
     return out
 
 
-def _write_csv_atomic(path: Path, outcomes: Sequence[FlightOutcome]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=csv_columns(), lineterminator="\n")
-        w.writeheader()
-        for o in outcomes:
-            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in o.row().items()})
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
-def _write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+def _csv_text(outcomes: Sequence[FlightOutcome]) -> str:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=csv_columns(), lineterminator="\n")
+    w.writeheader()
+    for o in outcomes:
+        w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in o.row().items()})
+    return buf.getvalue()
 
 
 def summary_markdown(study: EnvelopeStudy, summaries: Sequence[ControllerSummary],
@@ -417,10 +350,13 @@ def summary_markdown(study: EnvelopeStudy, summaries: Sequence[ControllerSummary
              f"theta in {list(study.theta)} rad, psi in {list(study.psi)} rad, z in "
              f"{list(study.z)} m; {study.duration:g} s flights from rest on the ground; "
              f"{study.disturbed_share:.0%} of them with the paper's disturbance pulses at "
-             f"t = {study.t_disturbance:g} s. A flight settles when every channel ends inside "
-             "max(2 % of its step, floor) over the last second (docs/controllers.md).", "",
+             f"t = {study.t_disturbance:g} s. A flight settles when every channel holds its "
+             "set-point within max(2 % of its step, floor) over the last second "
+             "(docs/controllers.md).", "",
              "Settling times are over the undisturbed flights, recovery times (from the start of "
-             "the pulses) over the disturbed ones.", "",
+             "the pulses) over the disturbed ones. Every flight is in flights.parquet (all its "
+             "metrics); `fuzzysmc campaign report` and `fuzzysmc campaign replay` work on this "
+             "folder.", "",
              "| controller | flights | settled | success rate (95 % CI) | settling time median "
              "| p95 | recovery time median | p95 |", "|---|---|---|---|---|---|---|---|"]
     for s in summaries:
@@ -431,17 +367,18 @@ def summary_markdown(study: EnvelopeStudy, summaries: Sequence[ControllerSummary
     failed = [o for o in outcomes if not o.settled]
     lines += ["", f"## Flights that did not settle ({len(failed)})", ""]
     if failed:
-        lines += ["| case | controller | phi_d | theta_d | psi_d | z_d | disturbed | status | "
-                  "worst error in the last second |", "|---|---|---|---|---|---|---|---|---|"]
+        lines += ["| flight | case | controller | phi_d | theta_d | psi_d | z_d | disturbed | "
+                  "status | largest mean abs error in the last second |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for o in failed[:200]:
-            worst = max(range(4), key=lambda i: abs(o.max_error_last_second[i])
-                        if not math.isnan(o.max_error_last_second[i]) else math.inf)
-            sp = ", ".join(f"{v:.3f}" for v in o.setpoint).split(", ")
-            lines.append(f"| {o.case_id} | {o.controller} | {' | '.join(sp)} | "
+            worst = max(range(4), key=lambda i: o.sse_final[i] / BAND_FLOOR[SETPOINT_CHANNELS[i]]
+                        if not math.isnan(o.sse_final[i]) else math.inf)
+            sp = " | ".join(f"{v:.3f}" for v in o.setpoint)
+            lines.append(f"| {o.flight_id} | {o.case_id} | {o.controller} | {sp} | "
                          f"{'yes' if o.disturbed else 'no'} | {o.status} | "
-                         f"{SETPOINT_CHANNELS[worst]} {o.max_error_last_second[worst]:.3g} |")
+                         f"{SETPOINT_CHANNELS[worst]} {o.sse_final[worst]:.3g} |")
         if len(failed) > 200:
-            lines.append(f"| ... {len(failed) - 200} more in flights.csv | | | | | | | | |")
+            lines.append(f"| ... {len(failed) - 200} more in flights.csv | | | | | | | | | |")
     else:
         lines.append("None: every controller settled on every set-point.")
     return "\n".join(lines) + "\n"
@@ -463,12 +400,14 @@ COMPLETE_MARKER = "envelope-complete.json"
 
 def run_envelope(study: EnvelopeStudy, out_dir: str | Path, *,
                  params: QuadrotorParams | None = None, workers: int | None = None,
-                 progress: bool | None = None, figures: bool = True) -> EnvelopeReport:
-    """Fly a study and write ``flights.csv`` (one row per flight), ``summary.md``, the figures
-    (success rates, failure and settling-time maps over (psi_d, z_d) and (phi_d, theta_d),
-    settling-time distributions; PNG and SVG) and, last, the completion marker
-    ``envelope-complete.json``. Files are written atomically; a folder without the marker is
-    incomplete.
+                 progress: bool | None = None, figures: bool = True,
+                 client: Any = None) -> EnvelopeReport:
+    """Fly a study as a campaign into ``out_dir`` (``campaign.toml``, ``flights.parquet``;
+    a folder of the same study is continued, one of another campaign refused) and write
+    ``flights.csv`` (one row per flight), ``summary.md``, the figures (success rates, failure
+    and settling-time maps over (psi_d, z_d) and (phi_d, theta_d), settling-time distributions;
+    PNG and SVG) and, last, the completion marker ``envelope-complete.json``. Files are written
+    atomically; a folder without the marker is incomplete.
 
     Parameters
     ----------
@@ -484,42 +423,33 @@ def run_envelope(study: EnvelopeStudy, out_dir: str | Path, *,
         Draw a progress bar on stderr (default: when it is a terminal).
     figures : bool
         Draw the figures (matplotlib).
+    client : distributed.Client, optional
+        Fly on this Dask cluster.
     """
     import json
 
     from ._version import __version__
-    from .progress import ProgressBar
+    from .campaign.runner import run_campaign
+    from .campaign.store import CampaignStore, write_text_atomic
 
     out = Path(out_dir)
-    if str(out_dir) in ("", "-"):
-        raise ConfigError(f"--out {str(out_dir)!r}: expected a folder name")
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {str(out)!r}: exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / COMPLETE_MARKER).unlink(missing_ok=True)
-        probe = out / ".fuzzysmc-write-test"
-        probe.write_text("ok")
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(f"--out {str(out)!r}: cannot write there ({exc.strerror or exc})"
-                          ) from None
-    total = study.n_cases * len(study.controllers)
-    bar = ProgressBar(total, "envelope flights", enabled=progress is not False,
-                      force=bool(progress))
-    with bar:
-        outcomes = fly_study(study, params, workers=workers, progress=bar.update)
+    campaign = study.campaign(params)
+    CampaignStore.open(out, campaign)  # refuses another campaign before anything flies
+    (out / COMPLETE_MARKER).unlink(missing_ok=True)
+    result = run_campaign(campaign, out, workers=workers, client=client, progress=progress)
+    outcomes = outcomes_from_columns(result.to_numpy())
     summaries = summarise(outcomes, study.controllers)
     files = [out / "flights.csv", out / "summary.md"]
-    _write_csv_atomic(files[0], outcomes)
-    _write_text_atomic(files[1], summary_markdown(study, summaries, outcomes))
+    write_text_atomic(files[0], _csv_text(outcomes))
+    write_text_atomic(files[1], summary_markdown(study, summaries, outcomes))
     if figures:
         from .analysis.envelope_plots import envelope_figures
 
         files += envelope_figures(outcomes, study, out)
     marker = {"kind": "fuzzysmc-envelope", "fuzzysmc_version": __version__,
-              "study": study.to_dict(), "files": [f.name for f in files],
+              "study": study.to_dict(),
+              "files": [f.name for f in files] + ["campaign.toml", "flights.parquet"],
               "summary": [{"controller": s.controller, "flights": s.flights,
                            "settled": s.settled} for s in summaries]}
-    _write_text_atomic(out / COMPLETE_MARKER, json.dumps(marker, indent=2) + "\n")
+    write_text_atomic(out / COMPLETE_MARKER, json.dumps(marker, indent=2) + "\n")
     return EnvelopeReport(out, study, outcomes, summaries, files)

@@ -1,92 +1,56 @@
-"""Monte Carlo robustness study: the paper's flight on many perturbed vehicles.
+"""Monte Carlo robustness study: the paper's flight on many perturbed vehicles, as a campaign.
 
 Every controller keeps the nominal vehicle (Table IV) as its model; each plant has its mass and
-its three inertias multiplied by factors drawn uniformly from [1 - spread, 1 + spread] (seeded,
-so a run is repeatable). The flights go through ``simulate_many`` in chunks, their metrics are
-kept and the time series dropped, so memory stays flat however many flights you ask for.
+its three inertias multiplied by factors drawn uniformly from [1 - spread, 1 + spread] (seeded).
+The campaign engine flies every vehicle with ISMC (sat) and AFGS-ISMC, computes the metrics in
+the compiled loop (no time series), stores one row per flight in OUT/flights.parquet (run it
+again after an interruption and it continues) and writes OUT/report.html.
 
-Run:  python examples/monte_carlo.py [--flights 200] [--spread 0.2] [--seed 1] [--out mc.csv]
-
-Writes one CSV row per flight, controller and channel (the metric columns of docs/metrics.md
-plus the two factors and the run status) and prints, per controller and channel, how many
-flights stabilised and the median / 95th percentile of settling time, recovery time and peak
-deviation after the disturbance.
+Run:  python examples/monte_carlo.py [--flights 200] [--spread 0.2] [--seed 1] [--out mc]
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
-import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
 import fuzzysmc as fs
-from fuzzysmc.analysis import METRICS, result_metrics
-from fuzzysmc.progress import ProgressBar
+from fuzzysmc.campaign import write_report
 
-CONTROLLERS = {"ISMC (sat)": lambda p: fs.ISMC(p, switching="sat"),
-               "AFGS-ISMC (text)": lambda p: fs.AFGSISMC(p, orientation="text")}
-SUMMARY = ("settling_time", "recovery_time", "peak_deviation")
+CONTROLLERS = ("ISMC-sat", "AFGS-ISMC")
+SUMMARY = ("settling_time", "recovery_time", "z_peak_deviation")
 
 
-def run(flights: int, spread: float, seed: int, out: Path, chunk: int = 32,
-        progress: bool | None = None) -> list[dict]:
-    """Fly ``flights`` perturbed vehicles with every controller; write and return the rows."""
-    if flights < 1:
-        raise fs.ConfigError(f"--flights {flights}: expected an integer >= 1")
+def study(flights: int, spread: float, seed: int) -> fs.Campaign:
+    """The campaign: ``flights`` perturbed vehicles, each flown by every controller."""
     if not 0.0 <= spread < 1.0:
         raise fs.ConfigError(f"--spread {spread}: expected a fraction in [0, 1)")
-    nominal = fs.QuadrotorParams()
-    scenario = fs.Scenario.paper()
-    rng = np.random.default_rng(seed)
-    factors = rng.uniform(1.0 - spread, 1.0 + spread, size=(flights, 2))  # (mass, inertia)
-    cases = [(nominal.scaled(mass=fm, inertia=fi), make(nominal), scenario, label)
-             for fm, fi in factors for label, make in CONTROLLERS.items()]
-    rows: list[dict] = []
-    bar = ProgressBar(len(cases), "flights", force=bool(progress), enabled=progress is not False)
-    try:
-        for start in range(0, len(cases), chunk):
-            part = cases[start:start + chunk]
-            results = fs.simulate_many(
-                part, progress=lambda done, _total, s=start: bar.update(s + done))
-            for j, r in enumerate(results):
-                fm, fi = factors[(start + j) // len(CONTROLLERS)]
-                for m in result_metrics(r, scenario):
-                    rows.append({"flight": (start + j) // len(CONTROLLERS), "mass_factor": fm,
-                                 "inertia_factor": fi, "status": r.status,
-                                 "controller": m.controller, "channel": m.channel,
-                                 **m.values()})
-    finally:
-        bar.close()
-    with open(out, "w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    return rows
+    scale = {"scale": True, "low": 1.0 - spread, "high": 1.0 + spread}
+    return fs.Campaign(
+        controllers=CONTROLLERS, cases=flights, seed=seed, name="monte-carlo",
+        scenario={"preset": "paper"},
+        factors=[fs.Factor("vehicle.m", name="mass_factor", **scale),
+                 fs.Factor(["vehicle.Ix", "vehicle.Iy", "vehicle.Iz"], name="inertia_factor",
+                           **scale)])
 
 
-def summary(rows: list[dict]) -> str:
-    """Per controller and channel: stabilised flights and percentiles of the key metrics."""
-    lines = [f"{'controller':18s} {'ch':5s} {'stable':>7s} "
-             + " ".join(f"{name + ' p50/p95':>26s}" for name in SUMMARY)]
-    for label in CONTROLLERS:
-        for ch in ("z", "phi", "theta", "psi"):
-            sel = [r for r in rows if r["controller"] == label and r["channel"] == ch]
-            stable = sum(1 for r in sel if r["status"] == "ok"
-                         and math.isfinite(r["settling_time"])
-                         and math.isfinite(r["recovery_time"]))
-            cells = []
-            for name in SUMMARY:
-                v = np.array([r[name] for r in sel], dtype=float)
-                v = v[np.isfinite(v)]
-                unit = next(m.unit for m in METRICS if m.name == name)
-                unit = unit.replace("{y}", "m" if ch == "z" else "rad")
-                cells.append(f"{np.median(v):10.4g} / {np.percentile(v, 95):<9.4g} {unit:4s}"
-                             if v.size else f"{'never':>26s}")
-            lines.append(f"{label:18s} {ch:5s} {stable:3d}/{len(sel):<3d} " + " ".join(cells))
+def summary(cols: dict[str, np.ndarray]) -> str:
+    """Per controller: flights that settled, median / 95th percentile of the key metrics."""
+    lines = [f"{'controller':12s} {'settled':>9s} "
+             + " ".join(f"{m + ' p50/p95':>30s}" for m in SUMMARY)]
+    for name in CONTROLLERS:
+        sel = cols["controller"] == name
+        cells = []
+        for m in SUMMARY:
+            v = cols[m][sel]
+            v = v[np.isfinite(v)]
+            cells.append(f"{np.median(v):14.4g} / {np.percentile(v, 95):<13.4g}" if v.size
+                         else f"{'never':>30s}")
+        lines.append(f"{name:12s} {int(cols['settled'][sel].sum()):4d}/{int(sel.sum()):<4d} "
+                     + " ".join(cells))
     return "\n".join(lines)
 
 
@@ -96,15 +60,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--spread", type=float, default=0.2,
                     help="mass and inertia factors in [1 - spread, 1 + spread] (default 0.2)")
     ap.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
-    ap.add_argument("--out", type=Path, default=Path("monte_carlo.csv"), help="CSV to write")
+    ap.add_argument("--out", type=Path, default=Path("monte-carlo"), help="campaign folder")
     args = ap.parse_args(argv)
     try:
-        rows = run(args.flights, args.spread, args.seed, args.out)
+        result = fs.run_campaign(study(args.flights, args.spread, args.seed), args.out)
+        write_report(args.out)
     except fs.FuzzysmcError as exc:
         print(f"monte_carlo: {exc}", file=sys.stderr)
         return 2
-    print(summary(rows))
-    print(f"wrote {args.out} ({len(rows)} rows)")
+    print(summary(result.to_numpy()))
+    print(f"wrote {args.out / 'flights.parquet'} and {args.out / 'report.html'}")
     return 0
 
 

@@ -5,21 +5,19 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 
 import numpy as np
 import pytest
 
 import fuzzysmc as fs
+from fuzzysmc.campaign import design
 from fuzzysmc.cli import main
 from fuzzysmc.envelope import (
     BAND_FLOOR,
     COMPLETE_MARKER,
-    EnvelopeCase,
     EnvelopeStudy,
     band,
     csv_columns,
-    flight_outcome,
     fly_study,
     run_envelope,
 )
@@ -35,7 +33,7 @@ def test_every_controller_settles_across_the_envelope(disturbed_share):
     study = EnvelopeStudy(n_cases=200, seed=2026, disturbed_share=disturbed_share)
     outcomes = fly_study(study)
     assert len(outcomes) == 200 * 4
-    failed = [(o.controller, o.case_id, o.setpoint, o.status, o.max_error_last_second)
+    failed = [(o.controller, o.case_id, o.setpoint, o.status, o.sse_final)
               for o in outcomes if not o.settled]
     assert not failed, failed[:5]
     # The set-points do cover the envelope, negative yaw and the largest tilts included.
@@ -147,23 +145,28 @@ def test_outside_the_tilt_envelope_attitude_wins_and_the_vehicle_sinks():
         assert np.all(r.output("z")[last] == 0.0), ctrl.name
 
 
-def test_flight_outcome_judges_band_and_times():
-    # A synthetic record: every channel at its set-point from t = 1 s on, except yaw, which ends
-    # 0.01 rad off (outside the 0.005 rad floor of a 0.2 rad step's band).
-    sc = fs.Scenario(duration=4.0, Ts=0.01)
-    r = fs.simulate(P, fs.OpenLoop.hover(P), sc.replace(x0=tuple([0.0] * 10 + [1.0, 0.0])))
-    r.x[:, 0] = np.where(r.t >= 1.0, 0.3, 0.0)
-    r.x[:, 2] = np.where(r.t >= 1.0, -0.2, 0.0)
-    r.x[:, 4] = np.where(r.t >= 1.0, 0.19, 0.0)
-    r.x[:, 10] = 1.0
-    case = EnvelopeCase(7, (0.3, -0.2, 0.2, 1.0), False)
-    o = flight_outcome(r, case, "X", None)
-    assert not o.settled
-    assert o.final_error == pytest.approx((0.0, 0.0, -0.01, 0.0), abs=1e-15)
-    case_ok = EnvelopeCase(7, (0.3, -0.2, 0.19, 1.0), False)
-    o = flight_outcome(r, case_ok, "X", None)
-    assert o.settled and o.settling_time == pytest.approx(1.0, abs=0.011)
-    assert math.isnan(o.recovery_time)
+def test_the_study_is_a_campaign_with_the_same_draws():
+    # The study's campaign samples the set-points issue 8 drew (numpy's generator, phi, theta,
+    # psi, z per case) and disturbs the same cases; its flights are the study's scenarios.
+    study = EnvelopeStudy(n_cases=6, seed=9, disturbed_share=0.5)
+    c = study.campaign()
+    cols = design(c).columns
+    cases = study.cases()
+    rng = np.random.default_rng(9)
+    lo = np.array([-0.9, -0.9, -1.5, 0.5])
+    hi = np.array([0.9, 0.9, 1.5, 8.0])
+    np.testing.assert_array_equal(np.array([k.setpoint for k in cases]),
+                                  lo + (hi - lo) * rng.random((6, 4)))
+    for k in cases:
+        assert tuple(cols[f"{ch}_ref"][k.case_id] for ch in ("phi", "theta", "psi", "z")) \
+            == k.setpoint
+        assert bool(cols["pulses"][k.case_id]) == k.disturbed
+        sc = study.scenario(k)
+        assert [sc.reference(ch).value for ch in ("phi", "theta", "psi", "z")] == \
+            list(k.setpoint)
+        assert len(sc.disturbances) == (4 if k.disturbed else 0)
+        if k.disturbed:
+            assert {d.start for d in sc.disturbances} == {7.0}
     assert band("psi", 0.01) == BAND_FLOOR["psi"] and band("z", 4.0) == pytest.approx(0.08)
 
 

@@ -2,36 +2,36 @@
 
 from __future__ import annotations
 
-import csv
-import math
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 import monte_carlo  # noqa: E402
 
 
-def test_every_perturbed_flight_stabilises_and_is_written(tmp_path):
-    out = tmp_path / "mc.csv"
-    rows = monte_carlo.run(3, 0.2, seed=7, out=out, chunk=4, progress=False)
-    assert len(rows) == 3 * len(monte_carlo.CONTROLLERS) * 4
-    for r in rows:
-        assert 0.8 <= r["mass_factor"] <= 1.2 and 0.8 <= r["inertia_factor"] <= 1.2
-        assert r["status"] == "ok"
-        assert math.isfinite(r["settling_time"]) and math.isfinite(r["recovery_time"]), r
-    with open(out, newline="", encoding="utf-8") as fh:
-        assert len(list(csv.DictReader(fh))) == len(rows)
-    assert "3/3" in monte_carlo.summary(rows)
-    # Seeded: the same seed draws the same vehicles.
-    again = monte_carlo.run(3, 0.2, seed=7, out=tmp_path / "b.csv", progress=False)
-    assert [r["mass_factor"] for r in again] == [r["mass_factor"] for r in rows]
+def test_every_perturbed_flight_settles_and_is_written(tmp_path, capsys):
+    out = tmp_path / "mc"
+    assert monte_carlo.main(["--flights", "3", "--seed", "7", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "3/3" in text and (out / "report.html").is_file()
+    cols = monte_carlo.fs.campaign.read_flights(out)
+    cols = {k: np.array(v) for k, v in cols.to_pydict().items()}
+    assert len(cols["flight_id"]) == 3 * len(monte_carlo.CONTROLLERS)
+    assert ((0.8 <= cols["mass_factor"]) & (cols["mass_factor"] <= 1.2)).all()
+    assert (cols["status"] == "ok").all() and cols["settled"].all()
+    assert np.isfinite(cols["settling_time"]).all() and np.isfinite(cols["recovery_time"]).all()
+    # Seeded: the same seed draws the same vehicles; paired: both controllers fly each one.
+    again = monte_carlo.study(3, 0.2, 7)
+    assert again.identity() == monte_carlo.study(3, 0.2, 7).identity()
+    np.testing.assert_array_equal(cols["mass_factor"][0::2], cols["mass_factor"][1::2])
 
 
-@pytest.mark.parametrize("args,needle", [(["--flights", "0"], "--flights 0"),
+@pytest.mark.parametrize("args,needle", [(["--flights", "0"], "cases = 0"),
                                          (["--spread", "1.5"], "--spread 1.5")])
 def test_bad_arguments_exit_2(tmp_path, capsys, args, needle):
-    assert monte_carlo.main([*args, "--out", str(tmp_path / "x.csv")]) == 2
+    assert monte_carlo.main([*args, "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]

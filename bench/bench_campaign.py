@@ -1,0 +1,119 @@
+"""Benchmark the campaign engine: metrics-only throughput, a 10 000-flight AFGS-ISMC campaign,
+and 1 against 2 workers.
+
+Run:  python bench/bench_campaign.py [--repeats 5] [--batch 16] [--flights 1000] [--full]
+
+1. Vehicle-steps per second of metrics-only flights (``fs.measure``, the paper's 20 s flight at
+   Ts = 1 ms: 20 000 plant steps each) for open loop, ISMC-sat and AFGS-ISMC, one thread and
+   all cores (medians of ``--repeats`` batches of ``--batch`` flights).
+2. A campaign of AFGS-ISMC paper flights (mass and inertia +-20 %) into a folder
+   (``run_campaign``, Parquet included) with ``--flights`` flights, extrapolated to 10 000
+   (``--full`` flies the 10 000).
+3. The same campaign (``--flights`` / 4 flights) on 1 and 2 local workers, threads and
+   processes, side by side: throughput ratios.
+
+Prints the machine line and medians (the machine is noisy; the load average is printed too);
+writes only a temporary folder. Copy the tables into docs/performance.md, "Campaigns".
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+import fuzzysmc as fs
+from fuzzysmc.timing import cores
+
+
+def machine() -> str:
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return (f"{platform.processor() or platform.machine()}, {cores()} cores, "
+            f"{platform.system()}; Python {platform.python_version()}, numpy {np.__version__}, "
+            f"numba {numba.__version__}; load average {load:.2f} at the start")
+
+
+def steps_per_second(ctrl: fs.Controller, workers: int, batch: int, repeats: int) -> float:
+    p = fs.QuadrotorParams()
+    sc = fs.Scenario.paper()
+    cases = [(p, ctrl, sc)] * batch
+    fs.measure_many(cases[:2], workers=workers)  # compiled and warm
+    steps = (sc.n_samples - 1) * batch
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fs.measure_many(cases, workers=workers)
+        times.append(time.perf_counter() - t0)
+    return steps / statistics.median(times)
+
+
+def paper_campaign(flights: int, seed: int = 0) -> fs.Campaign:
+    scale = {"scale": True, "low": 0.8, "high": 1.2}
+    return fs.Campaign(controllers=["AFGS-ISMC"], cases=flights, seed=seed,
+                       scenario={"preset": "paper"}, name="bench",
+                       factors=[fs.Factor("vehicle.m", name="mass", **scale),
+                                fs.Factor(["vehicle.Ix", "vehicle.Iy", "vehicle.Iz"],
+                                          name="inertia", **scale)])
+
+
+def campaign_seconds(flights: int, workers: int, executor: str = "threads",
+                     seed: int = 0) -> float:
+    folder = Path(tempfile.mkdtemp(prefix="fuzzysmc-bench-"))
+    try:
+        c = paper_campaign(flights, seed)
+        t0 = time.perf_counter()
+        fs.run_campaign(c, folder / "c", workers=workers, executor=executor, progress=False)
+        return time.perf_counter() - t0
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--flights", type=int, default=1000)
+    ap.add_argument("--full", action="store_true", help="fly the 10 000-flight campaign")
+    args = ap.parse_args()
+    n_cores = cores()
+    print(machine())
+    p = fs.QuadrotorParams()
+    print(f"\n1. metrics-only paper flights (20 000 steps), {args.batch} per batch, medians of "
+          f"{args.repeats}")
+    print(f"{'controller':12s} {'1 thread':>16s} {f'{n_cores} threads':>16s}  ratio")
+    for name, ctrl in (("open loop", fs.OpenLoop.hover(p)),
+                       ("ISMC-sat", fs.ISMC(p, switching="sat")), ("AFGS-ISMC", fs.AFGSISMC(p))):
+        one = steps_per_second(ctrl, 1, args.batch, args.repeats)
+        many = steps_per_second(ctrl, n_cores, args.batch, args.repeats)
+        print(f"{name:12s} {one / 1e6:10.2f} M/s   {many / 1e6:10.2f} M/s   {many / one:5.2f}")
+    n = 10_000 if args.full else args.flights
+    print(f"\n2. AFGS-ISMC paper flights, campaign of {n} into a folder, {n_cores} threads")
+    campaign_seconds(8, n_cores, seed=1)  # warm
+    dt = campaign_seconds(n, n_cores)
+    est = dt / n * 10_000
+    print(f"   {n} flights in {dt:.1f} s ({n / dt:.1f} flights/s, "
+          f"{n * 20_000 / dt / 1e6:.2f} M vehicle-steps/s); 10 000 flights: "
+          f"{'measured' if n == 10_000 else 'extrapolated'} {est:.0f} s = {est / 60:.2f} min")
+    m = max(args.flights // 4, 16)
+    print(f"\n3. 1 vs 2 workers, campaign of {m} AFGS-ISMC paper flights, side by side "
+          f"(medians of 3)")
+    for executor in ("threads", "processes"):
+        t1, t2 = [], []
+        for r in range(3):
+            t1.append(campaign_seconds(m, 1, executor, seed=r))
+            t2.append(campaign_seconds(m, 2, executor, seed=r))
+        a, b = statistics.median(t1), statistics.median(t2)
+        print(f"   {executor:9s} 1 worker {m / a:6.1f} flights/s, 2 workers {m / b:6.1f} "
+              f"flights/s: {a / b:.2f}x")
+
+
+if __name__ == "__main__":
+    main()

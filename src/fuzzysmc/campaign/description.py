@@ -787,6 +787,7 @@ class Campaign:
                 f"more than {_MAX_FLIGHTS} flights")
         object.__setattr__(self, "_base", (params, nominal, scenario, configs, settings))
         object.__setattr__(self, "_cache", {})
+        object.__setattr__(self, "_plain", {})
         object.__setattr__(self, "_lock", threading.Lock())
         self._trial_builds()
 
@@ -833,12 +834,16 @@ class Campaign:
         return (case, j, case) if self.paired else (int(flight_id), j, int(flight_id))
 
     # ------------------------------------------------------------------------------- building
-    def _draft(self, j: int) -> _Draft:
-        params, nominal, scenario, configs, _ = self._base  # type: ignore[attr-defined]
-        cfg = configs[j]
-        return _Draft(vehicle=params.to_dict(), nominal=nominal.to_dict(),
-                      scenario=copy.deepcopy(self.scenario),
-                      config=cfg.to_dict() if cfg is not None else {})
+    def _bases(self, j: int) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+        """Plain dicts of the base plant, nominal model and controller j's configuration
+        (made once; every flight copies them)."""
+        cache = self._plain  # type: ignore[attr-defined]
+        if j not in cache:
+            params, nominal, _, configs, _ = self._base  # type: ignore[attr-defined]
+            cfg = configs[j]
+            cache[j] = (params.to_dict(), nominal.to_dict(),
+                        cfg.to_dict() if cfg is not None else {})
+        return cache[j]
 
     def _applies(self, f: Factor, t: _Target, j: int) -> bool:
         if t.kind not in ("config", "channel"):
@@ -861,22 +866,29 @@ class Campaign:
         """
         j = controller if isinstance(controller, int) else self.controller_labels.index(
             controller)
-        draft = self._draft(j)
-        touches_controller = []
+        vehicle, nominal_base, config_base = self._bases(j)
+        draft = _Draft(vehicle=dict(vehicle), nominal={}, scenario=_copy_scenario(self.scenario),
+                       config={})
+        touches: list[tuple[Factor, _Target, Any]] = []
         for f, parsed in zip(self.factors, self._targets, strict=True):  # type: ignore[attr-defined]
             if f.name not in values:
                 raise ConfigError(f"factor {f.name}: no value given")
             for t in parsed:
-                if self._applies(f, t, j):
+                if t.kind in ("nominal", "config", "channel"):
+                    if self._applies(f, t, j):
+                        touches.append((f, t, values[f.name]))
+                else:
                     _apply(t, draft, values[f.name], f.scale)
-                    if t.kind in ("nominal", "config", "channel"):
-                        touches_controller.append((t.text, values[f.name]))
         params = QuadrotorParams.from_dict(draft.vehicle)
         scenario = Scenario.from_dict(_active_only(draft.scenario))
-        key = (j, tuple(touches_controller))
+        key = (j, tuple((t.text, v) for _, t, v in touches))
         with self._lock:  # type: ignore[attr-defined]
             ctrl = self._cache.get(key)  # type: ignore[attr-defined]
         if ctrl is None:
+            draft.nominal = dict(nominal_base)
+            draft.config = copy.deepcopy(config_base)
+            for f, t, v in touches:
+                _apply(t, draft, v, f.scale)
             spec = self.controllers[j]
             nominal = QuadrotorParams.from_dict(draft.nominal)
             cfg = ControllerConfig.from_dict(draft.config) if controller_type(
@@ -987,6 +999,16 @@ class Campaign:
 
 def _campaign_from_dict(data: Mapping[str, Any]) -> Campaign:
     return Campaign.from_dict(data)
+
+
+def _copy_scenario(sc: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of a scenario dict deep enough for the factors to change (x0, each reference's
+    and each disturbance's table)."""
+    out = dict(sc)
+    out["x0"] = list(sc["x0"])
+    out["references"] = {k: dict(v) for k, v in sc["references"].items()}
+    out["disturbances"] = [dict(d) for d in sc["disturbances"]]
+    return out
 
 
 def _active_only(sc: dict[str, Any]) -> dict[str, Any]:

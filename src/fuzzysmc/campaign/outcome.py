@@ -32,8 +32,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
 from ..analysis.metrics import MetricsSettings, disturbance_start
 from ..channels import CHANNELS
 from ..sim.measure import FlightMetrics
@@ -54,8 +52,14 @@ def step_sizes(scenario: Scenario) -> dict[str, float]:
     t_d = disturbance_start(scenario)
     ts = float(scenario.Ts)
     hold_end = float(scenario.duration) + ts if t_d is None else float(t_d)
-    # The same sample as fuzzysmc.measure takes the step's target from.
-    n_pre = int(np.count_nonzero(np.arange(scenario.n_samples) * ts < hold_end - 5e-7))
+    # The same sample as fuzzysmc.measure takes the step's target from: the number of k in
+    # [0, N) with k Ts < hold_end - 5e-7 (k Ts grows with k, so it is found from an estimate).
+    limit = hold_end - 5e-7
+    n_pre = min(max(int(math.ceil(limit / ts)), 0), scenario.n_samples)
+    while n_pre > 0 and (n_pre - 1) * ts >= limit:
+        n_pre -= 1
+    while n_pre < scenario.n_samples and n_pre * ts < limit:
+        n_pre += 1
     t_last = max(n_pre - 1, 0) * ts
     ref = scenario.reference_rows([t_last])[0, 0]
     return {c: float(ref[CHANNEL[c].reference_column]) - float(scenario.x0[CHANNEL[c].state_index])

@@ -322,7 +322,7 @@ def write_report(folder: str | Path, *, reference: str | None = None,
                "(NaN, i.e. never settled or recovered, counts as worse than any number; two "
                "NaN tie). Win rate with a 95 % bootstrap interval over the cases; the median "
                f"of {ref} minus the other over the cases where both are numbers, with its 95 % "
-               "bootstrap interval (negative: {ref} lower).".replace("{ref}", ref), "",
+               f"bootstrap interval (negative: {ref} lower).", "",
                "| metric | against | cases | wins | ties | win rate (95 % CI) | median "
                "difference (95 % CI) |", "|---|---|---|---|---|---|---|"]
         for m in metrics:

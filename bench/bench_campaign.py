@@ -2,6 +2,7 @@
 and 1 against 2 workers.
 
 Run:  python bench/bench_campaign.py [--repeats 5] [--batch 16] [--flights 1000] [--full]
+      [--scaling-flights 200]
 
 1. Vehicle-steps per second of metrics-only flights (``fs.measure``, the paper's 20 s flight at
    Ts = 1 ms: 20 000 plant steps each) for open loop, ISMC-sat and AFGS-ISMC, one thread and
@@ -9,8 +10,8 @@ Run:  python bench/bench_campaign.py [--repeats 5] [--batch 16] [--flights 1000]
 2. A campaign of AFGS-ISMC paper flights (mass and inertia +-20 %) into a folder
    (``run_campaign``, Parquet included) with ``--flights`` flights, extrapolated to 10 000
    (``--full`` flies the 10 000).
-3. The same campaign (``--flights`` / 4 flights) on 1 and 2 local workers, threads and
-   processes, side by side: throughput ratios.
+3. The same campaign (``--scaling-flights`` flights) on 1 and 2 local workers, threads and
+   processes, side by side (alternating, medians of 3): throughput ratios.
 
 Prints the machine line and medians (the machine is noisy; the load average is printed too);
 writes only a temporary folder. Copy the tables into docs/performance.md, "Campaigns".
@@ -82,6 +83,7 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--flights", type=int, default=1000)
     ap.add_argument("--full", action="store_true", help="fly the 10 000-flight campaign")
+    ap.add_argument("--scaling-flights", type=int, default=200)
     args = ap.parse_args()
     n_cores = cores()
     print(machine())
@@ -102,7 +104,7 @@ def main() -> None:
     print(f"   {n} flights in {dt:.1f} s ({n / dt:.1f} flights/s, "
           f"{n * 20_000 / dt / 1e6:.2f} M vehicle-steps/s); 10 000 flights: "
           f"{'measured' if n == 10_000 else 'extrapolated'} {est:.0f} s = {est / 60:.2f} min")
-    m = max(args.flights // 4, 16)
+    m = args.scaling_flights
     print(f"\n3. 1 vs 2 workers, campaign of {m} AFGS-ISMC paper flights, side by side "
           f"(medians of 3)")
     for executor in ("threads", "processes"):
@@ -113,6 +115,7 @@ def main() -> None:
         a, b = statistics.median(t1), statistics.median(t2)
         print(f"   {executor:9s} 1 worker {m / a:6.1f} flights/s, 2 workers {m / b:6.1f} "
               f"flights/s: {a / b:.2f}x")
+    print(f"load average at the end: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

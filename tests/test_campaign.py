@@ -332,3 +332,9 @@ def test_replay_of_an_in_memory_row_matches_result_metrics():
                 continue
             got = cols[f"{cm.channel}_{name}"][1]
             assert got == pytest.approx(v, rel=1e-9, abs=1e-12, nan_ok=True), (cm.channel, name)
+
+
+def test_progress_bar_shows_flights_and_rate(capsys):
+    run_campaign(small(cases=2, chunk=1), workers=1, progress=True)
+    err = capsys.readouterr().err
+    assert "campaign" in err and "4/4 flights" in err and "flights/s" in err

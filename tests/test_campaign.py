@@ -19,7 +19,7 @@ from fuzzysmc.campaign.sampling import unit_samples
 from fuzzysmc.channels import CHANNEL, CHANNELS
 
 P = fs.QuadrotorParams()
-SHORT = {"duration": 2.0, "references": {"z": 1.0, "phi": 0.2}}
+SHORT = {"preset": "empty", "duration": 2.0, "references": {"z": 1.0, "phi": 0.2}}
 
 
 def small(**changes):
@@ -167,8 +167,9 @@ def test_grid_is_the_full_product_first_factor_slowest():
 
 # ---------------------------------------------------------------------------- building
 def test_build_sets_every_kind_of_target():
-    sc = {"duration": 2.0, "references": {"z": {"type": "step", "time": 0.0, "final": 1.0},
-                                          "psi": {"type": "smooth_step", "final": 0.3,
+    sc = {"preset": "empty", "duration": 2.0,
+          "references": {"z": {"type": "step", "time": 0.0, "final": 1.0},
+                         "psi": {"type": "smooth_step", "final": 0.3,
                                                   "duration": 0.5}},
           "disturbances": [{"channel": "z", "kind": "pulse", "magnitude": -2.0, "start": 1.0,
                             "duration": 0.2},
@@ -207,7 +208,7 @@ def test_build_sets_every_kind_of_target():
 def test_registry_takes_new_controllers():
     register_controller("hover-test", lambda nominal, config, options: fs.OpenLoop.hover(nominal),
                         takes_config=False, replace=True)
-    c = Campaign(controllers=["hover-test"], cases=2, scenario={"duration": 1.0,
+    c = Campaign(controllers=["hover-test"], cases=2, scenario={"preset": "empty", "duration": 1.0,
                                                                "x0": [0] * 10 + [1.0, 0]},
                  factors=[Factor("vehicle.m", scale=True, low=1.0, high=1.0)])
     r = run_campaign(c, workers=1, progress=False)
@@ -249,7 +250,7 @@ def test_an_invalid_sampled_case_is_a_row_not_a_crash():
     # A normal mass can be drawn negative: that flight is "invalid", the others fly.
     c = small(cases=40, controllers=["ISMC-sat"], factors=[
         Factor("vehicle.m", distribution="normal", mean=0.3, std=0.3)],
-        scenario={"duration": 0.5})
+        scenario={"preset": "empty", "duration": 0.5})
     cols = run_campaign(c, workers=1, progress=False).columns
     bad = cols["vehicle_m"] <= 0
     assert bad.any() and (~bad).any()
@@ -320,7 +321,7 @@ def test_steps_are_the_targets_measure_uses():
 
 def test_replay_of_an_in_memory_row_matches_result_metrics():
     c = small(cases=2, controllers=["AFGS-ISMC"], scenario={
-        "duration": 3.0, "references": {"z": 1.5, "psi": -0.4},
+        "preset": "empty", "duration": 3.0, "references": {"z": 1.5, "psi": -0.4},
         "disturbances": [{"channel": "z", "kind": "pulse", "magnitude": -5.0, "start": 1.5,
                           "duration": 0.2}]})
     cols = run_campaign(c, workers=1, progress=False).columns

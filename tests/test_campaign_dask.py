@@ -12,7 +12,8 @@ distributed = pytest.importorskip("distributed")
 
 def test_local_cluster_rows_equal_the_local_run(tmp_path):
     c = Campaign(controllers=["ISMC-sgn", "AFGS-ISMC"], cases=6, seed=8, chunk=2,
-                 scenario={"duration": 2.0, "references": {"z": 1.0, "theta": -0.2},
+                 scenario={"preset": "empty", "duration": 2.0,
+                           "references": {"z": 1.0, "theta": -0.2},
                            "disturbances": [{"channel": "theta", "kind": "pulse",
                                              "magnitude": 0.1, "start": 1.0, "duration": 0.1}]},
                  factors=[Factor("vehicle.m", scale=True, low=0.8, high=1.2, name="mass"),

@@ -19,7 +19,7 @@ from fuzzysmc.campaign import Campaign, Factor, rebuild, replay, run_campaign
 from fuzzysmc.campaign.store import FLIGHTS, MARKER, PARTS, CampaignStore, read_flights
 from fuzzysmc.cli import main
 
-SCENARIO = {"duration": 2.0, "references": {"z": 1.0, "psi": 0.3},
+SCENARIO = {"preset": "empty", "duration": 2.0, "references": {"z": 1.0, "psi": 0.3},
             "disturbances": [{"channel": "z", "kind": "pulse", "magnitude": -4.0, "start": 1.0,
                               "duration": 0.2}]}
 

@@ -50,8 +50,8 @@ def paper_robustness(cases: int = 10_000, seed: int = 0,
     """
     pulses = [{"channel": c, "kind": "pulse", "magnitude": v, "start": 10.0,
                "duration": PAPER_DISTURBANCE_DURATION} for c, v in PAPER_DISTURBANCES.items()]
-    scenario = {"duration": PAPER_DURATION, "Ts": PAPER_TS, "disturbances": pulses,
-                "name": "paper-robustness"}
+    scenario = {"preset": "paper", "duration": PAPER_DURATION, "Ts": PAPER_TS,
+                "disturbances": pulses, "name": "paper-robustness"}
     factors = [
         Factor("vehicle.m", scale=True, low=0.8, high=1.2, name="mass_scale"),
         Factor(["vehicle.Ix", "vehicle.Iy", "vehicle.Iz"], scale=True, low=0.8, high=1.2,
@@ -94,5 +94,6 @@ def envelope_campaign(*, n_cases: int, seed: int, ranges: dict[str, tuple[float,
                       share=disturbed_share, name="pulses")]
     return Campaign(controllers=tuple(controllers), factors=tuple(factors), cases=n_cases,
                     seed=seed, sampling="random", vehicle={} if vehicle is None else vehicle,
-                    scenario={"duration": duration, "disturbances": pulses, "name": "envelope"},
+                    scenario={"preset": "empty", "duration": duration,
+                              "disturbances": pulses, "name": "envelope"},
                     name="envelope")

@@ -222,7 +222,8 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, *,
     --------
     >>> import fuzzysmc as fs
     >>> c = fs.Campaign(controllers=["ISMC-sat"], cases=2, seed=3,
-    ...                 scenario={"duration": 2.0, "references": {"z": 1.0}},
+    ...                 scenario={"preset": "empty", "duration": 2.0,
+    ...                           "references": {"z": 1.0}},
     ...                 factors=[fs.Factor("vehicle.m", scale=True, low=0.9, high=1.1)])
     >>> r = fs.run_campaign(c, workers=1, progress=False)
     >>> list(r.columns["status"])

@@ -22,7 +22,6 @@ anything flies.
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import tomllib
@@ -43,7 +42,7 @@ PARTS = "parts"
 FLIGHTS = "flights.parquet"
 MARKER = "campaign-complete.json"
 _PART = re.compile(r"^part-(\d{6,})\.parquet$")
-_TMP = ".fuzzysmc-tmp"
+_TMP = ".fuzzysmc-tmp"  # fuzzysmc.files.TEMP_SUFFIX: temporary files of atomic writes
 #: Rows per row group of flights.parquet.
 ROW_GROUP = 65_536
 
@@ -82,38 +81,20 @@ def schema(campaign: Campaign, factor_types: Mapping[str, str]) -> Any:
                                        "campaign_identity": campaign.identity()})
 
 
-def _fsync_dir(folder: Path) -> None:
-    try:
-        fd = os.open(folder, os.O_RDONLY)
-    except OSError:  # pragma: no cover - platforms without folder handles
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)
-
-
 def _atomic_bytes(path: Path, write: Any) -> None:
-    """Call ``write(fh)`` on a temporary file beside ``path``, fsync it and rename it over
-    ``path``; on failure remove the temporary file."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}{_TMP}")
-    try:
-        with open(tmp, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    _fsync_dir(path.parent)
+    """Call ``write(fh)`` on a temporary file beside ``path`` and make it appear as ``path``
+    (flushed, fsync-ed, renamed: :func:`fuzzysmc.files.atomic_write`)."""
+    from ..files import atomic_write
+
+    with atomic_write(path, "wb") as fh:
+        write(fh)
 
 
 def write_text_atomic(path: Path, text: str) -> None:
-    """Write a text file atomically (temporary file, fsync, rename)."""
-    _atomic_bytes(Path(path), lambda fh: fh.write(text.encode("utf-8")))
+    """Write a text file atomically (:func:`fuzzysmc.files.write_text`)."""
+    from ..files import write_text
+
+    write_text(path, text)
 
 
 def _header(campaign: Campaign) -> str:

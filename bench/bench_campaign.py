@@ -25,11 +25,13 @@ import platform
 import shutil
 import statistics
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numba
 import numpy as np
+from numba import njit
 
 import fuzzysmc as fs
 from fuzzysmc.timing import cores
@@ -40,6 +42,33 @@ def machine() -> str:
     return (f"{platform.processor() or platform.machine()}, {cores()} cores, "
             f"{platform.system()}; Python {platform.python_version()}, numpy {np.__version__}, "
             f"numba {numba.__version__}; load average {load:.2f} at the start")
+
+
+@njit(nogil=True)  # a pure compute loop, not cached
+def _burn(n: int) -> float:
+    s = 0.0
+    for i in range(n):
+        s += (i % 7) * 1e-9
+    return s
+
+
+def available_parallelism(n: int = 200_000_000) -> float:
+    """How many cores this process really gets now: the throughput of a GIL-free compute loop on
+    two threads over one (2.0 on an idle 2-core machine; ~1 when another job holds a core)."""
+    _burn(10)
+
+    def wall(k: int) -> float:
+        ts = [threading.Thread(target=_burn, args=(n,)) for _ in range(k)]
+        t0 = time.perf_counter()
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+        return time.perf_counter() - t0
+
+    one = statistics.median(wall(1) for _ in range(3))
+    two = statistics.median(wall(2) for _ in range(3))
+    return 2.0 * one / two
 
 
 def steps_per_second(ctrl: fs.Controller, workers: int, batch: int, repeats: int) -> float:
@@ -66,13 +95,15 @@ def paper_campaign(flights: int, seed: int = 0) -> fs.Campaign:
 
 
 def campaign_seconds(flights: int, workers: int, executor: str = "threads",
-                     seed: int = 0) -> float:
+                     seed: int = 0) -> tuple[float, float]:
+    """Wall time and CPU time of this process (threads; the parent only, for processes) of a
+    campaign into a temporary folder, s."""
     folder = Path(tempfile.mkdtemp(prefix="fuzzysmc-bench-"))
     try:
         c = paper_campaign(flights, seed)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fs.run_campaign(c, folder / "c", workers=workers, executor=executor, progress=False)
-        return time.perf_counter() - t0
+        return time.perf_counter() - t0, time.process_time() - c0
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
@@ -84,10 +115,24 @@ def main() -> None:
     ap.add_argument("--flights", type=int, default=1000)
     ap.add_argument("--full", action="store_true", help="fly the 10 000-flight campaign")
     ap.add_argument("--scaling-flights", type=int, default=200)
+    ap.add_argument("--sections", default="123", help="which sections to run (default 123)")
     args = ap.parse_args()
     n_cores = cores()
     print(machine())
+    print(f"available parallelism (compute loop, 2 threads over 1): "
+          f"{available_parallelism():.2f}")
     p = fs.QuadrotorParams()
+    if "1" in args.sections:
+        section_1(p, n_cores, args)
+    if "2" in args.sections:
+        section_2(n_cores, args)
+    if "3" in args.sections:
+        section_3(args)
+    print(f"load average at the end: {os.getloadavg()[0]:.2f}; available parallelism "
+          f"{available_parallelism():.2f}")
+
+
+def section_1(p: fs.QuadrotorParams, n_cores: int, args: argparse.Namespace) -> None:
     print(f"\n1. metrics-only paper flights (20 000 steps), {args.batch} per batch, medians of "
           f"{args.repeats}")
     print(f"{'controller':12s} {'1 thread':>16s} {f'{n_cores} threads':>16s}  ratio")
@@ -96,26 +141,39 @@ def main() -> None:
         one = steps_per_second(ctrl, 1, args.batch, args.repeats)
         many = steps_per_second(ctrl, n_cores, args.batch, args.repeats)
         print(f"{name:12s} {one / 1e6:10.2f} M/s   {many / 1e6:10.2f} M/s   {many / one:5.2f}")
+
+
+def section_2(n_cores: int, args: argparse.Namespace) -> None:
     n = 10_000 if args.full else args.flights
     print(f"\n2. AFGS-ISMC paper flights, campaign of {n} into a folder, {n_cores} threads")
     campaign_seconds(8, n_cores, seed=1)  # warm
-    dt = campaign_seconds(n, n_cores)
+    dt, cpu = campaign_seconds(n, n_cores)
     est = dt / n * 10_000
     print(f"   {n} flights in {dt:.1f} s ({n / dt:.1f} flights/s, "
-          f"{n * 20_000 / dt / 1e6:.2f} M vehicle-steps/s); 10 000 flights: "
-          f"{'measured' if n == 10_000 else 'extrapolated'} {est:.0f} s = {est / 60:.2f} min")
+          f"{n * 20_000 / dt / 1e6:.2f} M vehicle-steps/s; CPU {1e3 * cpu / n:.1f} ms per "
+          f"flight); 10 000 flights: {'measured' if n == 10_000 else 'extrapolated'} "
+          f"{est:.0f} s = {est / 60:.2f} min; at this CPU time per flight on {n_cores} idle "
+          f"cores: {cpu / n * 10_000 / n_cores:.0f} s")
+
+
+def section_3(args: argparse.Namespace) -> None:
     m = args.scaling_flights
     print(f"\n3. 1 vs 2 workers, campaign of {m} AFGS-ISMC paper flights, side by side "
           f"(medians of 3)")
     for executor in ("threads", "processes"):
-        t1, t2 = [], []
+        t1, t2, c1, c2 = [], [], [], []
         for r in range(3):
-            t1.append(campaign_seconds(m, 1, executor, seed=r))
-            t2.append(campaign_seconds(m, 2, executor, seed=r))
+            w, c = campaign_seconds(m, 1, executor, seed=r)
+            t1.append(w)
+            c1.append(c)
+            w, c = campaign_seconds(m, 2, executor, seed=r)
+            t2.append(w)
+            c2.append(c)
         a, b = statistics.median(t1), statistics.median(t2)
+        cpu = (f"; CPU per flight {1e3 * statistics.median(c1) / m:.1f} vs "
+               f"{1e3 * statistics.median(c2) / m:.1f} ms" if executor == "threads" else "")
         print(f"   {executor:9s} 1 worker {m / a:6.1f} flights/s, 2 workers {m / b:6.1f} "
-              f"flights/s: {a / b:.2f}x")
-    print(f"load average at the end: {os.getloadavg()[0]:.2f}")
+              f"flights/s: {a / b:.2f}x{cpu}")
 
 
 if __name__ == "__main__":

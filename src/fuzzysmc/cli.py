@@ -437,7 +437,8 @@ def _add_campaign(sub: argparse._SubParsersAction) -> None:
     run.add_argument("description", metavar="FILE.toml", help="campaign description")
     run.add_argument("--out", metavar="DIR", required=True, help="campaign folder")
     run.add_argument("--workers", type=int, default=None, metavar="N",
-                     help="local threads (default: all cores)")
+                     help="local threads, or processes with --executor processes (default: "
+                          "all cores)")
     run.add_argument("--executor", choices=("threads", "processes"), default="threads",
                      help="local execution (default: %(default)s)")
     run.add_argument("--scheduler", metavar="ADDR", default=None,

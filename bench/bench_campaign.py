@@ -85,9 +85,9 @@ def steps_per_second(ctrl: fs.Controller, workers: int, batch: int, repeats: int
     return steps / statistics.median(times)
 
 
-def paper_campaign(flights: int, seed: int = 0) -> fs.Campaign:
+def paper_campaign(flights: int, seed: int = 0, chunk: int = 64) -> fs.Campaign:
     scale = {"scale": True, "low": 0.8, "high": 1.2}
-    return fs.Campaign(controllers=["AFGS-ISMC"], cases=flights, seed=seed,
+    return fs.Campaign(controllers=["AFGS-ISMC"], cases=flights, seed=seed, chunk=chunk,
                        scenario={"preset": "paper"}, name="bench",
                        factors=[fs.Factor("vehicle.m", name="mass", **scale),
                                 fs.Factor(["vehicle.Ix", "vehicle.Iy", "vehicle.Iz"],
@@ -95,12 +95,12 @@ def paper_campaign(flights: int, seed: int = 0) -> fs.Campaign:
 
 
 def campaign_seconds(flights: int, workers: int, executor: str = "threads",
-                     seed: int = 0) -> tuple[float, float]:
+                     seed: int = 0, chunk: int = 64) -> tuple[float, float]:
     """Wall time and CPU time of this process (threads; the parent only, for processes) of a
     campaign into a temporary folder, s."""
     folder = Path(tempfile.mkdtemp(prefix="fuzzysmc-bench-"))
     try:
-        c = paper_campaign(flights, seed)
+        c = paper_campaign(flights, seed, chunk)
         t0, c0 = time.perf_counter(), time.process_time()
         fs.run_campaign(c, folder / "c", workers=workers, executor=executor, progress=False)
         return time.perf_counter() - t0, time.process_time() - c0
@@ -114,7 +114,7 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--flights", type=int, default=1000)
     ap.add_argument("--full", action="store_true", help="fly the 10 000-flight campaign")
-    ap.add_argument("--scaling-flights", type=int, default=200)
+    ap.add_argument("--scaling-flights", type=int, default=256)
     ap.add_argument("--sections", default="123", help="which sections to run (default 123)")
     args = ap.parse_args()
     n_cores = cores()
@@ -158,15 +158,17 @@ def section_2(n_cores: int, args: argparse.Namespace) -> None:
 
 def section_3(args: argparse.Namespace) -> None:
     m = args.scaling_flights
-    print(f"\n3. 1 vs 2 workers, campaign of {m} AFGS-ISMC paper flights, side by side "
-          f"(medians of 3)")
+    # Chunks of 16 flights: 2 workers get equal shares (with 64-flight chunks a small campaign
+    # ends on one worker's last chunk).
+    print(f"\n3. 1 vs 2 workers, campaign of {m} AFGS-ISMC paper flights in chunks of 16, side "
+          f"by side (medians of 3)")
     for executor in ("threads", "processes"):
         t1, t2, c1, c2 = [], [], [], []
         for r in range(3):
-            w, c = campaign_seconds(m, 1, executor, seed=r)
+            w, c = campaign_seconds(m, 1, executor, seed=r, chunk=16)
             t1.append(w)
             c1.append(c)
-            w, c = campaign_seconds(m, 2, executor, seed=r)
+            w, c = campaign_seconds(m, 2, executor, seed=r, chunk=16)
             t2.append(w)
             c2.append(c)
         a, b = statistics.median(t1), statistics.median(t2)

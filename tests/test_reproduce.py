@@ -20,7 +20,7 @@ from fuzzysmc.analysis.report import (
     markdown_to_html,
     shift_headings,
 )
-from fuzzysmc.progress import ProgressBar, format_duration
+from fuzzysmc.progress import Progress
 
 # --- claims on synthetic metric tables -----------------------------------------------------
 
@@ -165,21 +165,23 @@ def test_shift_headings_outside_code():
 
 # --- progress bar --------------------------------------------------------------------------
 
-def test_progress_bar_eta_and_silence():
-    clock = iter([0.0, 3.0, 10.0]).__next__
+def test_progress_bar_counts_and_silence():
     buf = io.StringIO()
-    bar = ProgressBar(10, "runs", stream=buf, force=True, clock=clock)
-    bar.update(3)           # 3 units in 3 s: 7 s to go
-    assert "3/10" in buf.getvalue() and "ETA 0:07" in buf.getvalue()
-    assert " 30%" in buf.getvalue()
-    bar.update(10)
-    assert buf.getvalue().rstrip().endswith("elapsed 0:10  ETA 0:00")
-    bar.close()
-    assert buf.getvalue().endswith("\n")
-    quiet = io.StringIO()          # not a TTY and not forced: silent
-    ProgressBar(5, stream=quiet).update(2)
-    assert quiet.getvalue() == ""
-    assert format_duration(3725) == "1:02:05" and format_duration(math.nan) == "--:--"
+    with Progress(10, "runs", unit="runs", enabled=True, stream=buf) as bar:
+        bar.update(3)                   # absolute, as simulate_many's callback
+        bar.advance(2)
+        assert bar.done == 5
+        bar.update(10)
+    text = buf.getvalue()
+    assert "10/10" in text and "100%" in text and text.endswith("\n")
+    quiet = io.StringIO()               # not a TTY and not forced: silent
+    q = Progress(5, stream=quiet)
+    q.update(2)
+    assert quiet.getvalue() == "" and not q.active and q.done == 2
+    off = io.StringIO()                 # --no-progress beats a terminal
+    off.isatty = lambda: True  # type: ignore[method-assign]
+    Progress(5, stream=off, enabled=False).update(5)
+    assert off.getvalue() == ""
 
 
 # --- end to end ------------------------------------------------------------------------------

@@ -1,120 +1,99 @@
-"""A small dependency-free progress bar on stderr: fraction, count, elapsed time and ETA.
+"""Progress bars of the long commands (reproduce, envelope, campaign, tune), drawn by tqdm.
 
-It is silent when the stream is not a terminal (logs, CI, pipes) unless ``force=True``, so a
-redirected ``fuzzysmc reproduce`` writes nothing but its one-line summary. The bar's ``update``
-method has the ``callback(done, total)`` signature of :func:`fuzzysmc.simulate_many`.
+One policy for all of them: ``enabled=None`` draws only when the stream is a terminal (logs,
+CI and pipes stay clean: a redirected ``fuzzysmc reproduce`` writes nothing but its summary),
+``True`` forces the bar, ``False`` (``--no-progress``) silences it.
 """
 
 from __future__ import annotations
 
 import sys
-import time
-from collections.abc import Callable
-from typing import TextIO
+from typing import Any, TextIO
 
-__all__ = ["ProgressBar", "format_duration"]
+__all__ = ["Progress", "progress_bar"]
 
-
-def format_duration(seconds: float) -> str:
-    """Format a duration in s as ``M:SS`` (or ``H:MM:SS``); ``--:--`` when unknown."""
-    if not seconds >= 0.0 or seconds == float("inf"):
-        return "--:--"
-    s = int(round(seconds))
-    h, rem = divmod(s, 3600)
-    m, s = divmod(rem, 60)
-    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
+# "campaign:  40%|####      | 400/1000 flights [00:12<00:18, 33.1 flights/s, best 0.12]"
+_FORMAT = ("{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt}{unit} "
+           "[{elapsed}<{remaining}, {rate_fmt}{postfix}]")
 
 
-class ProgressBar:
-    """Progress of ``total`` units of work, drawn on one terminal line.
+class Progress:
+    """A progress bar of ``total`` units; a no-op when disabled.
 
-    Parameters
-    ----------
-    total : int
-        Number of units of work (>= 0).
-    label : str
-        Text before the bar.
-    stream : text stream, optional
-        Where to draw (default ``sys.stderr``).
-    force : bool
-        Draw even when ``stream`` is not a TTY.
-    enabled : bool
-        ``False`` silences the bar completely (``--no-progress``).
-    width : int
-        Number of characters of the bar itself.
-    clock : callable, optional
-        Monotonic clock in s (injectable for tests); default :func:`time.monotonic`.
+    ``update(done)`` sets the absolute count (the ``callback(done, total)`` signature of
+    :func:`fuzzysmc.simulate_many`), ``advance(n)`` adds to it, ``set_postfix(text)`` shows a
+    short status (e.g. the best objective so far).
 
     Examples
     --------
     >>> import io
     >>> buf = io.StringIO()
-    >>> bar = ProgressBar(4, "runs", stream=buf, force=True, clock=iter([0.0, 2.0]).__next__)
-    >>> bar.update(1)
-    >>> buf.getvalue().strip()
-    'runs [#####...............]  25%  1/4  elapsed 0:02  ETA 0:06'
+    >>> with Progress(4, "runs", unit="runs", enabled=True, stream=buf) as bar:
+    ...     bar.update(1)
+    ...     bar.advance(3)
+    >>> "4/4" in buf.getvalue() and "runs" in buf.getvalue()
+    True
+    >>> quiet = io.StringIO()           # not a terminal, not forced: silent
+    >>> Progress(4, "runs", stream=quiet).update(2); quiet.getvalue()
+    ''
     """
 
-    def __init__(self, total: int, label: str = "", *, stream: TextIO | None = None,
-                 force: bool = False, enabled: bool = True, width: int = 20,
-                 clock: Callable[[], float] | None = None) -> None:
+    def __init__(self, total: int, desc: str = "", *, unit: str = "it", initial: int = 0,
+                 enabled: bool | None = None, stream: TextIO | None = None) -> None:
+        stream = stream if stream is not None else sys.stderr
+        if enabled is None:
+            isatty = getattr(stream, "isatty", None)
+            enabled = bool(isatty()) if callable(isatty) else False
         self.total = max(int(total), 0)
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.width = int(width)
-        self._clock = clock if clock is not None else time.monotonic
-        isatty = getattr(self.stream, "isatty", None)
-        tty = bool(isatty()) if callable(isatty) else False
-        self.active = bool(enabled) and (force or tty)
-        self.done = 0
-        self._start = self._clock() if self.active else 0.0
-        self._last_draw = -1.0
-        self._last_len = 0
+        self.done = int(initial)
+        self._bar: Any = None
+        if enabled:
+            from tqdm import tqdm
 
-    def render(self, done: int, elapsed: float) -> str:
-        """The text of the bar after ``done`` units in ``elapsed`` s (no carriage return)."""
-        total = self.total
-        frac = 1.0 if total == 0 else min(max(done / total, 0.0), 1.0)
-        filled = int(round(frac * self.width))
-        bar = "#" * filled + "." * (self.width - filled)
-        # Constant-rate extrapolation: the remaining units take as long per unit as the done ones.
-        eta = elapsed * (1.0 - frac) / frac if frac > 0.0 else float("nan")
-        head = f"{self.label} " if self.label else ""
-        return (f"{head}[{bar}] {100.0 * frac:3.0f}%  {done}/{total}  "
-                f"elapsed {format_duration(elapsed)}  ETA {format_duration(eta)}")
+            self._bar = tqdm(total=self.total, initial=self.done, desc=desc, unit=f" {unit}",
+                             file=stream, dynamic_ncols=True, smoothing=0.1, leave=True,
+                             mininterval=0.1, bar_format=_FORMAT)
+
+    @property
+    def active(self) -> bool:
+        """Whether the bar draws anything."""
+        return self._bar is not None
 
     def update(self, done: int, total: int | None = None) -> None:
-        """Set the progress to ``done`` units (of ``total``, if given) and redraw if due."""
-        if total is not None:
+        """Set the progress to ``done`` units (of ``total``, if given)."""
+        if total is not None and int(total) != self.total:
             self.total = max(int(total), 0)
+            if self._bar is not None:
+                self._bar.total = self.total
+                self._bar.refresh()
+        step = int(done) - self.done
         self.done = int(done)
-        if not self.active:
-            return
-        now = self._clock()
-        finished = self.done >= self.total
-        # Redraw at most ten times a second, but always draw the final state.
-        if not finished and self._last_draw >= 0.0 and now - self._last_draw < 0.1:
-            return
-        self._last_draw = now
-        text = self.render(self.done, now - self._start)
-        pad = " " * max(self._last_len - len(text), 0)
-        self._last_len = len(text)
-        self.stream.write("\r" + text + pad)
-        self.stream.flush()
+        if self._bar is not None and step:
+            self._bar.update(step)
 
     def advance(self, n: int = 1) -> None:
         """Add ``n`` units of done work."""
         self.update(self.done + n)
 
-    def close(self) -> None:
-        """End the bar's line (only if it drew anything)."""
-        if self.active and self._last_len:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._last_len = 0
+    def set_postfix(self, text: str) -> None:
+        """Show ``text`` after the bar (e.g. ``best 0.123``)."""
+        if self._bar is not None:
+            self._bar.set_postfix_str(text)
 
-    def __enter__(self) -> ProgressBar:
+    def close(self) -> None:
+        """End the bar's line."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self) -> Progress:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def progress_bar(total: int, desc: str, *, unit: str = "it", initial: int = 0,
+                 enabled: bool | None = None) -> Progress:
+    """A :class:`Progress` on stderr (the form the commands use)."""
+    return Progress(total, desc, unit=unit, initial=initial, enabled=enabled)

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError, FuzzysmcError
+from ..progress import progress_bar
 from ..sim.measure import metric_columns
 from .description import Campaign
 from .outcome import outcome
@@ -260,7 +261,7 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, *,
             flights = range(c * chunk, min((c + 1) * chunk, total))
             yield c, payload, flights.start, chunk_values(campaign, plan, flights)
 
-    bar = _progress_bar(total, already, progress)
+    bar = progress_bar(total, "campaign", unit="flights", initial=already, enabled=progress)
 
     def on_done(c: int, cols: dict[str, list[Any]]) -> None:
         nonlocal flown
@@ -270,7 +271,7 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, *,
         else:
             memory[c] = cols
         flown += n
-        bar.update(n)
+        bar.advance(n)
 
     try:
         if client is not None:
@@ -325,26 +326,3 @@ def _check_stored_design(store: CampaignStore, campaign: Campaign, plan: Design,
                                   f"{t[n][i]!r} but the sampler now gives {want[n]!r} (another "
                                   "numpy or scipy?); continue it with the versions it started "
                                   "with, or start a new folder")
-
-
-class _NoBar:
-    def update(self, n: int) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-
-def _progress_bar(total: int, initial: int, progress: bool | None) -> Any:
-    import sys
-
-    if progress is False:
-        return _NoBar()
-    if progress is None and not sys.stderr.isatty():
-        return _NoBar()
-    from tqdm import tqdm
-
-    return tqdm(total=total, initial=initial, unit=" flights", desc="campaign",
-                dynamic_ncols=True, smoothing=0.1, file=sys.stderr,
-                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} flights "
-                           "[{elapsed}<{remaining}, {rate_fmt}]")

@@ -23,7 +23,7 @@ from ..control.base import Controller
 from ..errors import ConfigError
 from ..files import OutputFolder, output_error_from
 from ..params import QuadrotorParams
-from ..progress import ProgressBar
+from ..progress import progress_bar
 from ..sim.result import CSV_BYTES_PER_ROW, Result, sidecar_path
 from ..sim.scenario import Scenario
 from .figures import FIGURES, figure_makers
@@ -172,7 +172,7 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
     folder.command = command
 
     n_units = len(ctrls) + len(FIGURES) + 2
-    bar = ProgressBar(n_units, "reproduce", force=bool(progress), enabled=progress is not False)
+    bar = progress_bar(n_units, "reproduce", unit="jobs", enabled=progress)
     try:
         # 1. Fly.
         t0 = time.perf_counter()

@@ -559,7 +559,8 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
     dt = time.perf_counter() - t0
     total = result.campaign.n_flights
     rate = f", {result.flown / dt:.1f} flights/s" if result.flown and dt > 0 else ""
-    print(f"fuzzysmc campaign run: {total} flights in {result.out_dir / 'flights.parquet'} "
+    where = result.out_dir / "flights.parquet" if result.out_dir is not None else "memory"
+    print(f"fuzzysmc campaign run: {total} flights in {where} "
           f"({result.flown} flown now in {dt:.1f} s{rate}, {total - result.flown} before)")
     return 0
 

@@ -422,12 +422,13 @@ def _parse_target(text: str, params: QuadrotorParams, scenario: Scenario,
                 raise _unknown(text, "reference channel", REFERENCE_ORDER)
             ref = scenario.reference(str(ch))
             if len(tok) == 3:
-                if not any(f.name in ("value", "final") for f in dataclasses.fields(ref)):
+                if not any(f.name in ("value", "final")
+                           for f in dataclasses.fields(ref)):  # type: ignore[arg-type]
                     raise ConfigError(f"factor target {text!r}: a {ref.type_name} reference has "
                                       "no set-point; target one of its fields "
                                       f"(scenario.references.{ch}.<field>)")
                 return _Target(text, "setpoint", ch)
-            names = [f.name for f in dataclasses.fields(ref)
+            names = [f.name for f in dataclasses.fields(ref)  # type: ignore[arg-type]
                      if isinstance(getattr(ref, f.name), float)]
             if tok[3] not in names:
                 raise _unknown(text, f"field of the {ref.type_name} reference of {ch}", names)
@@ -693,7 +694,7 @@ class Campaign:
         if not isinstance(ctrl, Sequence) or len(ctrl) == 0:
             raise ConfigError("campaign.controllers: an empty campaign (no controllers)")
         specs = tuple(ControllerSpec.from_any(c, i) for i, c in enumerate(ctrl))
-        labels = [s.label for s in specs]
+        labels = [str(s.label) for s in specs]  # set by ControllerSpec
         dup = sorted({x for x in labels if labels.count(x) > 1})
         if dup:
             raise ConfigError(f"campaign.controllers: label {dup[0]!r} appears twice (give "
@@ -733,13 +734,13 @@ class Campaign:
                                   "another name")
             if f.name in seen:
                 raise ConfigError(f"factor {f.name}: two factors have this name")
-            seen[f.name] = f.name
+            seen[str(f.name)] = str(f.name)
             parsed = tuple(_parse_target(t, params, scenario, any_config) for t in f.targets)
             for t in parsed:
                 if t.text in claimed:
                     raise ConfigError(f"factor {f.name}: target {t.text} is already set by "
                                       f"factor {claimed[t.text]}")
-                claimed[t.text] = f.name
+                claimed[t.text] = str(f.name)
                 if f.scale and t.value_type in ("bool", "str"):
                     raise ConfigError(f"factor {f.name}: scale = true needs a numeric target, "
                                       f"{t.text} is {t.value_type}")
@@ -779,8 +780,8 @@ class Campaign:
                                       "sampling = 'grid'")
             if self.cases is None:
                 raise ConfigError(f"campaign.cases: needed for sampling = {self.sampling!r}")
-        require(_is_int(self.cases) and self.cases >= 0, o, "cases", self.cases,
-                "must be an integer >= 0")
+        require(self.cases is not None and _is_int(self.cases) and self.cases >= 0, o, "cases",
+                self.cases, "must be an integer >= 0")
         if self.cases == 0:
             raise ConfigError("campaign.cases = 0: an empty campaign (no cases)")
         require(self.n_flights <= _MAX_FLIGHTS, o, "cases", self.cases,
@@ -799,7 +800,7 @@ class Campaign:
     @property
     def controller_labels(self) -> tuple[str, ...]:
         """The controllers' labels, in flight order."""
-        return tuple(s.label for s in self.controllers)  # type: ignore[union-attr]
+        return tuple(s.label for s in self.controllers)
 
     @property
     def n_cases(self) -> int:

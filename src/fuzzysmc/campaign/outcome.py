@@ -90,7 +90,7 @@ def outcome(metrics: FlightMetrics, scenario: Scenario,
         if settings.band * abs(steps[c]) < BAND_FLOOR[c]:
             settled = settled and m["sse_final"] <= BAND_FLOOR[c]
             continue
-        exit_time = t_d + m["recovery_time"] if disturbed else m["settling_time"]
+        exit_time = (t_d + m["recovery_time"] if t_d is not None else m["settling_time"])
         settled = settled and exit_time <= end  # NaN compares False
     return {"settled": bool(settled), "disturbed": disturbed,
             "settling_time": _latest(settle) if settle else 0.0,

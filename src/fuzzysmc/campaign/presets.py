@@ -54,7 +54,7 @@ def paper_robustness(cases: int = 10_000, seed: int = 0,
                 "disturbances": pulses, "name": "paper-robustness"}
     factors = [
         Factor("vehicle.m", scale=True, low=0.8, high=1.2, name="mass_scale"),
-        Factor(["vehicle.Ix", "vehicle.Iy", "vehicle.Iz"], scale=True, low=0.8, high=1.2,
+        Factor(("vehicle.Ix", "vehicle.Iy", "vehicle.Iz"), scale=True, low=0.8, high=1.2,
                name="inertia_scale"),
         *setpoint_factors(),
         Factor("scenario.disturbances.start", low=8.0, high=12.0, name="pulse_start"),

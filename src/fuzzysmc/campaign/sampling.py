@@ -154,7 +154,7 @@ def design(campaign: Campaign) -> Design:
             cols[f.name] = _inverse_cdf(f, u[:, i])
     for f in factors:
         if not f.random:
-            cols[f.name] = _share(float(f.share), n)  # type: ignore[arg-type]
+            cols[f.name] = _share(float(f.share), n)
     ordered = {f.name: cols[f.name] for f in factors}
     for name, c in ordered.items():
         assert c.shape[0] == n, (name, c.shape, n)

@@ -14,10 +14,13 @@ import math
 import os
 import sys
 from collections.abc import Sequence
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from ._version import __version__
 from .errors import ConfigError, FuzzysmcError
+
+if TYPE_CHECKING:
+    from .fuzzy.system import FuzzySystem
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 3
@@ -687,7 +690,7 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
     ev.set_defaults(func=_cmd_fuzzy_eval)
 
 
-def _fuzzy_source(source: str, orientation: str):  # -> FuzzySystem
+def _fuzzy_source(source: str, orientation: str) -> FuzzySystem:
     from .fuzzy import fls1, fls2
     from .fuzzy.fis import read_fis
 

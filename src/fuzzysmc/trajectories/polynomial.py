@@ -19,6 +19,7 @@ well-conditioned B-spline collocation.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
@@ -72,7 +73,8 @@ def evaluate_pieces(breaks: np.ndarray, coefficients: np.ndarray, t: np.ndarray
     return out
 
 
-def peak_norm(f, knots: np.ndarray, per_segment: int = 64) -> float:
+def peak_norm(f: Callable[[np.ndarray], np.ndarray], knots: np.ndarray,
+              per_segment: int = 64) -> float:
     """Maximum over ``[knots[0], knots[-1]]`` of the Euclidean norm of ``f(t)`` (N, C).
 
     The norm is sampled ``per_segment`` times per knot interval, then the best sample is

@@ -56,7 +56,7 @@ def test_the_walk_finds_the_api():
     names = {n for n, _ in CALLABLES}
     assert len(CALLABLES) > 150
     assert {"fuzzysmc.simulate", "fuzzysmc.Controller.update", "fuzzysmc.run_campaign",
-            "fuzzysmc.FuzzySystem.infer", "fuzzysmc.trajectories.Circle.rate"} <= names
+            "fuzzysmc.FuzzySystem.evaluate", "fuzzysmc.trajectories.Circle.rate"} <= names
 
 
 @pytest.mark.parametrize("name, func", CALLABLES, ids=[n for n, _ in CALLABLES])

@@ -28,8 +28,9 @@ once per worker into a temporary folder and the tests import fuzzysmc from there
 (``PYTHONPATH``). Each mutant gets a fresh ``NUMBA_CACHE_DIR`` (numba recompiles every kernel
 after a source change anyway, fuzzysmc/_jit.py), no bytecode caches, no pytest cache and no
 hypothesis database, and hypothesis runs with a fixed seed. A stage that runs more than
-``--timeout-factor`` times its unmutated (baseline) duration, at least 30 s, is stopped: the
-mutant counts as killed (``timeout``).
+``--timeout-factor`` times its unmutated (baseline) duration, at least 60 s, is stopped: the
+mutant counts as killed (``timeout``). The tests load this file as a pytest plugin, which turns
+off hypothesis's shrinking and example database (:func:`pytest_configure`).
 
 Usage::
 
@@ -70,6 +71,7 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 NJIT = "njit"  # the function selector "every @njit function of the file"
+MIN_TIMEOUT = 60.0  # s: a stage is never stopped before (the machine is shared and noisy)
 
 
 @dataclass(frozen=True)
@@ -436,8 +438,10 @@ class Worker:
 
     def env(self, cache: Path) -> dict[str, str]:
         env = dict(os.environ)
+        # The copy's sources, and this file as a pytest plugin (-p mutate).
         env["PYTHONPATH"] = os.pathsep.join(
-            [str(self.tree / "src")] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+            [str(self.tree / "src"), str(Path(__file__).resolve().parent)]
+            + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
         env["NUMBA_CACHE_DIR"] = str(cache)
         env["PYTHONDONTWRITEBYTECODE"] = "1"
         env.pop("PYTHONPYCACHEPREFIX", None)
@@ -470,7 +474,7 @@ class Worker:
         with self._cache() as cache:
             for i, stage in enumerate(target.stages):
                 cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-rfE", "--tb=line",
-                       "-p", "no:cacheprovider", "--hypothesis-seed=0", *stage]
+                       "-p", "no:cacheprovider", "-p", "mutate", "--hypothesis-seed=0", *stage]
                 t0 = time.perf_counter()
                 limit = None if timeouts is None else timeouts[i]
                 code, text = _run(cmd, self.tree, self.env(cache), limit)
@@ -555,6 +559,17 @@ def _run_all(jobs: int, fn: Any, items: Sequence[Any], interrupted: threading.Ev
                 for proc in list(_children):
                     _stop(proc)
         pool.shutdown(wait=True)
+
+
+def pytest_configure(config: Any) -> None:
+    """Loaded by the tests of every mutant (``-p mutate``): hypothesis reports the first
+    failing example without shrinking it (shrinking a killed mutant's example took longer than
+    the tests themselves) and keeps no example database (every mutant starts alike)."""
+    from hypothesis import Phase, settings
+
+    settings.register_profile("fuzzysmc-mutation", database=None,
+                              phases=(Phase.explicit, Phase.reuse, Phase.generate))
+    settings.load_profile("fuzzysmc-mutation")
 
 
 # ---------------------------------------------------------------------------------- results
@@ -673,8 +688,16 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     return args
 
 
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parse(argv)
+    # Ctrl-C, and kill -TERM of a run in the background (where SIGINT is ignored), stop the
+    # tests and keep the results so far.
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
     if args.report:
         print(report(json.loads(args.results.read_text(encoding="utf-8"))))
         return 0
@@ -730,7 +753,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             if outcome.status != "survived":
                 raise SystemExit(f"baseline of {name} fails: {outcome.detail}")
             results.data["baseline"][name] = outcome.stage_seconds
-            timeouts[name] = [max(args.timeout_factor * s, 30.0) for s in outcome.stage_seconds]
+            timeouts[name] = [max(args.timeout_factor * s, MIN_TIMEOUT)
+                              for s in outcome.stage_seconds]
             print(f"baseline {name}: " + ", ".join(f"{s:.0f} s" for s in outcome.stage_seconds),
                   flush=True)
 

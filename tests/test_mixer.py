@@ -12,6 +12,7 @@ from scipy.optimize import linprog
 
 from fuzzysmc import QuadrotorParams
 from fuzzysmc.mixer import (
+    allocate,
     allocation_matrix,
     inverse_allocation,
     mix,
@@ -35,6 +36,18 @@ def test_inverse_allocation_round_trip(w):
     back = np.zeros(4)
     inverse_allocation(mixer_coefficients(params), u, back)
     np.testing.assert_allclose(back, w2, rtol=1e-9, atol=1e-7 * max(1.0, w2.max()))
+
+
+@settings(max_examples=100, deadline=None)
+@given(w2=st.lists(st.floats(-1e5, 8e5), min_size=4, max_size=4))
+def test_allocate_is_the_matrix_of_eq5(w2):
+    # Each squared speed has its own place in eq. (5): four different values, any sign (an
+    # ideal actuator's negative squared speed).
+    params = QuadrotorParams()
+    u = np.full(4, np.nan)
+    allocate(mixer_coefficients(params), np.array(w2), u)
+    want = allocation_matrix(params.b, params.d, params.l) @ np.array(w2)
+    np.testing.assert_allclose(u, want, rtol=1e-12, atol=1e-15 * np.abs(w2).max())
 
 
 def test_inverse_matches_linalg():

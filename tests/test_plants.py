@@ -10,6 +10,7 @@ import pytest
 from scipy.signal import welch
 
 import fuzzysmc as fs
+from fuzzysmc.mixer import allocation_matrix
 from fuzzysmc.plants.rigid_body import (
     paper_state,
     rigid_body_coefficients,
@@ -249,6 +250,51 @@ def test_loss_of_effectiveness_and_stuck_rotor():
     np.testing.assert_allclose(r.rotor_speeds[before], r.rotor_speeds_cmd[before])
 
 
+def test_fast_motor_lag_converges_to_instant_rotors():
+    # dw/dt = (w_cmd - w) / tau: the speeds trail their commands by about tau times their rate,
+    # so the flight differs from the one with instant rotors by O(tau) and converges to it as
+    # tau -> 0 (halving tau halves the gap). With a lag, the plant turns its own rotor speeds
+    # into thrust, torques and the residual speed w1 - w2 + w3 - w4 (plants/rotors.py); without
+    # one they are the allocation's (tests/test_mixer.py). A yaw torque keeps the residual
+    # speed near 100 rad/s, so the gyroscopic torques act while roll and pitch swing.
+    params = P.replace(ground=False)
+    ctrl = fs.OpenLoop((P.m * P.g, 0.0, 0.0, 0.02), amplitude=(0.3, 2e-3, 2e-3, 5e-3),
+                       frequency=(0.7, 1.3, 0.9, 0.5), phase=(0.0, 0.3, 1.1, 2.0))
+    sc = fs.Scenario(duration=2.0, x0=tuple([0.0] * 10 + [5.0, 0.0]))
+    instant = fs.simulate(params, ctrl, sc)
+    gaps = []
+    for tau in (4e-3, 2e-3):
+        r = fs.simulate(params.replace(motor_time_constant=tau), ctrl, sc)
+        assert r.ok
+        gaps.append(np.abs(r.x - instant.x).max(axis=0))
+    # Measured: ratio 1.99-2.00 in every state, gap at tau = 2 ms at most 4.5e-3 (y, m/s).
+    np.testing.assert_allclose(gaps[0] / gaps[1], 2.0, rtol=0.05)
+    assert gaps[1].max() < 6e-3
+
+
+@pytest.mark.parametrize("rotor", [1, 2, 3, 4])
+def test_a_fault_acts_on_its_own_rotor_only(rotor):
+    # Rotor `rotor` keeps 60 % of its thrust and drag torque from 0.3 s on, its neighbour is
+    # stuck at 280 rad/s from 0.6 s on: the plant's inputs are eq. (5) (the mixer's matrix) of
+    # the actual speeds with that one rotor scaled, in all four channels.
+    other = rotor % 4 + 1
+    faults = (RotorFault.loss(rotor=rotor, effectiveness=0.6, start=0.3),
+              RotorFault.stuck(rotor=other, speed=280.0, start=0.6))
+    sc = fs.Scenario(duration=0.8, x0=tuple([0.0] * 10 + [3.0, 0.0]), faults=faults)
+    r = fs.simulate(P.replace(ground=False), fs.ISMC(P, switching="sat"), sc)
+    assert r.t[-1] > 0.7
+    effectiveness = np.ones((len(r.t), 4))
+    effectiveness[r.t >= 0.3, rotor - 1] = 0.6
+    want = (effectiveness * r.rotor_speeds**2) @ allocation_matrix(P.b, P.d, P.l).T
+    np.testing.assert_allclose(r.u, want, rtol=1e-9, atol=1e-12)
+    stuck = r.t >= 0.6
+    assert np.all(r.rotor_speeds[stuck, other - 1] == 280.0)
+    assert not np.any(r.rotor_speeds[~stuck, other - 1] == 280.0)
+    # The others follow the allocation's commands.
+    free = [i for i in range(4) if i != other - 1]
+    np.testing.assert_array_equal(r.rotor_speeds[:, free], r.rotor_speeds_cmd[:, free])
+
+
 def test_faults_validate():
     with pytest.raises(fs.ConfigError, match="rotor"):
         RotorFault(rotor=5)
@@ -313,8 +359,9 @@ def test_sensor_fields_validate():
 
 
 # ---------------------------------------------------------------------------- wind
-def test_constant_wind_drags_the_vehicle():
-    params = P.replace(ground=False, kappa1=0.3, kappa2=0.3, kappa3=0.3)
+@pytest.mark.parametrize("model", ["reduced", "rigid-body"])
+def test_constant_wind_drags_the_vehicle(model):
+    params = P.replace(ground=False, kappa1=0.3, kappa2=0.3, kappa3=0.3, model=model)
     wind = Wind(mean=(4.0, -2.0, 0.0))
     sc = fs.Scenario(duration=1.0, x0=tuple([0.0] * 10 + [5.0, 0.0]), wind=wind)
     r = fs.simulate(params, fs.OpenLoop.hover(params), sc)
@@ -324,23 +371,31 @@ def test_constant_wind_drags_the_vehicle():
     np.testing.assert_allclose(r.x[:, 9], -2.0 * (1 - np.exp(-k * r.t)), rtol=1e-6, atol=1e-9)
 
 
-def test_gust_is_one_minus_cosine():
-    params = P.replace(ground=False, kappa3=0.5)
-    gust = Gust(start=0.2, duration=0.4, amplitude=(0.0, 0.0, 3.0))
-    sc = fs.Scenario(duration=1.0, x0=tuple([0.0] * 10 + [5.0, 0.0]), wind=Wind(gusts=[gust]),
+@pytest.mark.parametrize("model", ["reduced", "rigid-body"])
+def test_gust_is_one_minus_cosine(model):
+    params = P.replace(ground=False, kappa1=0.4, kappa2=0.3, kappa3=0.5, model=model)
+    amplitude = np.array([1.0, -2.0, 3.0])
+    gusts = [Gust(start=0.2, duration=0.4, amplitude=tuple(amplitude)),
+             Gust(start=0.5, duration=0.3, amplitude=(0.0, 1.0, 0.0))]  # overlapping: they add
+    sc = fs.Scenario(duration=1.0, x0=tuple([0.0] * 10 + [5.0, 0.0]), wind=Wind(gusts=gusts),
                      substeps=4)
     r = fs.simulate(params, fs.OpenLoop.hover(params), sc)
-    # The vertical speed integrates kappa3 (w_gust - vz)/m: compare with the ODE solved by scipy.
+    # Level hover: the velocity integrates diag(kappa) (w_gust - v)/m; compare with the ODE
+    # solved by scipy.
     from scipy.integrate import solve_ivp
 
-    def rhs(t, v):
-        g = 0.0
-        if 0.2 <= t <= 0.6:
-            g = 1.5 * (1 - math.cos(2 * math.pi * (t - 0.2) / 0.4))
-        return [params.kappa3 * (g - v[0]) / params.m]
+    kappa = np.array([params.kappa1, params.kappa2, params.kappa3])
 
-    sol = solve_ivp(rhs, (0, 1.0), [0.0], t_eval=r.t, rtol=1e-11, atol=1e-13, max_step=1e-3)
-    np.testing.assert_allclose(r.x[:, 11], sol.y[0], rtol=0, atol=1e-7)
+    def rhs(t, v):
+        w = np.zeros(3)
+        if 0.2 <= t <= 0.6:
+            w += 0.5 * amplitude * (1 - math.cos(2 * math.pi * (t - 0.2) / 0.4))
+        if 0.5 <= t <= 0.8:
+            w[1] += 0.5 * (1 - math.cos(2 * math.pi * (t - 0.5) / 0.3))
+        return kappa * (w - v) / params.m
+
+    sol = solve_ivp(rhs, (0, 1.0), [0.0] * 3, t_eval=r.t, rtol=1e-11, atol=1e-13, max_step=1e-3)
+    np.testing.assert_allclose(r.x[:, [7, 9, 11]], sol.y.T, rtol=0, atol=1e-7)
 
 
 def test_dryden_spectrum_matches_the_analytic_psd():

@@ -224,42 +224,11 @@ def apply(doc: Any, m: Mutation) -> Any:
 
 
 # ------------------------------------------------------------------------------ TOML
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        text = repr(v)
-        return text if any(c in text for c in ".en") else text + ".0"
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(f"no TOML for {v!r}")  # pragma: no cover
-
-
-def _toml_key(k: str) -> str:
-    bare = k and all(c.isalnum() or c in "_-" for c in k) and k.isascii()
-    return k if bare else json.dumps(k)
-
-
 def toml_dumps(doc: dict[str, Any]) -> str:
-    """TOML text for a document: a table per top-level dict, nested ones inline."""
-    lines = []
-    for key, value in doc.items():
-        if isinstance(value, dict):
-            lines.append(f"[{_toml_key(key)}]")
-            lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()]
-        else:
-            lines.insert(0, f"{_toml_key(key)} = {_toml_value(value)}")
-    return "\n".join(lines) + "\n"
+    """TOML text for a document, by the package's own writer (what ``campaign.toml`` uses)."""
+    from fuzzysmc.campaign.tomlwrite import dumps
+
+    return dumps(doc)
 
 
 # ------------------------------------------------------------------------------ checks

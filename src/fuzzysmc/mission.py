@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -59,7 +58,7 @@ from .control.smc import SlidingModeController
 from .errors import ConfigError, FileFormatError
 from .files import OutputFolder
 from .params import QuadrotorParams
-from .runconfig import controller_from_dict
+from .runconfig import controller_from_dict, read_toml
 from .sim.result import Result, sidecar_path
 from .sim.scenario import Disturbance, Scenario
 from .sim.simulate import simulate
@@ -169,18 +168,7 @@ def mission_from_dict(data: Mapping[str, Any], base_dir: str | Path | None = Non
 def load_mission(path: str | Path) -> Mission:
     """Read a mission file (TOML, see the module docstring)."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileFormatError(f"{p}: cannot read (no such file)") from None
-    except UnicodeDecodeError:
-        raise FileFormatError(f"{p}: not a UTF-8 text file (a mission is TOML)") from None
-    except OSError as exc:
-        raise FileFormatError(f"{p}: cannot read ({exc.strerror or exc})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
+    data = read_toml(p, "a mission (TOML)")
     try:
         return mission_from_dict(data, base_dir=p.parent)
     except FileFormatError:

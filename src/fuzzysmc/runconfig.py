@@ -238,6 +238,30 @@ def _read_text(path: Path, what: str) -> str:
     return decode_text(path, raw, what)
 
 
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """The TOML document in ``path``, or one FileFormatError naming the file and the reason.
+
+    Parameters
+    ----------
+    path
+        The file.
+    what
+        What the file should be, for the messages (``"a campaign description"``).
+
+    Raises
+    ------
+    FileFormatError
+        The file is missing, a folder, larger than ``MAX_CONFIG_BYTES``, not UTF-8 text (the
+        message gives the line and byte) or not valid TOML (the message gives the line).
+    """
+    p = Path(path)
+    text = _read_text(p, what)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
+
+
 def run_config_from_dict(data: Mapping[str, Any], where: str = "flight"
                          ) -> tuple[QuadrotorParams, Controller, Scenario]:
     """(plant, controller, scenario) from a mapping with the tables ``vehicle``,
@@ -284,11 +308,7 @@ def load_run_config(path: str | Path) -> tuple[QuadrotorParams, Controller, Scen
         field and the value).
     """
     p = Path(path)
-    text = _read_text(p, "a TOML flight description")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
+    data = read_toml(p, "a TOML flight description")
     _resolve_supervisor_paths(data, p.parent)
     try:
         params, controller, scenario = run_config_from_dict(data)
@@ -426,6 +446,7 @@ __all__ = [
     "first_difference",
     "load_replay",
     "load_run_config",
+    "read_toml",
     "run_config_from_dict",
     "scenario_from_dict",
 ]

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
-from .plots import _colour, save_figure
+from .plots import _colour, save_figure, success_rate_figure
 
 if TYPE_CHECKING:
     from ..envelope import EnvelopeStudy, FlightOutcome
@@ -25,22 +25,10 @@ def success_figure(outcomes: Sequence[FlightOutcome], controllers: Sequence[str]
     from ..envelope import summarise
 
     summaries = summarise(outcomes, controllers)
-    fig = Figure(figsize=(7.0, 3.6))
-    ax = fig.add_subplot()
-    x = np.arange(len(summaries))
-    rates = [100 * s.rate for s in summaries]
-    err = np.array([[100 * (s.rate - s.rate_low) for s in summaries],
-                    [100 * (s.rate_high - s.rate) for s in summaries]])
-    ax.bar(x, rates, yerr=err, capsize=4, color=[_colour(i) for i in range(len(summaries))])
-    for i, s in enumerate(summaries):
-        ax.text(i, 2, f"{s.settled}/{s.flights}", ha="center", va="bottom", color="white",
-                fontsize=9)
-    ax.set_xticks(x, [s.controller for s in summaries])
-    ax.set_ylim(0, 105)
-    ax.set_ylabel("flights that settled [%]")
-    ax.set_title("Success rate over the envelope (95 % Wilson intervals)")
-    fig.tight_layout()
-    return fig
+    return success_rate_figure([s.controller for s in summaries],
+                               [s.settled for s in summaries], [s.flights for s in summaries],
+                               [s.rate_low for s in summaries], [s.rate_high for s in summaries],
+                               "Success rate over the envelope (95 % Wilson intervals)")
 
 
 def map_figure(outcomes: Sequence[FlightOutcome], controllers: Sequence[str],

@@ -33,6 +33,7 @@ __all__ = [
     "rotor_speeds_figure",
     "save_figure",
     "step_response_figure",
+    "success_rate_figure",
     "surface_figure",
     "surfaces_side_by_side",
 ]
@@ -75,6 +76,34 @@ def save_figure(fig: Figure, base: str | Path,
                             else {"Date": None} if f == "svg" else None)
             out.append(p)
     return out
+
+
+def success_rate_figure(controllers: Sequence[str], settled: Sequence[int],
+                        flights: Sequence[int], low: Sequence[float], high: Sequence[float],
+                        title: str = "Success rate (95 % Wilson intervals)") -> Figure:
+    """Bar chart of the share of flights that settled per controller, with its confidence
+    interval ``[low, high]`` (fractions) as error bars and ``settled/flights`` on each bar.
+
+    Shared by the envelope study and the campaign report, so both draw the same figure.
+    """
+    n = len(controllers)
+    rate = [s / f if f else math.nan for s, f in zip(settled, flights, strict=True)]
+    fig = Figure(figsize=(max(5.0, 1.3 * n + 2.0), 3.6))
+    ax = fig.add_subplot()
+    x = np.arange(n)
+    err = np.array([[100 * (r - lo) for r, lo in zip(rate, low, strict=True)],
+                    [100 * (hi - r) for r, hi in zip(rate, high, strict=True)]])
+    ax.bar(x, [100 * r for r in rate], yerr=err, capsize=4,
+           color=[_colour(i) for i in range(n)])
+    for i in range(n):
+        ax.text(i, 2, f"{settled[i]}/{flights[i]}", ha="center", va="bottom", color="white",
+                fontsize=9)
+    ax.set_xticks(x, list(controllers))
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("flights that settled [%]")
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
 
 
 def _zoom_limits(series: Sequence[tuple[np.ndarray, np.ndarray]], t0: float, t1: float,

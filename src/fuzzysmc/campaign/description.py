@@ -45,7 +45,6 @@ import json
 import math
 import re
 import threading
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,7 +53,7 @@ from typing import Any
 from ..channels import CHANNELS, REFERENCE_ORDER, STATE_NAMES
 from ..control.base import Controller
 from ..control.config import ChannelConfig, ControllerConfig
-from ..errors import ConfigError, FileFormatError, require
+from ..errors import ConfigError, require
 from ..params import QuadrotorParams
 from ..sim.scenario import Scenario
 from .controllers import build_controller, controller_type
@@ -963,15 +962,10 @@ class Campaign:
     @classmethod
     def from_toml(cls, path: str | Path) -> Campaign:
         """Read a campaign description (docs/campaigns.md) from a TOML file."""
+        from ..runconfig import read_toml
+
         p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise FileFormatError(f"{p}: cannot read ({exc.strerror})") from None
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
+        data = read_toml(p, "a campaign description")
         try:
             return cls.from_dict(data)
         except ConfigError as exc:

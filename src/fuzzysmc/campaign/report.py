@@ -14,7 +14,7 @@ import shlex
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -58,44 +58,26 @@ def _fmt(v: float, digits: int = 3) -> str:
 
 
 def _colour(i: int) -> str:
-    from ..analysis.plots import PALETTE
+    from ..analysis.plots import _colour as colour
 
-    return PALETTE[i % len(PALETTE)]
+    return colour(i)
 
 
 def _save_png(fig: Figure, path: Path) -> Path:
-    from ..analysis.plots import DPI
+    """``fig`` as ``path`` (PNG), atomically (:func:`fuzzysmc.analysis.plots.save_figure`)."""
+    from ..analysis.plots import save_figure
 
-    def write(fh: Any) -> None:
-        fig.savefig(fh, format="png", dpi=DPI)
-
-    from .store import _atomic_bytes
-
-    _atomic_bytes(path, write)
-    return path
+    return save_figure(fig, path.with_suffix(""), formats=("png",))[0]
 
 
 # ======================================================================================== figures
 def success_figure(rates: Sequence[Success]) -> Figure:
     """Bar chart: share of flights that settled per controller, with 95 % Wilson intervals."""
-    from matplotlib.figure import Figure
+    from ..analysis.plots import success_rate_figure
 
-    fig = Figure(figsize=(max(5.0, 1.3 * len(rates) + 2.0), 3.6))
-    ax = fig.add_subplot()
-    x = np.arange(len(rates))
-    pct = [100 * s.rate for s in rates]
-    err = np.array([[100 * (s.rate - s.low) for s in rates],
-                    [100 * (s.high - s.rate) for s in rates]])
-    ax.bar(x, pct, yerr=err, capsize=4, color=[_colour(i) for i in range(len(rates))])
-    for i, s in enumerate(rates):
-        ax.text(i, 2, f"{s.settled}/{s.flights}", ha="center", va="bottom", color="white",
-                fontsize=9)
-    ax.set_xticks(x, [s.controller for s in rates])
-    ax.set_ylim(0, 105)
-    ax.set_ylabel("flights that settled [%]")
-    ax.set_title("Success rate (95 % Wilson intervals)")
-    fig.tight_layout()
-    return fig
+    return success_rate_figure([s.controller for s in rates], [s.settled for s in rates],
+                               [s.flights for s in rates], [s.low for s in rates],
+                               [s.high for s in rates])
 
 
 def distributions_figure(cols: Mapping[str, np.ndarray], controllers: Sequence[str],

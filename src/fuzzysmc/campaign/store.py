@@ -24,7 +24,6 @@ from __future__ import annotations
 import json
 import re
 import shutil
-import tomllib
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -32,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
-from ..errors import ConfigError, FileFormatError
+from ..errors import ConfigError
 from ..sim.measure import metric_columns
 from .description import ID_COLUMNS, Campaign
 from .outcome import OUTCOME_COLUMNS
@@ -116,15 +115,12 @@ def description_text(campaign: Campaign) -> str:
 
 def read_description(folder: str | Path) -> tuple[Campaign, dict[str, Any]]:
     """The campaign stored in ``folder`` and its ``[fuzzysmc]`` table."""
+    from ..runconfig import read_toml
+
     path = Path(folder) / DESCRIPTION
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{folder}: not a campaign folder (no {DESCRIPTION})") from None
-    except OSError as exc:
-        raise FileFormatError(f"{path}: cannot read ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise FileFormatError(f"{path}: invalid TOML: {exc}") from None
+    if not path.exists():
+        raise ConfigError(f"{folder}: not a campaign folder (no {DESCRIPTION})")
+    data = read_toml(path, "a campaign description")
     meta = data.pop("fuzzysmc", {})
     try:
         campaign = Campaign.from_dict(data)

@@ -16,7 +16,7 @@ __all__ = ["dumps"]
 
 
 def _key(k: str) -> str:
-    if k and all(c.isalnum() or c in "-_" for c in k):
+    if k and k.isascii() and all(c.isalnum() or c in "-_" for c in k):  # TOML's bare keys
         return k
     return json.dumps(k)
 

@@ -243,3 +243,24 @@ def test_invalid_controller_arguments():
         fs.AFGSISMC(P, orientation="sideways")
     with pytest.raises(fs.ConfigError, match="ref"):
         fs.SMC(P).update(0.0, np.zeros(12), (1.0, 2.0))
+
+
+@pytest.mark.parametrize("step", [1.0, -1.0])
+def test_sat_equals_sgn_outside_its_boundary_layer_and_is_linear_inside(step):
+    # Eq. (21) with sat: sat(s / Phi) is sgn(s) for |s| > Phi and s / Phi inside. With the
+    # integral started at zero, the first sample has s = lambda e on every channel.
+    cfg = fs.ControllerConfig(integral_init="zero")
+    x = np.zeros(12)
+    x[10] = 2.0
+    far = (0.8 * step, -0.6 * step, 0.7 * step, 2.0 + 3.0 * step)  # |s| >> Phi on every channel
+    u_sat = fs.ISMC(P, switching="sat", config=cfg).update(0.0, x, far)
+    u_sgn = fs.ISMC(P, switching="sgn", config=cfg).update(0.0, x, far)
+    assert np.allclose(u_sat, u_sgn, rtol=1e-12, atol=1e-12)
+    # Inside the layer the attitude commands are linear in the error (at rest and level every
+    # term of eq. 19-21 is proportional to e), and differ from sgn's.
+    near = np.array([1e-3, -2e-3, 1.5e-3]) * step
+    u1 = fs.ISMC(P, switching="sat", config=cfg).update(0.0, x, (*near, 2.0))
+    u2 = fs.ISMC(P, switching="sat", config=cfg).update(0.0, x, (*(2 * near), 2.0))
+    assert np.allclose(u2[1:], 2.0 * u1[1:], rtol=1e-9, atol=1e-15)
+    u_sgn_near = fs.ISMC(P, switching="sgn", config=cfg).update(0.0, x, (*near, 2.0))
+    assert np.all(np.abs(u_sgn_near[1:] - u1[1:]) > 1e-3)

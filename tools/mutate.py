@@ -99,7 +99,8 @@ TARGETS: dict[str, Target] = {
         (("tests/test_mixer.py",), _FLIGHTS, _CLOSED_LOOP)),
     "sliding": Target(
         "src/fuzzysmc/control/sliding.py", (NJIT,),
-        (("tests/test_controllers.py", "-k", "hover or tilt_floor or operating_point"),
+        (("tests/test_controllers.py", "-k",
+          "hover or tilt_floor or operating_point or boundary_layer"),
          _CLOSED_LOOP,
          ("tests/test_fuzzy_afgs.py", "tests/test_loop_metrics.py"))),
     "position_law": Target(

@@ -21,6 +21,7 @@ from fuzzysmc.fuzzy import (
     table_rules,
     uniform_triangles,
 )
+from fuzzysmc.fuzzy.inference import infer
 
 ATOL = 1e-12
 
@@ -148,3 +149,20 @@ def test_or_rules_and_negations_use_the_general_cells():
     system = f.with_options(rules=rules)
     assert not system.uses_fast_cells
     assert system.output_modes() == {"lambda": "fast", "beta": "fast"}
+
+
+@pytest.mark.parametrize("fast", [True, False], ids=["fast", "general"])
+@pytest.mark.parametrize("sparse", [False, True], ids=["full", "sparse"])
+def test_normalized_outputs_are_the_affine_map_of_the_plain_ones(fast, sparse):
+    # compile(normalized=True) is how the controllers read a supervisor: (y - lo) / (hi - lo),
+    # clipped to [0, 1], on both engines; the default of an output no rule reaches too.
+    system = _grid_system(4, 5, 5, (-2.0, 0.5), (4.0, 3.0), seed=3, out_range=(-3.0, 5.0),
+                          sparse=sparse)
+    plain, normed = system._compile(False, fast=fast), system._compile(True, fast=fast)
+    x = _points(system, np.random.default_rng(8), 300)
+    y, u = np.empty(1), np.empty(1)
+    for row in x:
+        infer(plain.ints, plain.floats, plain.new_work(), row, y)
+        infer(normed.ints, normed.floats, normed.new_work(), row, u)
+        expected = min(max((y[0] + 3.0) / 8.0, 0.0), 1.0)
+        assert u[0] == pytest.approx(expected, abs=1e-12)

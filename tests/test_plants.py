@@ -331,6 +331,10 @@ def test_sensor_noise_bias_and_quantisation():
     assert np.mean(dev[:, 10]) == pytest.approx(0.02, abs=0.003)
     psi = r.x_measured[:, 4]
     np.testing.assert_allclose(psi / 1e-3, np.round(psi / 1e-3), atol=1e-6)
+    # Quantised, the measurement still centres on the true value (psi moves in this flight):
+    # the 1 mrad step adds a variance q^2 / 12 = 8e-8 rad^2 to the noise's 1e-4.
+    assert abs(np.mean(dev[:, 4])) < 2e-3
+    assert np.std(dev[:, 4]) == pytest.approx(0.01, rel=0.1)
     other = fs.simulate(params, ctrl, sc.replace(sensor_seed=12))
     assert not np.array_equal(other.x_measured, r.x_measured)
 

@@ -45,6 +45,7 @@ from .sim import (
     simulate,
     simulate_many,
 )
+from .tuning import Objective, Parameter, SearchSpace, TunedController, TuneResult, Tuning, tune
 
 # isort: off
 from . import trajectories  # after _jit, which sets up numba's cache first
@@ -105,6 +106,14 @@ __all__ = [
     "paper_controllers",
     "reproduce_paper",
     "result_metrics",
+    # tuning (issue 15)
+    "Objective",
+    "Parameter",
+    "SearchSpace",
+    "TuneResult",
+    "TunedController",
+    "Tuning",
+    "tune",
     # position control and trajectories (issue 13)
     "PositionController",
     "trajectories",

@@ -329,6 +329,8 @@ class ControllerSpec:
             return item
         if isinstance(item, str):
             return cls(item)
+        if isinstance(item, Mapping) and "file" in item:
+            return cls.from_file(item, i)
         if isinstance(item, Mapping):
             data = dict(item)
             if "type" not in data:
@@ -340,11 +342,51 @@ class ControllerSpec:
             return cls(options=options, **data)
         raise ConfigError(f"controllers[{i}] = {item!r}: expected a controller name or a table")
 
+    @classmethod
+    def from_file(cls, item: Mapping[str, Any], i: int) -> ControllerSpec:
+        """``{file = "FLIGHT.toml", label = ...}``: the controller of a flight description (as
+        ``fuzzysmc simulate`` reads it, e.g. ``best/<label>.toml`` of ``fuzzysmc tune``): its
+        registered type and its configuration; its vehicle tables are not used (the
+        campaign's nominal model is)."""
+        _check_keys(f"controllers[{i}]", item, ("file", "label"))
+        path = item["file"]
+        if not isinstance(path, (str, Path)) or not str(path).strip():
+            raise ConfigError(f"controllers[{i}].file = {path!r}: expected a file name")
+        from ..runconfig import load_run_config
+
+        _, controller, _ = load_run_config(path)
+        name = registered_type(controller)
+        if name is None:
+            raise ConfigError(f"controllers[{i}].file = {str(path)!r}: its controller "
+                              f"({controller.name}) is none of SMC, ISMC, AFGS-ISMC")
+        if getattr(controller, "user_fls1", None) or getattr(controller, "user_fls2", None):
+            raise ConfigError(f"controllers[{i}].file = {str(path)!r}: user supervisors "
+                              "(fls1, fls2) cannot fly in campaigns")
+        options = {"switching": controller.switching} if name in ("SMC", "AFGS-ISMC",
+                                                                  "AFGS-ISMC-paper") else {}
+        config = controller.config.to_dict()  # type: ignore[attr-defined]
+        return cls(name, item.get("label"), config, options)
+
     def to_dict(self, resolved: ControllerConfig | None) -> dict[str, Any]:
         out: dict[str, Any] = {"type": self.type, "label": self.label, **self.options}
         if resolved is not None:
             out["config"] = resolved.to_dict()
         return out
+
+
+def registered_type(controller: Controller) -> str | None:
+    """The campaign controller type of a built-in controller object (SMC, ISMC-sgn, ISMC-sat,
+    AFGS-ISMC, AFGS-ISMC-paper), or None."""
+    from ..control.afgs import AFGSISMC
+    from ..control.smc import ISMC, SMC
+
+    if isinstance(controller, AFGSISMC):
+        return "AFGS-ISMC" if controller.orientation == "text" else "AFGS-ISMC-paper"
+    if isinstance(controller, ISMC):
+        return f"ISMC-{controller.switching}"
+    if isinstance(controller, SMC):
+        return "SMC"
+    return None
 
 
 # ======================================================================================= targets
@@ -966,6 +1008,12 @@ class Campaign:
 
         p = Path(path)
         data = read_toml(p, "a campaign description")
+        ctrl = data.get("controllers")
+        for item in ctrl if isinstance(ctrl, list) else ():
+            # A controller file is found beside the description.
+            if isinstance(item, dict) and isinstance(item.get("file"), str) \
+                    and not Path(item["file"]).is_absolute():
+                item["file"] = str(p.parent / item["file"])
         try:
             return cls.from_dict(data)
         except ConfigError as exc:

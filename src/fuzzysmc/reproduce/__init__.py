@@ -22,6 +22,7 @@ from .run import (
     PAPER_LABELS,
     QUICK_AFTER_DISTURBANCE,
     Reproduction,
+    controllers_from_files,
     paper_controllers,
     reproduce_paper,
 )
@@ -33,6 +34,7 @@ __all__ = [
     "QUICK_AFTER_DISTURBANCE",
     "FigureSpec",
     "Reproduction",
+    "controllers_from_files",
     "paper_controllers",
     "paper_notes",
     "reproduce_paper",

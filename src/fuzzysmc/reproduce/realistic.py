@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..control.base import Controller
 from ..files import OutputFolder
 from ..params import QuadrotorParams
 from ..plants.rotors import RotorFault
@@ -110,12 +112,15 @@ def comparison_markdown(rows: list[dict[str, str]], conditions: list[str]) -> st
 
 def reproduce_realistic(out_dir: str | Path, *, quick: bool = False,
                         progress: bool | None = None, workers: int | None = None,
-                        command: str | None = None) -> RealisticReproduction:
+                        command: str | None = None,
+                        controllers: Sequence[tuple[str, Controller]] | None = None,
+                        roles: dict[str, str] | None = None) -> RealisticReproduction:
     """Reproduce the paper under each of :data:`CONDITIONS` into sub-folders of ``out_dir`` and
     write ``comparison.md``, ``comparison.html`` and ``comparison.csv`` (the verdicts side by
     side); ``out_dir`` is an output folder with its own completion marker, written last.
 
-    Parameters as :func:`fuzzysmc.reproduce_paper`.
+    Parameters as :func:`fuzzysmc.reproduce_paper` (``controllers`` and ``roles``: the same
+    under every condition; default the paper's controllers on the paper's model).
     """
     from ..analysis.report import markdown_to_html
 
@@ -130,8 +135,9 @@ def reproduce_realistic(out_dir: str | Path, *, quick: bool = False,
     for cond, (plant, scenario) in plants.items():
         reps[cond] = reproduce_paper(folder.path / cond, quick=quick, progress=progress,
                                      params=plant, scenario=scenario,
-                                     controllers=paper_controllers(nominal), workers=workers,
-                                     command=f"{command} ({cond})")
+                                     controllers=paper_controllers(nominal)
+                                     if controllers is None else controllers, roles=roles,
+                                     workers=workers, command=f"{command} ({cond})")
     rows = verdict_table(reps)
     conditions = list(plants)
     folder.begin()

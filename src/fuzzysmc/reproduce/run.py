@@ -60,6 +60,60 @@ def paper_controllers(params: QuadrotorParams) -> list[tuple[str, Controller]]:
     ]
 
 
+def controller_role(controller: Controller) -> str | None:
+    """The paper role of a controller (a key of :data:`PAPER_LABELS`), or None."""
+    from ..control.afgs import AFGSISMC
+    from ..control.smc import ISMC, SMC
+
+    if isinstance(controller, AFGSISMC):
+        return "AFGS-text" if controller.orientation == "text" else "AFGS-paper"
+    if isinstance(controller, ISMC):
+        return f"ISMC-{controller.switching}"
+    if isinstance(controller, SMC):
+        return "SMC"
+    return None
+
+
+def controllers_from_files(paths: Sequence[str | Path], params: QuadrotorParams
+                           ) -> tuple[list[tuple[str, Controller]], dict[str, str]]:
+    """The paper's controllers with some replaced by those of flight descriptions (e.g. the
+    ``best/*.toml`` of ``fuzzysmc tune``): each file's controller takes the place of the
+    default of its role (SMC; ISMC with sgn or sat switching; AFGS-ISMC in either orientation)
+    and its label gets `` tuned``; the roles without a file keep their default. A folder stands
+    for the ``*.toml`` files in it. Returns ``(controllers, roles)`` for
+    :func:`reproduce_paper`."""
+    from ..runconfig import load_run_config
+
+    files: list[Path] = []
+    for p in paths:
+        path = Path(p)
+        if path.is_dir():
+            found = sorted(path.glob("*.toml"))
+            if not found:
+                raise ConfigError(f"--controllers {str(path)!r}: a folder without .toml files")
+            files += found
+        elif path.is_file():
+            files.append(path)
+        else:
+            raise ConfigError(f"--controllers {str(path)!r}: no such file or folder")
+    ctrls = dict(paper_controllers(params))
+    by_role = {role: (label, ctrls[label]) for role, label in PAPER_LABELS.items()}
+    source: dict[str, Path] = {}
+    for f in files:
+        _, controller, _ = load_run_config(f)
+        role = controller_role(controller)
+        if role is None:
+            raise ConfigError(f"{f}: its controller ({controller.name}) plays no role in the "
+                              "paper's comparison (SMC, ISMC sgn or sat, AFGS-ISMC)")
+        if role in source:
+            raise ConfigError(f"{f}: a second {PAPER_LABELS[role]} (the first is "
+                              f"{source[role]})")
+        source[role] = f
+        by_role[role] = (f"{PAPER_LABELS[role]} tuned", controller)
+    controllers = [by_role[r] for r in PAPER_LABELS]
+    return controllers, {r: by_role[r][0] for r in PAPER_LABELS}
+
+
 @dataclass
 class Reproduction:
     """What :func:`reproduce` computed and wrote."""

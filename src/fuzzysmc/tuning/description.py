@@ -1,0 +1,461 @@
+"""A tuning description: which controllers, which search space each, the training cases, the
+objective, the optimiser and its budget, and the held-out test set (docs/tuning.md).
+
+A :class:`Tuning` is plain data that round-trips through TOML exactly (``DIR/tune.toml``) and is
+validated when it is made, before anything flies: an unknown field, a controller without a
+configuration, an unknown or non-numeric configuration field in a search space, reversed
+bounds, a log scale with ``low <= 0``, a budget below 1 or an invalid training campaign is one
+:class:`fuzzysmc.ConfigError` naming it.
+
+The TOML format::
+
+    [tune]
+    name = "my-vehicle"
+    budget = 200            # objective evaluations per controller (the start included)
+    optimiser = "cma"       # cma | de
+    seed = 0                # optimiser seed
+    # population = 12       # points per generation (default 4 + floor(3 ln d))
+    # sigma0 = 0.2          # CMA-ES initial step, in units of the unit cube
+
+    [objective]             # docs/tuning.md, "Objective"
+    aggregate = "mean"      # mean | cvar90
+    penalty = 10.0
+    [objective.weights]
+    iae = 1.0
+    settling_time = 1.0
+    tv_rate = 1.0
+
+    [training]              # a campaign without controllers (docs/campaigns.md)
+    cases = 64
+    seed = 1
+    [training.scenario]
+    preset = "paper"
+    duration = 14.0
+    [[training.factors]]
+    target = "vehicle.m"
+    scale = true
+    low = 0.8
+    high = 1.2
+
+    [test]                  # optional: judge the defaults and the tuned controllers
+    cases = 128             # on other cases of the same distribution
+    seed = 2
+    paper_flight = true     # and on the paper's flight (its claims)
+
+    [[controllers]]
+    type = "ISMC-sat"
+    [controllers.config.z]  # the starting configuration (default: the defaults)
+    boundary_layer = 0.5
+    [[controllers.parameters]]
+    target = "config.z.K"
+    low = 0.5
+    high = 40.0
+    log = true
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import re
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..campaign.controllers import build_controller, controller_type
+from ..campaign.description import Campaign, ControllerSpec
+from ..control.config import ControllerConfig
+from ..errors import ConfigError, FileFormatError
+from ..params import QuadrotorParams
+from .objective import Objective
+from .optimise import OPTIMISERS, default_population
+from .space import SearchSpace
+
+__all__ = ["TestSet", "TunedController", "Tuning"]
+
+_TRAINING_KEYS = ("cases", "seed", "sampling", "chunk", "vehicle", "nominal", "scenario",
+                  "metrics", "factors", "name")
+_MAX_BUDGET = 1_000_000
+#: Labels name output files (DIR/best/<label>.toml): letters, digits and - _ . +
+_LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
+
+
+def _check_keys(owner: str, data: Any, known: Sequence[str]) -> dict[str, Any]:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{owner} = {data!r}: expected a table")
+    for k in data:
+        if k not in known:
+            raise ConfigError(f"{owner}.{k}: unknown field (known: {', '.join(known)})")
+    return dict(data)
+
+
+def _int(owner: str, name: str, v: Any, lo: int, hi: int | None = None) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi is not None and v > hi):
+        rule = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
+        raise ConfigError(f"{owner}.{name} = {v!r}: must be {rule}")
+    return int(v)
+
+
+@dataclass(frozen=True)
+class TunedController:
+    """One controller to tune.
+
+    Parameters
+    ----------
+    type : str
+        A registered campaign controller (SMC, ISMC-sgn, ISMC-sat, AFGS-ISMC, AFGS-ISMC-paper,
+        or a later one that takes a :class:`fuzzysmc.ControllerConfig`).
+    parameters : sequence of Parameter or mappings
+        The search space.
+    label : str, optional
+        Its name (default: the type); unique within a tuning. Output files are named after it.
+    config : mapping, optional
+        The starting configuration: :class:`fuzzysmc.ControllerConfig` overrides (default: the
+        defaults). The tuned configuration is this with the parameters set.
+    options : mapping, optional
+        Other options of the registered type (``switching`` for SMC and AFGS-ISMC).
+    """
+
+    type: str
+    parameters: Any
+    label: str | None = None
+    config: Mapping[str, Any] = field(default_factory=dict)
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        kind = controller_type(self.type, "controllers.type")
+        label = self.type if self.label is None else self.label
+        if not isinstance(label, str) or not _LABEL.match(label):
+            raise ConfigError(f"controllers.label = {label!r}: must be letters, digits and "
+                              "- _ . + (it names the output files)")
+        object.__setattr__(self, "label", label)
+        where = f"controllers[{label}]"
+        if not kind.takes_config:
+            raise ConfigError(f"{where}.type = {self.type!r}: takes no ControllerConfig, "
+                              "nothing to tune")
+        space = self.parameters if isinstance(self.parameters, SearchSpace) else SearchSpace(
+            self.parameters, f"{where}.parameters")
+        object.__setattr__(self, "parameters", space)
+        if not isinstance(self.config, Mapping):
+            raise ConfigError(f"{where}.config = {self.config!r}: expected a table")
+        spec = ControllerSpec(self.type, label, copy.deepcopy(dict(self.config)),
+                              dict(self.options))
+        base = spec.base_config()  # validates the starting configuration
+        assert base is not None
+        object.__setattr__(self, "config", copy.deepcopy(dict(self.config)))
+        object.__setattr__(self, "options", dict(self.options))
+        object.__setattr__(self, "_base", base.to_dict())
+        build_controller(self.type, QuadrotorParams(), base, self.options)  # validates options
+        space.check_against(self.base_dict, self.derived_gains(QuadrotorParams()))
+
+    @property
+    def space(self) -> SearchSpace:
+        return self.parameters  # type: ignore[no-any-return]
+
+    @property
+    def base_dict(self) -> dict[str, Any]:
+        """The full starting configuration, ``ControllerConfig.to_dict()``."""
+        return copy.deepcopy(self._base)  # type: ignore[attr-defined, no-any-return]
+
+    def spec(self, label: str | None = None, config: Mapping[str, Any] | None = None
+             ) -> ControllerSpec:
+        """The campaign controller of the starting configuration, or of ``config``."""
+        return ControllerSpec(self.type, self.label if label is None else label,
+                              copy.deepcopy(dict(self.config if config is None else config)),
+                              dict(self.options))
+
+    def derived_gains(self, nominal: QuadrotorParams) -> dict[str, Any] | None:
+        """``controller.gains()`` of the starting configuration (the fixed gains that unset
+        fields derive), or None for a controller without them."""
+        ctrl = build_controller(self.type, nominal, ControllerConfig.from_dict(self.base_dict),
+                                self.options)
+        gains = getattr(ctrl, "gains", None)
+        return gains() if callable(gains) else None
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"type": self.type, "label": self.label, **self.options}
+        if self.config:
+            out["config"] = copy.deepcopy(dict(self.config))
+        out["parameters"] = self.space.to_list()
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Any, i: int) -> TunedController:
+        if isinstance(data, TunedController):
+            return data
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"controllers[{i}] = {data!r}: expected a table with type and "
+                              "parameters")
+        d = dict(data)
+        if "type" not in d:
+            raise ConfigError(f"controllers[{i}]: needs a type (e.g. type = \"ISMC-sat\")")
+        kind = controller_type(d["type"], f"controllers[{i}].type")
+        _check_keys(f"controllers[{i}]", d, ("type", "label", "config", "parameters",
+                                             *kind.options))
+        if "parameters" not in d:
+            raise ConfigError(f"controllers[{i}] ({d['type']}): needs parameters (the search "
+                              "space, [[controllers.parameters]] tables)")
+        options = {k: d.pop(k) for k in kind.options if k in d}
+        return cls(options=options, **d)
+
+
+@dataclass(frozen=True)
+class TestSet:
+    """The held-out evaluation: ``cases`` cases of the training distribution drawn with another
+    ``seed``, and optionally the paper's flight (its claims checked with the tuned
+    controllers)."""
+
+    cases: int = 128
+    seed: int = 1
+    paper_flight: bool = True
+
+    def __post_init__(self) -> None:
+        _int("test", "cases", self.cases, 1, 10_000_000)
+        _int("test", "seed", self.seed, 0)
+        if not isinstance(self.paper_flight, bool):
+            raise ConfigError(f"test.paper_flight = {self.paper_flight!r}: must be true or "
+                              "false")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"cases": self.cases, "seed": self.seed, "paper_flight": self.paper_flight}
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """Everything a tuning run needs (module docstring).
+
+    Parameters
+    ----------
+    controllers : sequence of TunedController or mappings
+    training : mapping or Campaign
+        The training cases: the fields of a :class:`fuzzysmc.Campaign` without controllers
+        (``cases``, ``seed``, ``sampling``, ``vehicle``, ``nominal``, ``scenario``, ``metrics``,
+        ``factors``, ``chunk``), or a Campaign whose controllers are ignored. Always paired:
+        every candidate flies the same cases.
+    objective : Objective or mapping
+    budget : int
+        Objective evaluations per controller, the starting configuration included (so the
+        optimiser makes ``budget - 1``); equal budgets are equal numbers of evaluations.
+    optimiser : {"cma", "de"}
+    seed : int
+        Seed of the optimiser.
+    population : int, optional
+        Points per generation (default :func:`~fuzzysmc.tuning.optimise.default_population`
+        of each controller's dimension).
+    sigma0 : float
+        CMA-ES's initial step size in units of the unit cube (0 < sigma0 <= 1).
+    test : TestSet or mapping, optional
+        The held-out evaluation (none by default).
+    name : str
+        Free label.
+    """
+
+    controllers: tuple[Any, ...]
+    training: Any
+    objective: Any = field(default_factory=Objective)
+    budget: int = 200
+    optimiser: str = "cma"
+    seed: int = 0
+    population: int | None = None
+    sigma0: float = 0.2
+    test: Any = None
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        o = "tune"
+        if not isinstance(self.name, str):
+            raise ConfigError(f"{o}.name = {self.name!r}: must be a string")
+        _int(o, "budget", self.budget, 1, _MAX_BUDGET)
+        if self.optimiser not in OPTIMISERS:
+            raise ConfigError(f"{o}.optimiser = {self.optimiser!r}: must be one of "
+                              f"{', '.join(OPTIMISERS)}")
+        _int(o, "seed", self.seed, 0)
+        if self.population is not None:
+            _int(o, "population", self.population, 5 if self.optimiser == "de" else 2, 100_000)
+        s = self.sigma0
+        if isinstance(s, bool) or not isinstance(s, (int, float)) or not (0 < s <= 1):
+            raise ConfigError(f"{o}.sigma0 = {s!r}: must be a number in (0, 1]")
+        object.__setattr__(self, "sigma0", float(s))
+        if self.optimiser == "cma":
+            from .optimise import _cma_module
+
+            _cma_module()
+        ctrl = self.controllers
+        if isinstance(ctrl, (Mapping, TunedController)):
+            ctrl = (ctrl,)
+        if not isinstance(ctrl, Sequence) or isinstance(ctrl, str) or not ctrl:
+            raise ConfigError("tune.controllers: none given (at least one [[controllers]] with "
+                              "its parameters)")
+        tuned = tuple(TunedController.from_dict(c, i) for i, c in enumerate(ctrl))
+        labels = [t.label for t in tuned]
+        dup = sorted({x for x in labels if labels.count(x) > 1})
+        if dup:
+            raise ConfigError(f"controllers: label {dup[0]!r} appears twice")
+        lowered = [str(x).lower() for x in labels]
+        if len(set(lowered)) != len(lowered):
+            raise ConfigError(f"controllers: labels {labels!r} differ only by case (they name "
+                              "files)")
+        object.__setattr__(self, "controllers", tuned)
+        object.__setattr__(self, "objective", self.objective if isinstance(
+            self.objective, Objective) else Objective.from_dict(self.objective))
+        training = self.training
+        if isinstance(training, Campaign):
+            d = training.to_dict()
+            training = {**{k: v for k, v in d["campaign"].items() if k != "paired"},
+                        **{k: d[k] for k in ("vehicle", "nominal", "scenario", "metrics",
+                                             "factors") if k in d}}
+        training = _check_keys("training", training, _TRAINING_KEYS)
+        if "cases" not in training:
+            raise ConfigError("training.cases: needed (the number of training cases)")
+        reference = self._campaign(training, [t.spec() for t in tuned], "training")
+        resolved = reference.to_dict()
+        head = resolved["campaign"]
+        training = {"cases": head["cases"], "seed": head["seed"], "sampling": head["sampling"],
+                    "chunk": head["chunk"], "vehicle": resolved["vehicle"],
+                    **({"nominal": resolved["nominal"]} if "nominal" in resolved else {}),
+                    "scenario": resolved["scenario"], "metrics": resolved["metrics"],
+                    "factors": resolved["factors"]}
+        object.__setattr__(self, "training", training)
+        nominal = QuadrotorParams.from_dict(training.get("nominal", training["vehicle"]))
+        for t in tuned:
+            t.space.check_against(t.base_dict, t.derived_gains(nominal))
+        test = self.test
+        if test is not None and not isinstance(test, TestSet):
+            test = TestSet(**_check_keys("test", test, ("cases", "seed", "paper_flight")))
+        if test is not None and test.seed == training["seed"] \
+                and training["sampling"] != "grid":
+            raise ConfigError(f"test.seed = {test.seed}: equals training.seed: the test cases "
+                              "would be the training cases; choose another seed")
+        object.__setattr__(self, "test", test)
+
+    # ---------------------------------------------------------------------------- campaigns
+    @staticmethod
+    def _campaign(training: Mapping[str, Any], specs: Sequence[ControllerSpec], what: str,
+                  **changes: Any) -> Campaign:
+        t = dict(training)
+        t.update(changes)
+        try:
+            return Campaign(controllers=tuple(specs), factors=tuple(t.get("factors", ())),
+                            cases=t["cases"], sampling=t.get("sampling", "random"),
+                            seed=t.get("seed", 0), paired=True, vehicle=t.get("vehicle", {}),
+                            nominal=t.get("nominal"),
+                            scenario=t.get("scenario", {"preset": "paper"}),
+                            metrics=t.get("metrics", {}), name=t.get("name", what) or what,
+                            chunk=t.get("chunk", 64))
+        except ConfigError as exc:
+            raise ConfigError(f"{what}: {exc}") from None
+
+    def training_campaign(self, specs: Sequence[ControllerSpec]) -> Campaign:
+        """The training cases flown by ``specs`` (every candidate of a generation)."""
+        return self._campaign(self.training, specs, "training")
+
+    def test_campaign(self, specs: Sequence[ControllerSpec]) -> Campaign:
+        """The held-out cases flown by ``specs``."""
+        if self.test is None:
+            raise ConfigError("this tuning has no [test] set")
+        return self._campaign(self.training, specs, "test", cases=self.test.cases,
+                              seed=self.test.seed)
+
+    @property
+    def nominal(self) -> QuadrotorParams:
+        """The controllers' nominal model (the training's nominal, else its vehicle)."""
+        return QuadrotorParams.from_dict(self.training.get("nominal", self.training["vehicle"]))
+
+    @property
+    def vehicle(self) -> QuadrotorParams:
+        return QuadrotorParams.from_dict(self.training["vehicle"])
+
+    def population_of(self, controller: TunedController) -> int:
+        return int(self.population) if self.population is not None else default_population(
+            self.optimiser, controller.space.dimension)
+
+    def controller(self, label: str) -> TunedController:
+        for t in self.controllers:
+            if t.label == label:
+                return t  # type: ignore[no-any-return]
+        raise ConfigError(f"controller {label!r}: not in this tuning "
+                          f"({', '.join(self.labels)})")
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return tuple(str(t.label) for t in self.controllers)
+
+    @property
+    def flights(self) -> int:
+        """Training flights of the whole run (every evaluation of every controller)."""
+        return int(self.budget) * len(self.controllers) * int(self.training["cases"])
+
+    # --------------------------------------------------------------------------- serialisation
+    def to_dict(self) -> dict[str, Any]:
+        head: dict[str, Any] = {"name": self.name, "budget": self.budget,
+                                "optimiser": self.optimiser, "seed": self.seed,
+                                "sigma0": self.sigma0}
+        if self.population is not None:
+            head["population"] = self.population
+        out: dict[str, Any] = {"tune": head, "objective": self.objective.to_dict(),
+                               "training": copy.deepcopy(self.training)}
+        if self.test is not None:
+            out["test"] = self.test.to_dict()
+        out["controllers"] = [t.to_dict() for t in self.controllers]
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], where: str = "tuning") -> Tuning:
+        data = _check_keys(where, data, ("tune", "objective", "training", "test",
+                                         "controllers"))
+        head = _check_keys("tune", data.get("tune", {}),
+                           ("name", "budget", "optimiser", "seed", "population", "sigma0"))
+        if "training" not in data:
+            raise ConfigError(f"{where}: needs a [training] table (the training cases)")
+        if "controllers" not in data:
+            raise ConfigError(f"{where}: needs [[controllers]] (each with its parameters)")
+        return cls(controllers=tuple(data["controllers"]) if not isinstance(
+            data["controllers"], Mapping) else (data["controllers"],),
+            training=data["training"], objective=data.get("objective", {}),
+            test=data.get("test"), **head)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Tuning:
+        """Read a tuning description from a TOML file."""
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise FileFormatError(f"{p}: cannot read ({exc.strerror or exc})") from None
+        except UnicodeDecodeError:
+            raise FileFormatError(f"{p}: not UTF-8 text") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
+        try:
+            return cls.from_dict(data)
+        except ConfigError as exc:
+            raise ConfigError(f"{p}: {exc}") from None
+
+    def to_toml(self, header: str = "") -> str:
+        from ..campaign.tomlwrite import dumps
+
+        return dumps(self.to_dict(), header)
+
+    def identity(self) -> str:
+        """SHA-256 of the resolved description without execution settings (``chunk``): two
+        tunings with the same identity evaluate the same candidates."""
+        d = self.to_dict()
+        d["training"].pop("chunk", None)
+        text = json.dumps(d, sort_keys=True, separators=(",", ":"), allow_nan=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    @classmethod
+    def from_any(cls, spec: Any) -> Tuning:
+        if isinstance(spec, Tuning):
+            return spec
+        if isinstance(spec, (str, Path)):
+            return cls.from_toml(spec)
+        if isinstance(spec, Mapping):
+            return cls.from_dict(spec)
+        raise ConfigError(f"tuning = {spec!r}: expected a fuzzysmc.Tuning, a mapping or a "
+                          "TOML file")

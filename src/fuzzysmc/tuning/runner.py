@@ -1,0 +1,398 @@
+"""``fs.tune``: run a tuning -- the reference flights, then each controller's optimiser, one
+campaign per generation -- and return the best configurations.
+
+Order of work (each step is skipped when a folder being continued already holds it):
+
+1. *Reference*: every controller's starting configuration flies the training cases (one
+   campaign). Their rows give the objective's scales (:meth:`Objective.reference_scales`) and
+   each controller's evaluation 0. Saved in ``reference.json``.
+2. *Tuning*, one controller after the other: the optimiser asks for a generation of points;
+   each point becomes a configuration (:meth:`SearchSpace.apply`), all of them fly the training
+   cases as one metrics-only campaign (:func:`fuzzysmc.run_campaign` with ``out=None``: all
+   local cores or the Dask ``client``), the objective of each is computed from its rows, and
+   the checkpoint is written. A configuration that cannot be built (e.g. ``K_range[0] >
+   K_range[1]``) scores the penalty on every flight without flying.
+3. The best configuration of each controller (lowest training objective; evaluation 0 included,
+   so it is never worse than the start on the training cases) is written as
+   ``best/<label>.toml``.
+4. *Evaluation* (when the tuning has a ``[test]`` set, :mod:`fuzzysmc.tuning.evaluate`) and
+   the report (:mod:`fuzzysmc.tuning.report`).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..campaign.controllers import build_controller
+from ..campaign.description import ControllerSpec
+from ..campaign.runner import run_campaign
+from ..control.config import ControllerConfig
+from ..errors import ConfigError
+from ..params import QuadrotorParams
+from .checkpoint import TuneFolder, history_csv
+from .description import TunedController, Tuning
+from .optimise import Evaluation, Evaluator, run_optimiser
+
+__all__ = ["ControllerTuning", "TuneResult", "best_config", "tune"]
+
+
+@dataclass
+class ControllerTuning:
+    """The tuning of one controller.
+
+    Attributes
+    ----------
+    label, type : str
+    parameters : tuple of str
+        The parameter names (the search space, in order).
+    evaluations : list of Evaluation
+        Every evaluation, evaluation 0 (the starting configuration) first.
+    config : dict
+        The best configuration (``ControllerConfig`` fields as a dict, what
+        ``ControllerSpec(type, config=...)`` and ``ControllerConfig.from_dict`` take).
+    wall_time : float
+        Seconds spent flying and optimising (summed over interrupted runs).
+    """
+
+    label: str
+    type: str
+    parameters: tuple[str, ...]
+    evaluations: list[Evaluation]
+    config: dict[str, Any]
+    wall_time: float = 0.0
+
+    @property
+    def best(self) -> Evaluation:
+        """The evaluation with the lowest objective (the earliest of equals)."""
+        return min(self.evaluations, key=lambda e: (e.objective, e.evaluation))
+
+    @property
+    def start(self) -> Evaluation:
+        """Evaluation 0: the starting configuration."""
+        return self.evaluations[0]
+
+    @property
+    def best_objective(self) -> float:
+        return float(self.best.objective)
+
+    @property
+    def best_values(self) -> dict[str, float]:
+        return dict(self.best.values)
+
+    def history(self) -> dict[str, np.ndarray]:
+        """Every evaluation as columns: evaluation, generation, candidate, each parameter,
+        objective, best_so_far, failures."""
+        ev = self.evaluations
+        out: dict[str, np.ndarray] = {
+            "evaluation": np.array([e.evaluation for e in ev]),
+            "generation": np.array([e.generation for e in ev]),
+            "candidate": np.array([e.candidate for e in ev])}
+        for n in self.parameters:
+            out[n] = np.array([e.values.get(n, math.nan) for e in ev], dtype=float)
+        obj = np.array([e.objective for e in ev], dtype=float)
+        out["objective"] = obj
+        out["best_so_far"] = np.minimum.accumulate(obj) if obj.size else obj
+        out["failures"] = np.array([e.failures for e in ev])
+        return out
+
+
+@dataclass
+class TuneResult:
+    """What :func:`tune` found.
+
+    Attributes
+    ----------
+    tuning : Tuning
+        The description (for a folder that was continued: the stored one).
+    out_dir : Path or None
+    controllers : dict
+        Label -> :class:`ControllerTuning`.
+    scales : dict
+        The objective's normalisation scales.
+    evaluation : dict or None
+        Test-set and paper-flight numbers (:func:`fuzzysmc.tuning.evaluate.evaluate_tuning`).
+    """
+
+    tuning: Tuning
+    out_dir: Path | None
+    controllers: dict[str, ControllerTuning]
+    scales: dict[str, float]
+    evaluation: dict[str, Any] | None = None
+    files: list[Path] = field(default_factory=list)
+
+    def _only(self) -> ControllerTuning:
+        if len(self.controllers) != 1:
+            raise ConfigError(f"this tuning has {len(self.controllers)} controllers: use "
+                              f"result.controllers[label] ({', '.join(self.controllers)})")
+        return next(iter(self.controllers.values()))
+
+    @property
+    def best_config(self) -> dict[str, Any]:
+        """The best configuration of the only controller."""
+        return self._only().config
+
+    @property
+    def best_objective(self) -> float:
+        """The best training objective of the only controller."""
+        return self._only().best_objective
+
+    @property
+    def history(self) -> dict[str, np.ndarray]:
+        """The evaluations of the only controller as columns."""
+        return self._only().history()
+
+
+def best_config(t: TunedController, e: Evaluation) -> dict[str, Any]:
+    """The configuration of an evaluation (evaluation 0: the starting configuration)."""
+    if e.evaluation == 0:
+        return copy.deepcopy(t.base_dict)
+    return t.space.apply(t.base_dict, e.values, _gains(t))
+
+
+def _gains(t: TunedController) -> dict[str, Any] | None:
+    # The fixed gains a configuration derives do not depend on the vehicle.
+    return t.derived_gains(QuadrotorParams())
+
+
+class _Bar:
+    """A tqdm bar over evaluations with the best objective so far (silent when stderr is not a
+    terminal unless forced)."""
+
+    def __init__(self, total: int, initial: int, progress: bool | None) -> None:
+        self.bar: Any = None
+        if progress is False or (progress is None and not sys.stderr.isatty()):
+            return
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, initial=initial, unit=" evaluations", desc="tune",
+                        dynamic_ncols=True, smoothing=0.1, file=sys.stderr,
+                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
+                                   "evaluations [{elapsed}<{remaining}, {rate_fmt}]"
+                                   "{postfix}")
+
+    def update(self, n: int, label: str, best: float) -> None:
+        if self.bar is not None:
+            self.bar.set_description(f"tune {label}", refresh=False)
+            self.bar.set_postfix_str(f"best {best:.4g}", refresh=False)
+            self.bar.update(n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+class _Run:
+    def __init__(self, tuning: Tuning, folder: TuneFolder | None, workers: int | None,
+                 client: Any) -> None:
+        self.tuning = tuning
+        self.folder = folder
+        self.workers = workers
+        self.client = client
+        self.nominal = tuning.nominal
+
+    # ------------------------------------------------------------------------- flying
+    def fly(self, specs: Sequence[ControllerSpec]) -> dict[str, np.ndarray]:
+        campaign = self.tuning.training_campaign(specs)
+        result = run_campaign(campaign, None, workers=self.workers, client=self.client,
+                              progress=False)
+        assert result.columns is not None
+        return result.columns
+
+    def scores(self, cols: Mapping[str, np.ndarray], label: str,
+               scales: Mapping[str, float]) -> Any:
+        rows = np.flatnonzero(np.asarray(cols["controller"], dtype=object) == label)
+        return self.tuning.objective.score(cols, scales, rows)
+
+    # ----------------------------------------------------------------------- reference
+    def reference(self) -> dict[str, Any]:
+        """Scales and evaluation 0 of every controller (stored, or flown now)."""
+        if self.folder is not None:
+            stored = self.folder.load_reference()
+            if stored is not None:
+                return stored
+        t0 = time.perf_counter()
+        tuning = self.tuning
+        cols = self.fly([t.spec() for t in tuning.controllers])
+        scales = tuning.objective.reference_scales(cols)
+        starts = {}
+        n_cases = int(tuning.training["cases"])
+        for t in tuning.controllers:
+            sc = self.scores(cols, str(t.label), scales)
+            values = t.space.base_values(t.base_dict, _gains(t))
+            e = Evaluation(0, 0, 0, None,
+                           {k: (math.nan if v is None else float(v)) for k, v in values.items()},
+                           sc.objective, sc.terms, sc.failures, n_cases)
+            starts[str(t.label)] = e.to_dict()
+        data = {"scales": {k: float(v).hex() for k, v in scales.items()}, "starts": starts,
+                "wall_time": time.perf_counter() - t0}
+        if self.folder is not None:
+            self.folder.save_reference(data)
+        return data
+
+    # -------------------------------------------------------------------------- tuning
+    def tune_one(self, t: TunedController, reference: Mapping[str, Any], bar: _Bar
+                 ) -> ControllerTuning:
+        tuning = self.tuning
+        label = str(t.label)
+        scales = {k: float.fromhex(v) for k, v in reference["scales"].items()}
+        start = Evaluation.from_dict(reference["starts"][label])
+        stored: list[Evaluation] = []
+        wall = 0.0
+        if self.folder is not None:
+            stored, meta = self.folder.load_state(label)
+            wall = float(meta.get("wall_time", 0.0))
+            if stored and stored[0].evaluation == 0:
+                stored = stored[1:]
+        gains = _gains(t)
+        n_cases = int(tuning.training["cases"])
+        penalty = tuning.objective.penalty
+        names = t.space.names
+        terms = list(tuning.objective.active)
+        t_begin = time.perf_counter()
+        best = [min([start.objective, *[e.objective for e in stored]])]
+
+        def evaluate_batch(points: list[np.ndarray], generation: int) -> list[Evaluation]:
+            first = 1 + len(evaluator.history)
+            out: list[Evaluation | None] = [None] * len(points)
+            specs: list[ControllerSpec] = []
+            where: list[int] = []
+            for k, u in enumerate(points):
+                values = t.space.decode(u)
+                number = first + k
+                try:
+                    cfg = t.space.apply(t.base_dict, values, gains)
+                    build_controller(t.type, self.nominal,
+                                     ControllerConfig.from_dict(copy.deepcopy(cfg)), t.options)
+                except ConfigError as exc:
+                    out[k] = Evaluation(number, generation, k, np.array(u, dtype=float),
+                                        values, tuning.objective.aggregate_of(
+                                            np.full(n_cases, penalty)),
+                                        {}, n_cases, 0, f"invalid: {exc}")
+                    continue
+                specs.append(t.spec(label=f"{label}#{number}", config=cfg))
+                where.append(k)
+            if specs:
+                cols = self.fly(specs)
+                for spec, k in zip(specs, where, strict=True):
+                    sc = self.scores(cols, str(spec.label), scales)
+                    out[k] = Evaluation(first + k, generation, k, np.array(points[k], dtype=float),
+                                        t.space.decode(points[k]), sc.objective, sc.terms,
+                                        sc.failures, n_cases)
+            done = [e for e in out if e is not None]
+            gen_best = min(e.objective for e in done)
+            best[0] = min(best[0], gen_best)
+            bar.update(len(done), label, best[0])
+            return done
+
+        def checkpoint(history: list[Any]) -> None:
+            if self.folder is None:
+                return
+            complete = len(history) >= tuning.budget - 1
+            self.folder.save_state(label, [start, *history],
+                                   wall_time=wall + time.perf_counter() - t_begin,
+                                   complete=complete,
+                                   history=history_csv([start, *history], names, terms))
+
+        evaluator = Evaluator(tuning.budget - 1, stored, evaluate_batch, checkpoint)
+        if tuning.budget > 1:
+            # A complete checkpoint is replayed to its end (nothing flies): that checks it.
+            run_optimiser(tuning.optimiser, evaluator, t.space.start(t.base_dict, gains),
+                          seed=tuning.seed, population=tuning.population_of(t),
+                          sigma0=tuning.sigma0)
+        elif self.folder is not None:
+            checkpoint([])
+        wall += time.perf_counter() - t_begin
+        evaluations = [start, *evaluator.history]
+        ct = ControllerTuning(label, t.type, names, evaluations, {}, wall)
+        ct.config = best_config(t, ct.best)
+        return ct
+
+
+def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None = None, *,
+         workers: int | None = None, client: Any = None, progress: bool | None = None,
+         evaluate: bool = True, report: bool = True) -> TuneResult:
+    """Tune the controllers of a tuning description (docs/tuning.md).
+
+    Parameters
+    ----------
+    tuning : Tuning, mapping or path of a TOML file
+        What to tune (:class:`fuzzysmc.Tuning`).
+    out : str or Path, optional
+        The tuning folder (:mod:`fuzzysmc.tuning.checkpoint`): checkpoints after every
+        generation, the best configurations, the evaluation and the report. A folder of the same
+        tuning is continued (the result is the same as if it had never stopped); one of another
+        tuning is refused. ``None``: everything in memory.
+    workers : int, optional
+        Local threads that fly each generation (default: all cores). Ignored with ``client``.
+    client : distributed.Client, optional
+        Fly the generations on this Dask cluster.
+    progress : bool, optional
+        Progress bar (evaluations, the best objective so far) on stderr; default: when stderr
+        is a terminal.
+    evaluate : bool
+        Run the ``[test]`` evaluation, if the tuning has one.
+    report : bool
+        Write ``report.md`` and ``report.html`` (with ``out``).
+
+    Returns
+    -------
+    TuneResult
+
+    Examples
+    --------
+    >>> import fuzzysmc as fs
+    >>> t = fs.Tuning(controllers=[fs.TunedController("ISMC-sat", [
+    ...         fs.Parameter("config.z.beta", 1.0, 30.0, log=True)])],
+    ...     training={"cases": 2, "seed": 1, "scenario": {"preset": "empty", "duration": 6.0,
+    ...               "references": {"z": 0.5}}},
+    ...     objective={"weights": {"z_iae": 1.0}}, budget=6, population=5, seed=1)
+    >>> r = fs.tune(t, workers=1, progress=False)
+    >>> len(r.history["objective"]), r.best_objective <= r.history["objective"][0]
+    (6, True)
+    """
+    tuning = Tuning.from_any(tuning)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise ConfigError(f"workers = {workers!r}: must be an integer >= 1")
+    folder = TuneFolder.open(out, tuning) if out is not None else None
+    if folder is not None:
+        tuning = folder.tuning
+    run = _Run(tuning, folder, workers, client)
+    reference = run.reference()
+    done = 0
+    for t in tuning.controllers:
+        stored = folder.load_state(str(t.label))[0] if folder is not None else []
+        done += max(len(stored), 1)  # evaluation 0 is the reference flight
+    bar = _Bar(tuning.budget * len(tuning.controllers), done, progress)
+    try:
+        results = {str(t.label): run.tune_one(t, reference, bar) for t in tuning.controllers}
+    finally:
+        bar.close()
+    scales = {k: float.fromhex(v) for k, v in reference["scales"].items()}
+    res = TuneResult(tuning, folder.folder if folder else None, results, scales)
+    if folder is not None:
+        from .best import best_toml
+
+        for label, ct in results.items():
+            res.files.append(folder.write_best(label, best_toml(tuning, tuning.controller(label),
+                                                                ct)))
+    if evaluate and tuning.test is not None:
+        from .evaluate import evaluate_tuning
+
+        res.evaluation = evaluate_tuning(res, workers=workers, client=client,
+                                         progress=progress)
+    if folder is not None and report:
+        from .report import write_report
+
+        res.files.extend(write_report(folder.folder, result=res).files)
+        folder.finish([str(p.relative_to(folder.folder)) for p in res.files])
+    return res

@@ -362,8 +362,8 @@ class ControllerSpec:
         if getattr(controller, "user_fls1", None) or getattr(controller, "user_fls2", None):
             raise ConfigError(f"controllers[{i}].file = {str(path)!r}: user supervisors "
                               "(fls1, fls2) cannot fly in campaigns")
-        options = {"switching": controller.switching} if name in ("SMC", "AFGS-ISMC",
-                                                                  "AFGS-ISMC-paper") else {}
+        options = {"switching": getattr(controller, "switching", "sgn")} \
+            if name in ("SMC", "AFGS-ISMC", "AFGS-ISMC-paper") else {}
         config = controller.config.to_dict()  # type: ignore[attr-defined]
         return cls(name, item.get("label"), config, options)
 

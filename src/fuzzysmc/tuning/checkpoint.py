@@ -154,8 +154,8 @@ class TuneFolder:
                               "folder")
         try:
             path.mkdir(parents=True, exist_ok=True)
-            for sub in (STATE, HISTORY):
-                (path / sub).mkdir(exist_ok=True)
+            for name in (STATE, HISTORY):
+                (path / name).mkdir(exist_ok=True)
             if not desc.exists():
                 from ..campaign.tomlwrite import dumps
 

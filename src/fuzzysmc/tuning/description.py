@@ -153,12 +153,13 @@ class TunedController:
 
     @property
     def space(self) -> SearchSpace:
-        return self.parameters  # type: ignore[no-any-return]
+        assert isinstance(self.parameters, SearchSpace)
+        return self.parameters
 
     @property
     def base_dict(self) -> dict[str, Any]:
         """The full starting configuration, ``ControllerConfig.to_dict()``."""
-        return copy.deepcopy(self._base)  # type: ignore[attr-defined, no-any-return]
+        return copy.deepcopy(self._base)  # type: ignore[attr-defined]
 
     def spec(self, label: str | None = None, config: Mapping[str, Any] | None = None
              ) -> ControllerSpec:
@@ -290,7 +291,7 @@ class Tuning:
             raise ConfigError("tune.controllers: none given (at least one [[controllers]] with "
                               "its parameters)")
         tuned = tuple(TunedController.from_dict(c, i) for i, c in enumerate(ctrl))
-        labels = [t.label for t in tuned]
+        labels = [str(t.label) for t in tuned]
         dup = sorted({x for x in labels if labels.count(x) > 1})
         if dup:
             raise ConfigError(f"controllers: label {dup[0]!r} appears twice")
@@ -375,7 +376,7 @@ class Tuning:
     def controller(self, label: str) -> TunedController:
         for t in self.controllers:
             if t.label == label:
-                return t  # type: ignore[no-any-return]
+                return t
         raise ConfigError(f"controller {label!r}: not in this tuning "
                           f"({', '.join(self.labels)})")
 

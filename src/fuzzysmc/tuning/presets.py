@@ -49,7 +49,7 @@ def _p(group: str, field: str, low: float, high: float, *, scale: bool = False) 
     targets = [f"config.{c}.{field}" for c in GROUPS[group]]
     short = field.replace("_range[0]", "_min").replace("_range[1]", "_max")
     name = f"{group}_{short}" + ("_factor" if scale else "")
-    return Parameter(targets if len(targets) > 1 else targets[0], low, high, log=True,
+    return Parameter(tuple(targets) if len(targets) > 1 else targets[0], low, high, log=True,
                      name=name, scale=scale)
 
 
@@ -104,7 +104,7 @@ def training_set(cases: int, seed: int) -> dict[str, Any]:
                "duration": PAPER_DISTURBANCE_DURATION} for c, v in PAPER_DISTURBANCES.items()]
     factors = [
         Factor("vehicle.m", scale=True, low=0.8, high=1.2, name="mass_scale"),
-        Factor(["vehicle.Ix", "vehicle.Iy", "vehicle.Iz"], scale=True, low=0.8, high=1.2,
+        Factor(("vehicle.Ix", "vehicle.Iy", "vehicle.Iz"), scale=True, low=0.8, high=1.2,
                name="inertia_scale"),
         *setpoint_factors(ENVELOPE),
         Factor("scenario.disturbances.start", low=6.0, high=9.0, name="pulse_start"),

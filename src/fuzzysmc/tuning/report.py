@@ -252,7 +252,7 @@ def _headline(result: TuneResult, ev: Mapping[str, Any]) -> list[str]:
     return lines
 
 
-def _claims(ev: Mapping[str, Any]) -> list[str]:
+def _claims(ev: Mapping[str, Any], labels: Sequence[str]) -> list[str]:
     paper = ev.get("paper")
     if not paper:
         return []
@@ -276,7 +276,6 @@ def _claims(ev: Mapping[str, Any]) -> list[str]:
               "Objective on the paper's flight (training scales):", "",
               "| controller | default | tuned |", "|---|---|---|"]
     obj = paper["objective"]
-    labels = sorted({k.rsplit(" (", 1)[0] for k in obj}, key=list(obj).index)
     for label in labels:
         lines.append(f"| {label} | {_fmt(nan_of(obj.get(default_label(label))))} | "
                      f"{_fmt(nan_of(obj.get(tuned_label(label))))} |")
@@ -340,7 +339,7 @@ def report_markdown(result: TuneResult, figures: Sequence[str]) -> str:
         md += _headline(result, ev)
         md += ["## Paired comparisons on the test set", "", *_comparisons(ev)]
     if ev:
-        md += _claims(ev)
+        md += _claims(ev, list(result.controllers))
     md += _values(result)
     md += ["## Convergence", "",
            "Every evaluation's training objective, the best so far and the start, per "

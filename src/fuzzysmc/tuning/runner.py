@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import copy
 import math
-import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -164,30 +163,22 @@ def _gains(t: TunedController) -> dict[str, Any] | None:
 
 
 class _Bar:
-    """A tqdm bar over evaluations with the best objective so far (silent when stderr is not a
-    terminal unless forced)."""
+    """The progress bar over evaluations, with the controller being tuned and its best objective
+    so far (:func:`fuzzysmc.progress.progress_bar`: silent when stderr is not a terminal unless
+    forced)."""
 
     def __init__(self, total: int, initial: int, progress: bool | None) -> None:
-        self.bar: Any = None
-        if progress is False or (progress is None and not sys.stderr.isatty()):
-            return
-        from tqdm import tqdm
+        from ..progress import progress_bar
 
-        self.bar = tqdm(total=total, initial=initial, unit=" evaluations", desc="tune",
-                        dynamic_ncols=True, smoothing=0.1, file=sys.stderr,
-                        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} "
-                                   "evaluations [{elapsed}<{remaining}, {rate_fmt}]"
-                                   "{postfix}")
+        self.bar = progress_bar(total, "tune", unit="evaluations", initial=initial,
+                                enabled=progress)
 
     def update(self, n: int, label: str, best: float) -> None:
-        if self.bar is not None:
-            self.bar.set_description(f"tune {label}", refresh=False)
-            self.bar.set_postfix_str(f"best {best:.4g}", refresh=False)
-            self.bar.update(n)
+        self.bar.set_postfix(f"{label} best {best:.4g}")
+        self.bar.advance(n)
 
     def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
+        self.bar.close()
 
 
 class _Run:

@@ -187,7 +187,7 @@ class Parameter:
 
     @property
     def parsed(self) -> tuple[Target, ...]:
-        return self._parsed  # type: ignore[attr-defined, no-any-return]
+        return self._parsed  # type: ignore[attr-defined]
 
     # ---------------------------------------------------------------------------- mapping
     def decode(self, u: float) -> float:

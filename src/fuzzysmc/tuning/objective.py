@@ -67,13 +67,13 @@ def cvar(values: Sequence[float] | np.ndarray, level: float = 0.9) -> float:
     n = x.size
     if n == 0:
         return math.nan
-    tail = (1.0 - level) * n
-    k = int(math.floor(tail + 1e-12))
-    if tail <= 1e-12:
+    tail = round((1.0 - level) * n, 9)  # 0.1 * 10 is 0.999...: the tail of 1 flight
+    if tail <= 0.0:
         return float(x[0])
+    k = int(math.floor(tail))
     total = float(np.sum(x[:k]))
     frac = tail - k
-    if frac > 1e-12 and k < n:
+    if frac > 0.0 and k < n:
         total += frac * float(x[k])
     return total / tail
 

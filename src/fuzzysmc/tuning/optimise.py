@@ -95,6 +95,10 @@ def _run_cma(evaluate: Evaluate, x0: np.ndarray, seed: int, population: int,
         opts = {"bounds": [0.0, 1.0], "seed": math.nan, "popsize": int(population),
                 "verbose": -9, "verb_log": 0, "verb_disp": 0, "maxiter": math.inf,
                 "maxfevals": math.inf}
+        if start.size == 1:
+            # cma cannot rescale one coordinate (DiagonalDecoding.set_i fails for N = 1) when
+            # it keeps the step within a third of the bounds: no such limit in one dimension.
+            opts["maxstd_boundrange"] = math.inf
         with warnings.catch_warnings(), rng:
             warnings.simplefilter("ignore")
             es = cma.CMAEvolutionStrategy(list(start), float(sigma0), opts)
@@ -115,6 +119,14 @@ def _run_cma(evaluate: Evaluate, x0: np.ndarray, seed: int, population: int,
         restart += 1
 
 
+class _Carried(Exception):  # noqa: N818
+    """An error of ``evaluate`` carried through scipy, which rewraps ValueError and TypeError."""
+
+    def __init__(self, error: BaseException) -> None:
+        super().__init__(str(error))
+        self.error = error
+
+
 def _run_de(evaluate: Evaluate, x0: np.ndarray, seed: int, population: int) -> None:
     from scipy.optimize import differential_evolution
     from scipy.stats import qmc
@@ -126,7 +138,10 @@ def _run_de(evaluate: Evaluate, x0: np.ndarray, seed: int, population: int) -> N
         nonlocal best_f, start
         x = np.atleast_2d(x)
         points = [np.array(x[:, j], dtype=float) for j in range(x.shape[1])]
-        values = evaluate(points)
+        try:
+            values = evaluate(points)
+        except (ValueError, TypeError) as exc:  # scipy would turn these into a RuntimeError
+            raise _Carried(exc) from exc
         for p, f in zip(points, values, strict=True):
             if f < best_f:
                 best_f, start = f, p.copy()
@@ -145,13 +160,16 @@ def _run_de(evaluate: Evaluate, x0: np.ndarray, seed: int, population: int) -> N
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
-                differential_evolution(func, [(0.0, 1.0)] * d, rng=np.random.default_rng(s),
-                                       **kwargs)
-            except TypeError as exc:  # scipy < 1.15: seed instead of rng
-                if "rng" not in str(exc):
-                    raise
-                differential_evolution(func, [(0.0, 1.0)] * d, seed=np.random.default_rng(s),
-                                       **kwargs)
+                try:
+                    differential_evolution(func, [(0.0, 1.0)] * d,
+                                           rng=np.random.default_rng(s), **kwargs)
+                except TypeError as exc:  # scipy < 1.15: seed instead of rng
+                    if "rng" not in str(exc):
+                        raise
+                    differential_evolution(func, [(0.0, 1.0)] * d,
+                                           seed=np.random.default_rng(s), **kwargs)
+            except _Carried as carried:
+                raise carried.error from None
         restart += 1
 
 

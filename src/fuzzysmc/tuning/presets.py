@@ -48,7 +48,7 @@ GROUPS = {"z": ("z",), "rollpitch": ("phi", "theta"), "psi": ("psi",)}
 def _p(group: str, field: str, low: float, high: float, *, scale: bool = False) -> Parameter:
     targets = [f"config.{c}.{field}" for c in GROUPS[group]]
     short = field.replace("_range[0]", "_min").replace("_range[1]", "_max")
-    name = f"{group}_{short}" + ("_factor" if scale else "")
+    name = f"{group}_{short}".strip("_") + ("_factor" if scale else "")
     return Parameter(tuple(targets) if len(targets) > 1 else targets[0], low, high, log=True,
                      name=name, scale=scale)
 

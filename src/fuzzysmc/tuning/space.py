@@ -192,7 +192,11 @@ class Parameter:
     # ---------------------------------------------------------------------------- mapping
     def decode(self, u: float) -> float:
         """The value at unit coordinate ``u`` (clipped to [0, 1])."""
-        u = min(max(float(u), 0.0), 1.0)
+        u = float(u)
+        if u <= 0.0:  # the bounds exactly (exp(log(x)) need not give x back)
+            return self.low
+        if u >= 1.0:
+            return self.high
         if self.log:
             lo, hi = math.log(self.low), math.log(self.high)
             return float(min(max(math.exp(lo + u * (hi - lo)), self.low), self.high))

@@ -256,38 +256,57 @@ def _lambda_tuning(optimiser, budget, population, seed=0):
 
 @pytest.fixture(scope="module")
 def oracle():
+    """The optimum twice: analytically (the sliding dynamics, above) and by brute force (the
+    simulator on a grid of 81 lambdas, 0.64 % apart, one campaign)."""
+    from fuzzysmc.campaign.runner import run_campaign
+
     res = minimize_scalar(_oracle_iae, bounds=(0.5, 20.0), method="bounded",
                           options={"xatol": 1e-9})
     # The known optimum of IAE for a second-order step: damping ratio ~0.66.
     assert res.x / (2 * math.sqrt(BETA)) == pytest.approx(0.662, abs=2e-3)
-    return res.x, res.fun
+    t = _lambda_tuning("cma", 1, 2)
+    grid = np.geomspace(3.0, 5.0, 81)
+    specs = [t.controllers[0].spec(label=f"l{i}", config={"z": {"beta": BETA, "lambda_": lam}})
+             for i, lam in enumerate(grid.tolist())]
+    cols = run_campaign(t.training_campaign(specs), None, workers=1, progress=False).columns
+    labels = np.asarray(cols["controller"], dtype=object)
+    iae = np.array([cols["z_iae"][labels == f"l{i}"][0] for i in range(grid.size)])
+    k = int(np.argmin(iae))
+    assert 0 < k < grid.size - 1
+    # The simulated flight's IAE is within 0.1 % of the ideal sliding dynamics (1 ms control
+    # samples) and its optimum within one grid step of the analytic one.
+    assert iae[k] == pytest.approx(res.fun, rel=1e-3)
+    assert grid[k] == pytest.approx(res.x, rel=7e-3)
+    return res.x, iae[k]
 
 
-@pytest.mark.parametrize("optimiser, budget, population", [("cma", 30, 4), ("de", 40, 5)])
-def test_tuning_finds_the_analytic_optimum_of_a_real_flight(oracle, optimiser, budget,
-                                                            population):
+@pytest.mark.parametrize("optimiser, budget, population", [("cma", 60, 4), ("de", 60, 5)])
+def test_tuning_finds_the_brute_force_optimum_of_a_real_flight(oracle, optimiser, budget,
+                                                               population):
     lam_star, iae_star = oracle
     r = fs.tune(_lambda_tuning(optimiser, budget, population), workers=1, progress=False)
     h = r.history
     assert len(h["objective"]) == budget
-    lam = r.best_config["z"]["lambda_"]
-    # The simulated flight's IAE is within 0.1 % of the ideal sliding dynamics (1 ms control
-    # samples); its optimum is within 1 % of the analytic one.
-    assert lam == pytest.approx(lam_star, rel=1e-2)
-    assert r.best_objective == pytest.approx(iae_star, rel=1e-3)
-    assert r.best_objective <= h["objective"][0]  # never worse than the start (lambda = 4)
-    # The same seed: the same evaluations.
+    # Tolerances: lambda within 1 % of the optimum, the objective within 1e-4 of the grid's
+    # minimum (the IAE is flat there: 1 % in lambda costs ~1e-4).
+    assert r.best_config["z"]["lambda_"] == pytest.approx(lam_star, rel=1e-2)
+    assert r.best_objective == pytest.approx(iae_star, rel=1e-4)
+    assert r.best_objective <= h["objective"][0]  # never worse than the start (lambda = 12)
+    # The same seed: the same evaluations, also on two processes.
     again = fs.tune(_lambda_tuning(optimiser, budget, population), workers=2, progress=False)
     np.testing.assert_array_equal(again.history["z_lambda"], h["z_lambda"])
     np.testing.assert_array_equal(again.history["objective"], h["objective"])
+    assert again.best_config == r.best_config
 
 
 def test_configurations_that_cannot_be_built_score_the_penalty_without_flying():
     t = fs.Tuning(controllers=[fs.TunedController("AFGS-ISMC", [
-        Parameter("config.z.K_range[0]", 1.0, 20.0), Parameter("config.z.K_range[1]", 1.0, 20.0)])],
-        training={"cases": 1, "seed": 0, "scenario": {"preset": "empty", "duration": 4.0,
+        Parameter("config.z.K_range[0]", 1.0, 20.0), Parameter("config.z.K_range[1]", 1.0, 20.0)],
+        config={"z": {"K_range": [8.0, 10.0]}})],  # a start near the invalid half
+        training={"cases": 1, "seed": 0, "scenario": {"preset": "empty", "duration": 6.0,
                                                       "references": {"z": 1.0}}},
-        objective={"penalty": 7.0}, budget=25, population=6, seed=4)
+        objective={"penalty": 7.0, "weights": {"z_iae": 1.0, "settling_time": 1.0}},
+        budget=25, population=6, seed=4)
     r = fs.tune(t, workers=1, progress=False)
     ev = r.controllers["AFGS-ISMC"].evaluations
     bad = [e for e in ev if e.status != "ok"]
@@ -326,7 +345,7 @@ def _tuning_dict(**changes):
     (dict(controllers=[{"type": "SMC", "parameters": [
         {"target": "config.z.K", "low": -1, "high": 2, "log": True}]}]), "a log scale"),
     (dict(controllers=[{"type": "SMC", "parameters": [
-        {"target": "config.z.K", "low": 1, "high": 2, "scale": True}]}]), "needs a base value"),
+        {"target": "config.z.K", "low": 1, "high": 2, "lgo": True}]}]), "lgo: unknown field"),
     (dict(controllers=[{"type": "ISMC-sat", "config": {"z": {"K_rnage": [1, 2]}},
                         "parameters": [{"target": "config.z.K", "low": 1, "high": 2}]}]),
      "K_rnage"),

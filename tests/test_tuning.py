@@ -376,3 +376,14 @@ def test_a_description_round_trips_through_toml(tmp_path):
         for p_, v in zip(c.space.parameters, c.space.base_values(c.base_dict, gains).values(),
                          strict=True):
             assert p_.low < v < p_.high, (c.label, p_.name, v)
+
+
+def test_a_dask_cluster_gives_the_local_result():
+    distributed = pytest.importorskip("distributed")
+    local = fs.tune(_lambda_tuning("cma", 12, 4), workers=1, progress=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = fs.tune(_lambda_tuning("cma", 12, 4), client=client, progress=False)
+    np.testing.assert_array_equal(remote.history["z_lambda"], local.history["z_lambda"])
+    np.testing.assert_array_equal(remote.history["objective"], local.history["objective"])

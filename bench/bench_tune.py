@@ -141,7 +141,8 @@ def main() -> None:
         f"fuzzysmc-bench-tune-{args.budget}x{args.train_cases}-s{args.seed}")
     tuning = fair_comparison(budget=args.budget, train_cases=args.train_cases,
                              test_cases=args.test_cases, seed=args.seed)
-    print(machine())
+    machine_line = machine()
+    print(machine_line)
     n_cores = cores()
     continued = (out / "state").is_dir() and any((out / "state").iterdir())
     cal = calibrate(tuning, args.calibration) if args.calibration > 0 else {}
@@ -185,7 +186,7 @@ def main() -> None:
     print()
     for line in headline(result):
         print(line)
-    bench = {"machine": machine(), "wall": wall, "cpu": cpu, "cores": n_cores,
+    bench = {"machine": machine_line, "wall": wall, "cpu": cpu, "cores": n_cores,
              "continued": continued, "load": load.samples, "evaluations": evaluations,
              "train_flights": train_flights, "test_flights": test_flights,
              "tune_wall": tune_wall, "controllers": per, "calibration_cpu_per_flight": cal,

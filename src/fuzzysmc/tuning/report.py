@@ -4,7 +4,8 @@ figures of a tuning folder (finished, or still running: the evaluations so far).
 Sections: the description (training cases, objective, optimiser, budget); per controller the
 training objective of the start and of the best configuration, and -- with a test set -- the
 test objective, failures and success rates with 95 % Wilson intervals (training against test
-shows overfitting); paired comparisons on the test set (each tuned controller against its
+shows overfitting); paired comparisons on the test set (win rates with Wilson and bootstrap
+intervals) (each tuned controller against its
 default; AFGS-ISMC against the others, tuned against tuned and default against default); the
 paper's claim verdicts for the defaults and the tuned controllers side by side; the tuned
 values per controller; the convergence of every optimiser; how to use the best files.
@@ -206,17 +207,31 @@ def _comparisons(ev: Mapping[str, Any]) -> list[str]:
     test = ev["test"]
     lines = ["For each test case, controller A *wins* when its value is strictly lower (NaN, a "
              "failed flight or a time never reached, is worse than any number; two NaN tie). "
-             "Win rate with a 95 % bootstrap interval; median of A minus B over the cases "
-             "where both are numbers, with its 95 % bootstrap interval (negative: A lower). "
-             "`objective` is the per-flight J above (a failed flight: the penalty).", "",
-             "| A | B | metric | cases | wins | ties | win rate of A (95 % CI) | median A - B "
-             "(95 % CI) |", "|---|---|---|---|---|---|---|---|"]
+             "Win rate with its 95 % Wilson interval (wins of cases; it stays informative at "
+             "0 or all wins, where the bootstrap interval collapses to a point) and its 95 % "
+             "bootstrap interval; median of A minus B over the cases where both are numbers, "
+             "with its 95 % bootstrap interval (negative: A lower). `objective` is the "
+             "per-flight J above (a failed flight: the penalty).", "",
+             "| A | B | metric | cases | wins | ties | win rate of A (Wilson 95 %) | "
+             "(bootstrap 95 %) | median A - B (95 % CI) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for c in test["comparisons"]:
+        lo, hi = _wilson(c)
         lines.append(f"| {c['a']} | {c['b']} | `{c['metric']}` | {c['cases']} | {c['wins']} | "
-                     f"{c['ties']} | {_pct(c['win_rate'])} ({_pct(c['win_low'])}-"
-                     f"{_pct(c['win_high'])}) | {_fmt(c['median_difference'])} "
+                     f"{c['ties']} | {_pct(c['win_rate'])} ({_pct(lo)}-{_pct(hi)}) | "
+                     f"({_pct(c['win_low'])}-{_pct(c['win_high'])}) | "
+                     f"{_fmt(c['median_difference'])} "
                      f"({_fmt(c['difference_low'])} .. {_fmt(c['difference_high'])}) |")
     return lines + [""]
+
+
+def _wilson(c: Mapping[str, Any]) -> tuple[float, float]:
+    """The 95 % Wilson interval of a paired comparison's win rate (wins of cases)."""
+    from ..campaign.stats import wilson_interval
+
+    if not c.get("cases"):
+        return math.nan, math.nan
+    return wilson_interval(int(c["wins"]), int(c["cases"]))
 
 
 def _headline(result: TuneResult, ev: Mapping[str, Any]) -> list[str]:
@@ -229,7 +244,7 @@ def _headline(result: TuneResult, ev: Mapping[str, Any]) -> list[str]:
     per = ev["test"]["controllers"]
     lines = ["## Headline: AFGS-ISMC against ISMC, before and after tuning", "",
              "Test-set objective (lower is better) and the per-case win rate of AFGS-ISMC on "
-             "the objective:", "",
+             "the objective (95 % Wilson interval):", "",
              "| pair | defaults: objective A / B | defaults: A wins (95 % CI) | tuned: "
              "objective A / B | tuned: A wins (95 % CI) |", "|---|---|---|---|---|"]
     comps = {(c["a"], c["b"], c["metric"]): c for c in ev["test"]["comparisons"]}
@@ -242,10 +257,10 @@ def _headline(result: TuneResult, ev: Mapping[str, Any]) -> list[str]:
             lines.append(
                 f"| {a} vs {b} | {_fmt(per[default_label(a)]['objective'])} / "
                 f"{_fmt(per[default_label(b)]['objective'])} | {_pct(d['win_rate'])} "
-                f"({_pct(d['win_low'])}-{_pct(d['win_high'])}) | "
+                f"({_pct(_wilson(d)[0])}-{_pct(_wilson(d)[1])}) | "
                 f"{_fmt(per[tuned_label(a)]['objective'])} / "
                 f"{_fmt(per[tuned_label(b)]['objective'])} | {_pct(t['win_rate'])} "
-                f"({_pct(t['win_low'])}-{_pct(t['win_high'])}) |")
+                f"({_pct(_wilson(t)[0])}-{_pct(_wilson(t)[1])}) |")
     lines += ["", "A win rate whose interval lies above 50 % favours AFGS-ISMC, below 50 % "
               "the ISMC; an interval that contains 50 % decides nothing. The numbers are "
               "what the flights gave; nothing was chosen to favour either controller.", ""]

@@ -59,7 +59,6 @@ import copy
 import hashlib
 import json
 import re
-import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,7 +67,7 @@ from typing import Any
 from ..campaign.controllers import build_controller, controller_type
 from ..campaign.description import Campaign, ControllerSpec
 from ..control.config import ControllerConfig
-from ..errors import ConfigError, FileFormatError
+from ..errors import ConfigError
 from ..params import QuadrotorParams
 from .objective import Objective
 from .optimise import OPTIMISERS, default_population
@@ -421,17 +420,10 @@ class Tuning:
     @classmethod
     def from_toml(cls, path: str | Path) -> Tuning:
         """Read a tuning description from a TOML file."""
+        from ..runconfig import read_toml
+
         p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise FileFormatError(f"{p}: cannot read ({exc.strerror or exc})") from None
-        except UnicodeDecodeError:
-            raise FileFormatError(f"{p}: not UTF-8 text") from None
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
+        data = read_toml(p, "a tuning description")
         try:
             return cls.from_dict(data)
         except ConfigError as exc:

@@ -456,3 +456,17 @@ def test_realistic_flight_is_reproducible_and_stays_close():
     late = (a.t > 6.0) & (a.t < 10.0)
     assert np.abs(a.output("z")[late] - 4.0).max() < 0.2
     assert np.abs(a.output("phi")[late] - 0.9).max() < 0.05
+
+
+def test_rigid_body_flight_turns_past_pi_without_a_jump():
+    # The quaternion's yaw is reported on the branch nearest the previous sample's, so a turn
+    # to 4 rad (past pi) is flown and recorded as one continuous angle, as on the reduced model.
+    rigid = P.replace(model="rigid-body")
+    sc = fs.Scenario(duration=10.0, references=dict(psi=4.0, z=2.0), x0=(0.0,) * 10 + (2.0, 0.0))
+    r = fs.simulate(rigid, fs.ISMC(P, switching="sat"), sc)
+    assert r.status == "ok"
+    psi = r.output("psi")
+    assert np.max(np.abs(np.diff(psi))) < 0.01  # rad per 1 ms sample
+    assert psi[-1] == pytest.approx(4.0, abs=0.01)
+    reduced = fs.simulate(P, fs.ISMC(P, switching="sat"), sc)
+    assert reduced.output("psi")[-1] == pytest.approx(psi[-1], abs=0.01)

@@ -60,6 +60,7 @@ KIND_POSITION = 4  # an outer position loop around one of the sliding mode laws
 __all__ = ["CHANNELS", "KIND_AFGS", "KIND_ISMC", "KIND_OPEN_LOOP", "KIND_POSITION", "KIND_SMC",
            "N_SIGNALS",
            "SIGNAL_NAMES", "ControllerKernel", "ControllerState", "controller_update",
+           "open_loop_update",
            "empty_kernel", "new_state"]
 
 #: One record per input of the open-loop controller: u = u0 + amplitude sin(2 pi f t + phase).
@@ -128,10 +129,15 @@ def new_state(work1: int = 0, work2: int = 0) -> ControllerState:
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _open_loop(inputs, t, u_cmd):
+def open_loop_update(inputs, t, u_cmd, signals):
+    """The open-loop inputs at ``t``: ``u0 + amplitude sin(2 pi frequency t + phase)`` per input
+    (N, N m); the open loop has no sliding-mode signals (NaN)."""
     for i in range(4):
         r = inputs[i]
         u_cmd[i] = r.u0 + r.amplitude * math.sin(2.0 * math.pi * r.frequency * t + r.phase)
+    for c in range(4):
+        for j in range(N_SIGNALS):
+            signals[c, j] = np.nan
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -156,11 +162,11 @@ def controller_update(k, state, t, x, ref, u_cmd, signals):
     signals : float64[4, N_SIGNALS]
         Output: s, ds, lambda, beta, K per channel.
     """
+    # The simulator's loop dispatches the same way on the kind (fuzzysmc/sim/simulate.py: it
+    # takes the fields out of the tuples once per flight; tests/test_controller_protocol.py
+    # checks that both give the same commands for every controller).
     if k.kind == KIND_OPEN_LOOP:
-        _open_loop(k.open_loop, t, u_cmd)
-        for c in range(4):
-            for j in range(N_SIGNALS):
-                signals[c, j] = np.nan
+        open_loop_update(k.open_loop, t, u_cmd, signals)
     elif k.kind == KIND_POSITION:
         position_update(k.position, state.position, t, x, ref, state.reference)
         sliding_mode_update(k.inner_kind, k.sliding, k.fis1_i, k.fis1_f, k.fis2_i, k.fis2_f,

@@ -29,7 +29,9 @@ from ..channels import (
     STATE_NAMES,
 )
 from ..control.base import Controller
-from ..control.laws import KIND_POSITION, ControllerKernel, controller_update
+from ..control.laws import KIND_OPEN_LOOP, KIND_POSITION, ControllerKernel, open_loop_update
+from ..control.position_law import position_update
+from ..control.sliding import sliding_mode_update
 from ..errors import ConfigError
 from ..mixer import MixerCoefficients, mix_rotors, mixer_coefficients
 from ..model import ModelCoefficients, ground_projection, model_coefficients, rates
@@ -260,6 +262,20 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
     h6 = h / 6.0
     inset = _EDGE_INSET * h
     decimation = rec.decimation
+    # The controller's fields, taken out of its tuples once. The loop dispatches on the kind
+    # itself (the dispatch of fuzzysmc.control.laws.controller_update, which the standalone
+    # update() runs): an inlined function pays a reference-count increment and decrement per
+    # array argument at every call, and controller_update's 13 arrays cost ~180 ns per sample,
+    # as much as the open-loop flight's physics (bench/bench_step_parts.py).
+    kind = ctrl.kind
+    open_loop = ctrl.open_loop
+    sliding = ctrl.sliding
+    fis1_i, fis1_f, fis2_i, fis2_f = ctrl.fis1_i, ctrl.fis1_f, ctrl.fis2_i, ctrl.fis2_f
+    memory, channels = ctrl_state.memory, ctrl_state.channels
+    fuzzy_in, fuzzy_out = ctrl_state.fuzzy_in, ctrl_state.fuzzy_out
+    work1, work2 = ctrl_state.work1, ctrl_state.work2
+    position, position_memory = ctrl.position, ctrl_state.position
+    outer_reference = ctrl_state.reference
     for k in range(n):
         t = k * ts
         # The true state in the paper's order (the rigid body's Euler angles and their rates).
@@ -276,10 +292,20 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
         for a in range(refs.shape[0]):
             for c in range(4):
                 ref[a, c] = refs[a, k, c]
-        controller_update(ctrl, ctrl_state, t, xa, ref, u_cmd, sig)
+        if kind == KIND_OPEN_LOOP:
+            open_loop_update(open_loop, t, u_cmd, sig)
+        elif kind == KIND_POSITION:
+            position_update(position, position_memory, t, xa, ref, outer_reference)
+            sliding_mode_update(ctrl.inner_kind, sliding, fis1_i, fis1_f, fis2_i, fis2_f,
+                                memory, channels, fuzzy_in, fuzzy_out, work1, work2, t, xa,
+                                outer_reference, u_cmd, sig)
+        else:
+            sliding_mode_update(kind, sliding, fis1_i, fis1_f, fis2_i, fis2_f, memory,
+                                channels, fuzzy_in, fuzzy_out, work1, work2, t, xa, ref, u_cmd,
+                                sig)
         # What the attitude and altitude laws tracked: the references, or those the outer loop
         # of a position controller computed from the trajectory sample.
-        inner = ctrl_state.reference if ctrl.kind == KIND_POSITION else ref
+        inner = outer_reference if kind == KIND_POSITION else ref
         # The flight computer's allocation: rotor speed commands, and what it expects them to
         # produce (eq. 5).
         c1, c2, c3, c4, u1, u2, u3, u4, omega_r = mix_rotors(alloc, u_cmd[0], u_cmd[1],

@@ -7,8 +7,8 @@ analytic responses with known answers), and :func:`result_metrics` applies them 
 
 Conventions
 -----------
-* Tracking error ``e = r - y`` (reference minus output, the paper's eq. (7) convention); all error
-  metrics use ``|e|`` or ``e**2`` so the sign convention does not matter.
+* Tracking error ``e = y - r`` (output minus reference, eq. 16: the one sign of
+  :func:`fuzzysmc.channels.tracking_error`); all error metrics use ``|e|`` or ``e**2``.
 * Integrals use the trapezoidal rule on the recorded samples.
 * The *step* is the initial step response: from the output's first sample ``y0`` to the reference
   ``r_final`` held just before the disturbance; step size ``delta = r_final - y0``. The 2 % band
@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from ..channels import CHANNEL
+from ..channels import CHANNEL, tracking_error
 from ..errors import ConfigError
 
 if TYPE_CHECKING:
@@ -403,7 +403,7 @@ def channel_metrics(t: npt.ArrayLike, y: npt.ArrayLike, r: npt.ArrayLike, u: npt
     end = float(t[-1]) if t_end is None else float(t_end)
     complete = t[-1] >= end - 0.5 * Ts
     hold_end = end + Ts if t_dist is None else float(t_dist)
-    e = r - y
+    e = tracking_error(y, r)
 
     # Initial step response: from t[0] to the disturbance.
     pre = t < hold_end - 5e-7

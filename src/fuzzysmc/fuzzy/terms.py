@@ -423,16 +423,13 @@ class PiShape(_MatlabShape):
 
 
 @dataclass(frozen=True)
-class LinearS(_MatlabShape):
-    """Linear S (MATLAB ``linsmf [a b]``): 0 below ``a``, linear up to 1 at ``b``, 1 beyond;
-    ``a == b`` is a crisp step (1 from ``a`` on)."""
+class _LinearRamp(_MatlabShape):
+    """A straight ramp between ``a`` and ``b`` (``a <= b``; ``a == b`` is a crisp step): the
+    common part of MATLAB's ``linsmf`` and ``linzmf``."""
 
     a: float = 0.0
     b: float = 1.0
-    kind: ClassVar[str] = "linear_s"
-    code: ClassVar[int] = _inf.TERM_LINS
     piecewise_linear: ClassVar[bool] = True
-    matlab_type: ClassVar[str] = "linsmf"
     fields: ClassVar[tuple[str, ...]] = ("a", "b")
 
     def _check(self) -> str:
@@ -443,23 +440,23 @@ class LinearS(_MatlabShape):
 
 
 @dataclass(frozen=True)
-class LinearZ(_MatlabShape):
+class LinearS(_LinearRamp):
+    """Linear S (MATLAB ``linsmf [a b]``): 0 below ``a``, linear up to 1 at ``b``, 1 beyond;
+    ``a == b`` is a crisp step (1 from ``a`` on)."""
+
+    kind: ClassVar[str] = "linear_s"
+    code: ClassVar[int] = _inf.TERM_LINS
+    matlab_type: ClassVar[str] = "linsmf"
+
+
+@dataclass(frozen=True)
+class LinearZ(_LinearRamp):
     """Linear Z (MATLAB ``linzmf [a b]``): 1 below ``a``, linear down to 0 at ``b``, 0 beyond;
     ``a == b`` is a crisp step (0 from ``a`` on)."""
 
-    a: float = 0.0
-    b: float = 1.0
     kind: ClassVar[str] = "linear_z"
     code: ClassVar[int] = _inf.TERM_LINZ
-    piecewise_linear: ClassVar[bool] = True
     matlab_type: ClassVar[str] = "linzmf"
-    fields: ClassVar[tuple[str, ...]] = ("a", "b")
-
-    def _check(self) -> str:
-        return "" if self.a <= self.b else "must satisfy a <= b"
-
-    def vertices(self) -> tuple[float, ...]:
-        return (self.a, self.b)
 
 
 # --- Sugeno output levels --------------------------------------------------------------------

@@ -47,7 +47,10 @@ def test_allocate_is_the_matrix_of_eq5(w2):
     u = np.full(4, np.nan)
     allocate(mixer_coefficients(params), np.array(w2), u)
     want = allocation_matrix(params.b, params.d, params.l) @ np.array(w2)
-    np.testing.assert_allclose(u, want, rtol=1e-12, atol=1e-15 * np.abs(w2).max())
+    # The absolute floor (1e-15 N per rad^2/s^2, at least 1e-300) keeps subnormal inputs, where
+    # one rounding is a whole relative 1e-7, from failing a product that is exact to the ulp.
+    np.testing.assert_allclose(u, want, rtol=1e-12,
+                               atol=max(1e-300, 1e-15 * np.abs(w2).max()))
 
 
 def test_inverse_matches_linalg():

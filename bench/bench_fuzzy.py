@@ -14,9 +14,9 @@ Measures
 
 Run: ``python bench/bench_fuzzy.py [--repeats 7] [--batch 1000000] [--peer-points 200]
 [--baseline SRC]``. With ``--baseline`` (the ``src`` folder of another checkout, e.g. made with
-``git worktree add /tmp/base main``), that version's ``infer`` is timed on its own FLS1 / FLS2
-in the same process, alternating with this version's, and the ratios are printed: the fair
-before/after on a noisy machine.
+``git worktree add /tmp/base main``), that version's ``infer`` and ``infer_fast`` are timed on
+its own FLS1 / FLS2 in the same process, alternating with this version's, and the ratios are
+printed: the fair before/after on a noisy machine.
 """
 
 from __future__ import annotations
@@ -78,8 +78,8 @@ def scalar_ns(system, xs, repeats, path="infer"):
 
 
 def baseline_ab(src: str, repeats: int, n: int) -> None:
-    """Interleaved medians: the baseline checkout's infer against this one's infer and
-    infer_fast, on the paper's systems."""
+    """Interleaved medians: the baseline checkout's infer and infer_fast against this one's,
+    on the paper's systems."""
     import importlib
     import shutil
     import sys
@@ -90,13 +90,16 @@ def baseline_ab(src: str, repeats: int, n: int) -> None:
                     symlinks=True, ignore=shutil.ignore_patterns("__pycache__"))
     sys.path.insert(0, str(tmp))
     base = importlib.import_module("fuzzysmc_baseline.fuzzy")
-    base_loop = _make_loop(importlib.import_module("fuzzysmc_baseline.fuzzy.inference").infer)
+    base_inference = importlib.import_module("fuzzysmc_baseline.fuzzy.inference")
+    base_loop = _make_loop(base_inference.infer)
+    base_fast_loop = _make_loop(base_inference.infer_fast)
     rng = np.random.default_rng(1)
     cases = []
     for label, ours, theirs, lo in (("FLS1", fls1(), base.fls1(), -1.0),
                                     ("FLS2", fls2("text"), base.fls2("text"), 0.0)):
         xs = rng.uniform(lo, 1.0, (n, 2))
         for who, loop, system in (("baseline infer", base_loop, theirs),
+                                  ("baseline infer_fast", base_fast_loop, theirs),
                                   ("this infer", _scalar_loop, ours),
                                   ("this infer_fast", _fast_loop, ours)):
             c = system.compile()
@@ -114,7 +117,7 @@ def baseline_ab(src: str, repeats: int, n: int) -> None:
     for label, who, *_, xs, times in cases:
         ns = 1e9 * float(np.median(times)) / xs.shape[0]
         ref.setdefault(label, ns)
-        print(f"  {label} {who:18s} {ns:8.1f} ns/call   x{ref[label] / ns:5.2f} vs baseline")
+        print(f"  {label} {who:20s} {ns:8.1f} ns/call   x{ref[label] / ns:5.2f} vs baseline")
 
 
 def smooth_system():

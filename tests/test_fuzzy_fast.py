@@ -24,6 +24,9 @@ from fuzzysmc.fuzzy import (
 from fuzzysmc.fuzzy.inference import infer
 
 ATOL = 1e-12
+# The closed-form centroid against the exact envelope walk: rounding only (measured 4.4e-16 on
+# the paper systems' [0, 1] outputs), relative to the output range's magnitude.
+CENTROID_ATOL = 1e-14
 
 
 def _general(system: FuzzySystem):
@@ -77,8 +80,9 @@ def test_paper_systems_take_the_fast_path_and_agree_with_the_general_engine():
         g = _general(system)
         for i, xi in enumerate(x):
             general[i] = g.infer(xi)
-        # The same memberships, strengths and envelope arithmetic: bit for bit.
-        np.testing.assert_array_equal(fast, general)
+        # The same memberships and strengths; the closed-form centroid sums the exact envelope's
+        # integral in another order: equal to a few ulp of the [0, 1] range.
+        np.testing.assert_allclose(fast, general, rtol=0, atol=CENTROID_ATOL)
 
 
 @settings(max_examples=60, deadline=None)
@@ -97,7 +101,8 @@ def test_random_uniform_grids_fast_equals_general(n0, n1, n_out, lo0, lo1, w0, w
     fast = system.evaluate(x)
     g = _general(system)
     general = np.array([g.infer(xi) for xi in x])
-    np.testing.assert_array_equal(fast, general)
+    span = max(1.0, abs(out_lo), abs(out_lo + out_w))
+    np.testing.assert_allclose(fast, general, rtol=0, atol=CENTROID_ATOL * span)
 
 
 def test_sugeno_on_uniform_inputs_fast_equals_general():
@@ -166,3 +171,51 @@ def test_normalized_outputs_are_the_affine_map_of_the_plain_ones(fast, sparse):
         infer(normed.ints, normed.floats, normed.new_work(), row, u)
         expected = min(max((y[0] + 3.0) / 8.0, 0.0), 1.0)
         assert u[0] == pytest.approx(expected, abs=1e-12)
+
+
+@settings(max_examples=80, deadline=None)
+@given(a=st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 1.0, 1e-300, 5e-324, 0.5])),
+       b=st.one_of(st.floats(0.0, 1.0), st.sampled_from([0.0, 1.0, 1e-300, 5e-324, 0.5])),
+       implication=st.sampled_from(["min", "prod"]))
+def test_closed_form_centroid_is_the_centroid_of_the_envelope(a, b, implication):
+    # Two output terms on [0, 1] fired with strengths a (falling term) and b (rising term): the
+    # rules' weights, since the input sits on both first peaks. Oracle: the centroid of
+    # max(g1, g2) integrated numerically piece by piece (independent of the engine's formulas).
+    names = ("L", "H")
+    x0 = InputVariable("p", (0.0, 1.0), uniform_triangles(names, 0.0, 1.0))
+    x1 = InputVariable("q", (0.0, 1.0), uniform_triangles(names, 0.0, 1.0))
+    y = OutputVariable("y", (0.0, 1.0), uniform_triangles(("F", "R"), 0.0, 1.0), default=0.25)
+    rules = [Rule({"p": "L", "q": "L"}, {"y": "F"}, weight=a),
+             Rule({"p": "L", "q": "L"}, {"y": "R"}, weight=b)]
+    system = FuzzySystem((x0, x1), (y,), rules, implication=implication)
+    assert system.output_modes() == {"y": "fast"}
+    got = system.evaluate([[0.0, 0.0]])[0, 0]
+    if a == 0.0 and b == 0.0:
+        assert got == 0.25  # no rule fired: the default
+        return
+    if implication == "min" and max(a, b) < 1e-12:
+        # min(a, 1 - u) is the constant a but on [1 - a, 1]: the set is flat to within its
+        # height, and so is its centroid to within 1e-12 of 1/2.
+        np.testing.assert_allclose(got, 0.5, atol=1e-11)
+        return
+    if implication == "prod":
+        # max(a (1 - u), b u) keeps its shape under scaling: the oracle takes it scaled.
+        a, b = a / max(a, b), b / max(a, b)
+    # The envelope is piecewise linear: with every kink on the grid, Simpson's rule on each
+    # piece is exact for both the area and the first moment (u times a line is a parabola).
+    kinks = [1.0 - a, b, 0.5, a, 1.0 - b, a / (a + b)]  # kinks of g1, g2; their crossings
+    knots = np.union1d(np.linspace(0.0, 1.0, 101), np.clip(kinks, 0.0, 1.0))
+
+    def envelope(u):
+        if implication == "min":
+            return np.maximum(np.minimum(a, 1.0 - u), np.minimum(b, u))
+        return np.maximum(a * (1.0 - u), b * u)
+
+    lo, hi = knots[:-1], knots[1:]
+    mid = 0.5 * (lo + hi)
+
+    def simpson(f):
+        return float(np.sum((hi - lo) / 6.0 * (f(lo) + 4.0 * f(mid) + f(hi))))
+
+    want = simpson(lambda u: u * envelope(u)) / simpson(envelope)
+    np.testing.assert_allclose(got, want, atol=1e-13)

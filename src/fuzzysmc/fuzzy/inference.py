@@ -18,9 +18,9 @@ Paths inside :func:`infer`
   function; :func:`infer` runs it for such systems.
 * **Fast centroid** (``MODE_FAST``): a Mamdani output with max aggregation, centroid and a uniform
   triangular partition spanning exactly its range. Between two neighbouring peaks only those two
-  terms are non-zero, so the exact envelope's two-line case applies to every interval directly
-  (same helpers, same order of operations: bit-identical to ``MODE_EXACT``), without walking the
-  cover lists.
+  terms are non-zero, so the area and moment of each interval have a closed form in the two
+  activations (:func:`_uniform_centroid`): the exact envelope's integral summed in another
+  order, equal to ``MODE_EXACT`` up to rounding (a few ulp).
 * **Exact envelope** (``MODE_EXACT``): max aggregation and piecewise-linear terms. Rules sharing
   an output term are merged first: ``max_r min(alpha_r, mu_T) = min(max_r alpha_r, mu_T)`` and
   ``max_r alpha_r mu_T = (max_r alpha_r) mu_T``. The range is cut at the term vertices (sorted
@@ -818,68 +818,56 @@ def _envelope_piece(a, b, x0, n_lines, v0a, sa, ca, v0b, sb, cb):
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _uniform_centroid(fis_i, fis_f, work, base_o, clip):
     """Twice the area and six times the first moment of the aggregated set of a ``MODE_FAST``
-    output (a uniform triangular partition spanning exactly its range, max aggregation).
+    output (a uniform triangular partition spanning exactly its range, max aggregation), in
+    closed form.
 
-    Between two neighbouring peaks only those two terms are non-zero, so each static interval
-    has at most two lines and the exact path's two-line case applies directly (same helpers,
-    same order of operations: the result is bit-identical to ``MODE_EXACT``), without walking
-    the cover lists.
+    Between the neighbouring peaks x0 < x1 (h = x1 - x0, u = (x - x0) / h) only two terms are
+    non-zero: the falling F = 1 - u of term k with activation a and the rising R = u of term
+    k + 1 with activation b. With g1, g2 the implied sets, the envelope is
+    max(g1, g2) = g1 + g2 - min(g1, g2), and all three integrate in closed form over u in [0, 1]:
+
+    * min implication: g1 = min(a, 1 - u), g2 = min(b, u), min(g1, g2) = min(c, u, 1 - u) with
+      c = min(a, b, 1/2) (the tent u, 1 - u never exceeds 1/2):
+      int g1 = a - a^2 / 2, int u g1 = a / 2 - a^2 / 2 + a^3 / 6, int g2 = b - b^2 / 2,
+      int u g2 = b / 2 - b^3 / 6, int min = c - c^2, int u min = (c - c^2) / 2;
+    * product implication: g1 = a (1 - u), g2 = b u, min(g1, g2) is the triangle of height
+      m = ab / (a + b) over [0, 1] with its apex at u* = a / (a + b):
+      int g1 = a / 2, int u g1 = a / 6, int g2 = b / 2, int u g2 = b / 3, int min = m / 2,
+      int u min = m (1 + u*) / 6.
+
+    The area on the interval is h int E du, the moment x0 area + h^2 int u E du. Twice and six
+    times them are summed (integer multiples of the activations, expanded): nothing cancels or
+    underflows for tiny activations. This is the exact envelope of ``MODE_EXACT`` up to rounding
+    (tested to 1e-14 of the range) at a fixed handful of operations per interval.
     """
     nt = fis_i[base_o + OUT_N_TERMS]
     first = fis_i[base_o + OUT_FIRST]
     f_breaks = fis_i[base_o + OUT_F_STATIC]
-    i_cover = fis_i[base_o + OUT_I_COVER]
-    # f_lines + 3 q: the slot of cover-list entry q.
-    f_lines = fis_i[base_o + OUT_F_LINES] - 3 * (i_cover + nt)
-    area = 0.0
-    moment = 0.0
-    act_a = work[first]
+    area2 = 0.0
+    moment6 = 0.0
+    a = work[first]
+    x0 = fis_f[f_breaks]
     for k in range(nt - 1):
-        act_b = work[first + k + 1]
-        if act_a > 0.0 or act_b > 0.0:
-            x0 = fis_f[f_breaks + k]
-            x1 = fis_f[f_breaks + k + 1]
-            q = fis_i[i_cover + k]  # entries q (term k, falling) and q + 1 (term k + 1)
-            n_lines = 0
-            v0a = sa = ca = ia = v0b = sb = cb = ib = 0.0
-            for side in range(2):
-                alpha = act_a if side == 0 else act_b
-                if alpha <= 0.0:
-                    continue
-                ln = f_lines + 3 * (q + side)
-                v0 = fis_f[ln]
-                s = fis_f[ln + 1]
-                inv_s = fis_f[ln + 2]
-                if not clip:
-                    v0 *= alpha
-                    s *= alpha
-                    alpha = np.inf
-                if n_lines == 0:
-                    v0a, sa, ca, ia = v0, s, alpha, inv_s
-                else:
-                    v0b, sb, cb, ib = v0, s, alpha, inv_s
-                n_lines += 1
-            p1, p2 = _clip_points(x0, x1, n_lines, v0a, sa, ca, ia, v0b, sb, cb, ib, clip)
-            for seg in range(3):
-                if seg == 0:
-                    a = x0
-                    b = p1
-                elif seg == 1:
-                    a = p1
-                    b = p2
-                else:
-                    a = p2
-                    b = x1
-                if not b > a:
-                    continue
-                fa, xm, fm, fb = _envelope_piece(a, b, x0, n_lines, v0a, sa, ca, v0b, sb, cb)
-                h1 = xm - a
-                h2 = b - xm
-                area += h1 * (fa + fm) + h2 * (fm + fb)
-                moment += (h1 * (a * (2.0 * fa + fm) + xm * (fa + 2.0 * fm))
-                           + h2 * (xm * (2.0 * fm + fb) + b * (fm + 2.0 * fb)))
-        act_a = act_b
-    return area, moment
+        b = work[first + k + 1]
+        x1 = fis_f[f_breaks + k + 1]
+        if a > 0.0 or b > 0.0:
+            if clip:
+                c = min(a, b, 0.5)
+                area2_u = a * (2.0 - a) + b * (2.0 - b) - 2.0 * c * (1.0 - c)
+                moment6_u = a * (3.0 - 3.0 * a + a * a) + b * (3.0 - b * b) - 3.0 * c * (1.0 - c)
+            else:
+                # Ratios, not 1 / (a + b): that overflows for subnormal activations.
+                u_apex = a / (a + b)
+                m = b * u_apex
+                area2_u = a + b - m
+                moment6_u = a + 2.0 * b - m * (1.0 + u_apex)
+            h = x1 - x0
+            piece2 = h * area2_u
+            area2 += piece2
+            moment6 += 3.0 * x0 * piece2 + h * h * moment6_u
+        a = b
+        x0 = x1
+    return area2, moment6
 
 
 # --- the kernel --------------------------------------------------------------------------------
@@ -1102,9 +1090,9 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                 num = work[w_sums + 2 * o]
                 y_out = num / den if method == DEFUZZ_WTAVER else num
         elif mode == MODE_FAST:
-            area, moment = _uniform_centroid(fis_i, fis_f, work, base_o, clip)
-            if area > 0.0:
-                y_out = moment / (3.0 * area)
+            area2, moment6 = _uniform_centroid(fis_i, fis_f, work, base_o, clip)
+            if area2 > 0.0:
+                y_out = moment6 / (3.0 * area2)
         else:
             # Exact: piecewise-linear terms, max aggregation (MODE_EXACT).
             fired = False
@@ -1467,9 +1455,9 @@ def infer_fast(fis_i, fis_f, work, inputs, outputs):
             if den > 0.0:
                 y = work[w_sums + 2 * o] / den if wtaver else work[w_sums + 2 * o]
         else:
-            area, moment = _uniform_centroid(fis_i, fis_f, work, base_o, clip)
-            if area > 0.0:
-                y = moment / (3.0 * area)
+            area2, moment6 = _uniform_centroid(fis_i, fis_f, work, base_o, clip)
+            if area2 > 0.0:
+                y = moment6 / (3.0 * area2)
         if fis_i[H_NORMALIZE] == 1:
             lo = fis_f[fo + OUTF_LO]
             y = (y - lo) / (fis_f[fo + OUTF_HI] - lo)

@@ -106,20 +106,36 @@ def test_random_uniform_grids_fast_equals_general(n0, n1, n_out, lo0, lo1, w0, w
 
 
 def test_sugeno_on_uniform_inputs_fast_equals_general():
+    # Two outputs (each has its own sums in the scratch), the second with levels outside its
+    # range, so that the normalized read-out must clip at both ends.
     names = ("L", "M", "H")
     x0 = InputVariable("a", (0.0, 2.0), uniform_triangles(names, 0.0, 2.0))
     x1 = InputVariable("b", (-1.0, 1.0), uniform_triangles(names, -1.0, 1.0))
     y = OutputVariable("z", (-5.0, 5.0), (Constant("c1", 1.5), Linear("l1", (0.5, -2.0, 0.25)),
                                           Constant("c2", -3.0)))
-    rules = [Rule({"a": p, "b": q}, {"z": ("c1", "l1", "c2")[(i + 2 * j) % 3]}, weight=0.9)
+    w = OutputVariable("w", (0.0, 1.0), (Constant("hi", 2.0), Constant("lo", -1.0),
+                                         Constant("mid", 0.4)))
+    rules = [Rule({"a": p, "b": q}, {"z": ("c1", "l1", "c2")[(i + 2 * j) % 3],
+                                     "w": ("hi", "lo", "mid")[(2 * i + j) % 3]}, weight=0.9)
              for i, p in enumerate(names) for j, q in enumerate(names)]
     for defuzz in ("wtaver", "wtsum"):
-        system = FuzzySystem((x0, x1), (y,), rules, defuzzification=defuzz, and_method="prod")
+        system = FuzzySystem((x0, x1), (y, w), rules, defuzzification=defuzz, and_method="prod")
         assert system.uses_fast_cells
         x = _points(system, np.random.default_rng(1), 500)
         g = _general(system)
-        np.testing.assert_allclose(system.evaluate(x), np.array([g.infer(xi) for xi in x]),
-                                   rtol=0, atol=1e-12)
+        plain = system.evaluate(x)
+        np.testing.assert_allclose(plain, np.array([g.infer(xi) for xi in x]), rtol=0, atol=1e-12)
+        assert np.ptp(plain[:, 1]) > 0.5  # the second output is not a copy of a constant
+        normed = system._compile(True)
+        assert normed.all_fast
+        u = np.empty(2)
+        clipped = 0
+        for row, want in zip(x, plain, strict=True):
+            infer(normed.ints, normed.floats, normed.new_work(), row, u)
+            expected = np.clip([(want[0] + 5.0) / 10.0, want[1]], 0.0, 1.0)
+            np.testing.assert_allclose(u, expected, rtol=0, atol=1e-12)
+            clipped += want[1] > 1.0
+        assert clipped > 0  # levels above the range were reached and clipped to 1
 
 
 @pytest.mark.parametrize("change", [

@@ -412,6 +412,7 @@ class Outcome:
     seconds: float = 0.0
     detail: str = ""            # first failing test, or why
     compile_error: bool = False  # killed by a numba typing/lowering error, not by an assertion
+    crashed: bool = False       # killed by the tests dying of a signal (e.g. SIGSEGV)
     stage_seconds: list[float] = field(default_factory=list)
 
 
@@ -492,6 +493,13 @@ class Worker:
                 outcome.compile_error = bool(re.search(
                     r"numba\.core\.errors|TypingError|LoweringError|UnsupportedError", text))
                 outcome.status = "killed" if code in (1, 2) else "error"
+                if code < 0:
+                    # The tests died of a signal this tool did not send (an interrupted run
+                    # records nothing): a mutated index read far out of range segfaults, which
+                    # fails the tests as surely as an assertion (the baseline passed).
+                    outcome.status, outcome.crashed = "killed", True
+                    outcome.compile_error = False  # a crash, not a typing error
+                    outcome.detail = f"the tests crashed ({signal.Signals(-code).name})"
                 outcome.stage = i + 1
                 break
         outcome.seconds = time.perf_counter() - t_start
@@ -621,8 +629,8 @@ def report(data: dict[str, Any]) -> str:
     """The Markdown summary of a results file: score per target and every survivor."""
     mutants = list(data["mutants"].values())
     lines = ["| target | file | mutants | killed | of which timeout | of which compile error | "
-             "survived | score |", "|---|---|---|---|---|---|---|---|"]
-    totals = [0, 0, 0, 0, 0]
+             "of which crash | survived | score |", "|---|---|---|---|---|---|---|---|---|"]
+    totals = [0, 0, 0, 0, 0, 0]
     for name, target in TARGETS.items():
         ms = [m for m in mutants if m["target"] == name]
         if not ms:
@@ -630,15 +638,16 @@ def report(data: dict[str, Any]) -> str:
         killed = sum(m["status"] in ("killed", "timeout") for m in ms)
         timeout = sum(m["status"] == "timeout" for m in ms)
         compile_error = sum(m["status"] == "killed" and m["compile_error"] for m in ms)
+        crashed = sum(m["status"] == "killed" and m.get("crashed", False) for m in ms)
         survived = sum(m["status"] == "survived" for m in ms)
-        for i, v in enumerate((len(ms), killed, timeout, compile_error, survived)):
+        for i, v in enumerate((len(ms), killed, timeout, compile_error, crashed, survived)):
             totals[i] += v
         lines.append(f"| {name} | {target.path.removeprefix('src/fuzzysmc/')} | {len(ms)} | "
-                     f"{killed} | {timeout} | {compile_error} | {survived} | "
+                     f"{killed} | {timeout} | {compile_error} | {crashed} | {survived} | "
                      f"{100.0 * killed / len(ms):.0f} % |")
     if totals[0]:
         lines.append(f"| **all** | | {totals[0]} | {totals[1]} | {totals[2]} | {totals[3]} | "
-                     f"{totals[4]} | {100.0 * totals[1] / totals[0]:.0f} % |")
+                     f"{totals[4]} | {totals[5]} | {100.0 * totals[1] / totals[0]:.0f} % |")
     errors = [m for m in mutants if m["status"] == "error"]
     if errors:
         lines += ["", "Errors (the run itself failed; not counted as killed):", ""]

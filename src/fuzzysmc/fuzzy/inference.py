@@ -1283,10 +1283,10 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                                     continue
                                 if side == 1 and acc + a_i == target:
                                     continue
-                                r = max(target - acc, 0.0)
-                                # fa u + slope u^2 / 2 = r for u in [0, h], cancellation-free form.
-                                den = fa + math.sqrt(max(fa * fa + 2.0 * slope * r, 0.0))
-                                u_root = 2.0 * r / den if den > 0.0 else 0.0
+                                rest = max(target - acc, 0.0)
+                                # fa u + slope u^2 / 2 = rest for u in [0, h], cancellation-free.
+                                den = fa + math.sqrt(max(fa * fa + 2.0 * slope * rest, 0.0))
+                                u_root = 2.0 * rest / den if den > 0.0 else 0.0
                                 y = ya + min(max(u_root, 0.0), h)
                                 if side == 0:
                                     y_lo = y

@@ -3,6 +3,7 @@ independent MuJoCo free body), rotor lag and faults, sensors, wind and Dryden tu
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -470,3 +471,29 @@ def test_rigid_body_flight_turns_past_pi_without_a_jump():
     assert psi[-1] == pytest.approx(4.0, abs=0.01)
     reduced = fs.simulate(P, fs.ISMC(P, switching="sat"), sc)
     assert reduced.output("psi")[-1] == pytest.approx(psi[-1], abs=0.01)
+
+
+def test_a_partial_rotor_loss_is_held_exactly_when_K_exceeds_its_torque():
+    # The paper's flight (phi_d = 0.9, theta_d = 0.5 rad, z_d = 4 m) with rotor 1, on the pitch
+    # axis of eq. (5), at 90 % effectiveness from t = 12 s: a matched pitch torque of
+    # (1 - eta) l b w1^2, ~0.25 N m at this tilt. ISMC-sat keeps its surface only when the
+    # switching gain exceeds the bound of the matched uncertainty (the reaching condition of
+    # eq. 10-11): the default K (0.16 N m) loses pitch; K at 2.5 times the torque holds it.
+    eta, start = 0.9, 12.0
+    sc = fs.Scenario.paper().replace(faults=[RotorFault.loss(rotor=1, effectiveness=eta,
+                                                             start=start)])
+    base = fs.ISMC(P, switching="sat").config
+    healthy = fs.simulate(P, fs.ISMC(P, switching="sat"), fs.Scenario.paper())
+    w1 = healthy.rotor_speeds[np.searchsorted(healthy.t, start) - 1, 0]
+    torque = (1.0 - eta) * P.l * P.b * w1**2
+    assert 0.2 < torque < 0.3
+    deviation = {}
+    for K in (0.5 * torque, 2.5 * torque):
+        cfg = dataclasses.replace(base, phi=dataclasses.replace(base.phi, K=K),
+                                  theta=dataclasses.replace(base.theta, K=K))
+        r = fs.simulate(P, fs.ISMC(P, switching="sat", config=cfg), sc)
+        after = r.t >= start
+        deviation[K] = np.abs(r.x[after, 2] - 0.5).max()
+    low, high = deviation.values()
+    assert low > 1.0     # pitch is lost (the vehicle flips)
+    assert high < 0.05   # measured 0.011 rad at K = 0.6 N m

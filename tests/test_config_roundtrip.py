@@ -116,7 +116,8 @@ def test_params_and_config_round_trip_with_every_field_changed():
         "sensor_quantisation": [1e-4] * 12, "sensor_delay": 3})
     assert fs.QuadrotorParams.from_dict(_json(p.to_dict())) == p
     cfg = bi.example_config().replace(anti_windup=False, integral_init="zero",
-                                      fls1_error="x_d - x", ds_time_constant=0.0)
+                                      fls1_error="x_d - x", ds_time_constant=0.0,
+                                      fls1_time_constant=0.05)
     assert fs.ControllerConfig.from_dict(_json(cfg.to_dict())) == cfg
 
 

@@ -123,3 +123,34 @@ def test_toml_paths_are_relative_to_the_toml_file_and_to_dict_replays(tmp_path):
 def test_bad_supervisors_name_what_is_missing(make, match):
     with pytest.raises(fs.FuzzysmcError, match=match):
         make()
+
+
+def test_gains_scheduled_on_noise_bias_the_error_and_the_fls1_filter_removes_it():
+    # Sensor noise only (0.005 rad, 0.02 rad/s on the angles; paper plant, no pulse). lambda
+    # and beta scheduled on the noisy e, de multiply that noise inside integral(lambda de +
+    # beta e): its mean is zero only at a mean error of -(cov(lambda, de) + cov(beta, e)) /
+    # mean(beta). Measured: -0.018 rad in roll and pitch; 20 ms on FLS1's inputs: 5e-4 rad;
+    # ISMC-sgn with the same fixed gains: 1e-4 rad.
+    noisy = P.replace(sensor_noise=[0.005, 0.02] * 3 + [0.01] * 6)
+    sc = fs.Scenario.paper().replace(duration=10.0, disturbances=(), sensor_seed=3)
+    ref = np.array([0.9, 0.5, 0.5, 4.0])
+    cols = [0, 2, 4, 10]  # phi, theta, psi, z
+
+    def mean_error(ctrl):
+        r = fs.simulate(noisy, ctrl, sc)
+        assert r.ok
+        return r.x[r.t > 6.0][:, cols].mean(axis=0) - ref
+
+    config = fs.AFGSISMC(P).config
+    raw = mean_error(fs.AFGSISMC(P))
+    filtered = mean_error(fs.AFGSISMC(P, config=config.replace(fls1_time_constant=0.02)))
+    fixed = mean_error(fs.ISMC(P))
+    assert np.all(raw[:2] < -0.01)                 # roll and pitch settle > 0.01 rad low
+    assert np.all(np.abs(filtered) < 2e-3)
+    assert np.all(np.abs(fixed) < 1e-3)
+    # Without noise the filter only delays the scheduling a little: same settling to 3 %.
+    clean = [fs.result_metrics(fs.simulate(P, c, fs.Scenario.paper()), fs.Scenario.paper())
+             for c in (fs.AFGSISMC(P), fs.AFGSISMC(P, config=config.replace(
+                 fls1_time_constant=0.02)))]
+    for a, b in zip(*clean, strict=True):
+        assert b.settling_time == pytest.approx(a.settling_time, rel=0.03)

@@ -131,6 +131,12 @@ class ControllerConfig:
         Per-channel gains and scaling.
     ds_time_constant : float
         Time constant of the low-pass filter on the sample-to-sample difference of s, s.
+    fls1_time_constant : float
+        Time constant of a first-order low-pass filter on the e and de that FLS1 reads, s
+        (AFGS-ISMC only). 0 (default, the paper): FLS1 reads them as they are. With sensor
+        noise, gains scheduled on the noisy e and de multiply that same noise inside the
+        surface's integral, and its mean settles off zero: a steady-state bias
+        (docs/controllers.md, "Sensor noise").
     surface_form : {"integral", "printed"}
         How AFGS-ISMC's scheduled lambda enters the sliding surface. ``"integral"`` (default):
         inside the integral, ``s = de + integral(lambda de + beta e)``, for which eq. (8) is
@@ -160,6 +166,7 @@ class ControllerConfig:
         default_factory=lambda: _default_channels()["theta"])
     psi: ChannelConfig = dataclasses.field(default_factory=lambda: _default_channels()["psi"])
     ds_time_constant: float = 0.01
+    fls1_time_constant: float = 0.0
     surface_form: str = "integral"
     cos_floor: float = 0.25
     anti_windup: bool = True
@@ -174,6 +181,9 @@ class ControllerConfig:
         require(math.isfinite(_number(owner, "ds_time_constant", self.ds_time_constant))
                 and self.ds_time_constant >= 0, owner,
                 "ds_time_constant", self.ds_time_constant, "must be finite and >= 0 s")
+        require(math.isfinite(_number(owner, "fls1_time_constant", self.fls1_time_constant))
+                and self.fls1_time_constant >= 0, owner,
+                "fls1_time_constant", self.fls1_time_constant, "must be finite and >= 0 s")
         require(self.surface_form in SURFACE_FORMS, owner, "surface_form", self.surface_form,
                 f"must be one of {SURFACE_FORMS}")
         require(0 < _number(owner, "cos_floor", self.cos_floor) <= 1, owner, "cos_floor",

@@ -109,7 +109,7 @@ def _unused_mixer() -> MixerCoefficients:
 def _unused_sliding() -> SlidingConfig:
     model = ModelCoefficients(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
                               0.0, 0.0, 0.0, 0.0, physical_friction=False, ground=False)
-    return SlidingConfig(False, False, False, False, 0.0, 1.0, 1.0, False, False, model,
+    return SlidingConfig(False, False, False, False, 0.0, 0.0, 1.0, 1.0, False, False, model,
                          _unused_mixer(), np.zeros(4, dtype=CHANNEL_CONFIG))
 
 

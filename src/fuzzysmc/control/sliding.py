@@ -86,6 +86,8 @@ CHANNEL_STATE = np.dtype([
     ("e_prev", np.float64),         # error of the previous sample (its increment drives L)
     ("s_prev", np.float64),         # sliding surface of the previous sample
     ("ds", np.float64),             # low-pass filtered difference of s
+    ("e_fls1", np.float64),         # FLS1's (low-pass filtered) e and de
+    ("de_fls1", np.float64),
     ("saturated", np.bool_),        # the previous command was not realisable (anti-windup)
 ], align=True)
 
@@ -106,6 +108,7 @@ class SlidingConfig(NamedTuple):
     no_reaching_init: bool          # I(0) chosen so that s(0) = 0; else I(0) = 0 (eq. 7)
     lambda_inside_integral: bool    # AFGS-ISMC: L = integral(lambda de) (paper-notes C5)
     ds_time_constant: float         # s
+    fls1_time_constant: float       # s; 0: FLS1 reads e and de as they are
     cos_floor: float                # floor on cos(phi) cos(theta) in eq. (18)
     fls1_error_sign: float          # +1: FLS1 sees e = x - x_d; -1: x_d - x (eq. 7's sign)
     fls1_fast: bool                 # FLS1 / FLS2 qualify for the fuzzy engine's fast path
@@ -157,6 +160,7 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, memory, chann
     tilt = max(math.cos(x[X_PHI]) * math.cos(x[X_THETA]), cfg.cos_floor)
     input_gain = (tilt * cfg.model.inv_m, cfg.model.b1, cfg.model.b2, cfg.model.b3)
     ds_alpha = dt / (cfg.ds_time_constant + dt) if dt > 0.0 else 0.0
+    fls1_alpha = dt / (cfg.fls1_time_constant + dt) if dt > 0.0 else 1.0
     lambda_inside = kind == KIND_AFGS and cfg.lambda_inside_integral
 
     for c in range(4):
@@ -167,9 +171,18 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, memory, chann
         de = x[RATE_INDEX[c]] - ref[1, j]
 
         if kind == KIND_AFGS:
-            # FLS1 (Tables I-II, eq. 22): lambda and beta from the scaled (e, de).
-            fuzzy_in[0] = cfg.fls1_error_sign * e / gains.e_scale
-            fuzzy_in[1] = cfg.fls1_error_sign * de / gains.de_scale
+            # FLS1 (Tables I-II, eq. 22): lambda and beta from the scaled (e, de), low-passed
+            # when asked: gains scheduled on noise multiply that noise in the surface's
+            # integral, whose mean then settles off zero (docs/controllers.md).
+            e_fls1 = e
+            de_fls1 = de
+            if cfg.fls1_time_constant > 0.0 and started:
+                e_fls1 = st.e_fls1 + fls1_alpha * (e - st.e_fls1)
+                de_fls1 = st.de_fls1 + fls1_alpha * (de - st.de_fls1)
+            st.e_fls1 = e_fls1
+            st.de_fls1 = de_fls1
+            fuzzy_in[0] = cfg.fls1_error_sign * e_fls1 / gains.e_scale
+            fuzzy_in[1] = cfg.fls1_error_sign * de_fls1 / gains.de_scale
             if cfg.fls1_fast:
                 infer_fast(fis1_i, fis1_f, work1, fuzzy_in, fuzzy_out)
             else:

@@ -106,7 +106,8 @@ class SlidingModeController(Controller):
             switching_sat=self.switching == "sat", anti_windup=c.anti_windup,
             no_reaching_init=c.integral_init == "no-reaching",
             lambda_inside_integral=c.surface_form == "integral",
-            ds_time_constant=float(c.ds_time_constant), cos_floor=float(c.cos_floor),
+            ds_time_constant=float(c.ds_time_constant),
+            fls1_time_constant=float(c.fls1_time_constant), cos_floor=float(c.cos_floor),
             fls1_error_sign=1.0 if c.fls1_error == "x - x_d" else -1.0,
             fls1_fast=False, fls2_fast=False,
             # The law needs the pure drift f(x): no ground reaction in the nominal model.

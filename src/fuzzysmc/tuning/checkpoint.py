@@ -34,7 +34,6 @@ import csv
 import io
 import json
 import math
-import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -103,15 +102,12 @@ class TuneFolder:
     @staticmethod
     def read_description(folder: str | Path) -> tuple[Tuning, dict[str, Any]]:
         """The tuning stored in ``folder`` and its ``[fuzzysmc]`` table."""
+        from ..runconfig import read_toml
+
         path = Path(folder) / DESCRIPTION
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ConfigError(f"{folder}: not a tuning folder (no {DESCRIPTION})") from None
-        except OSError as exc:
-            raise FileFormatError(f"{path}: cannot read ({exc.strerror})") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise FileFormatError(f"{path}: invalid TOML: {exc}") from None
+        if not path.exists():
+            raise ConfigError(f"{folder}: not a tuning folder (no {DESCRIPTION})")
+        data = read_toml(path, "a tuning description")
         meta = data.pop("fuzzysmc", {})
         try:
             tuning = Tuning.from_dict(data)

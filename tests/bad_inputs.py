@@ -38,6 +38,8 @@ from pathlib import Path
 from typing import Any
 
 import fuzzysmc as fs
+import user_controllers as uc
+from fuzzysmc.control.registry import build_controller
 from fuzzysmc.plants.rotors import RotorFault
 from fuzzysmc.plants.wind import Gust, Turbulence, Wind
 from fuzzysmc.runconfig import controller_from_dict
@@ -101,14 +103,20 @@ def example_config() -> fs.ControllerConfig:
 
 
 def example_controllers(p: fs.QuadrotorParams | None = None) -> dict[str, fs.Controller]:
-    """One instance of every controller class (the round-trip test checks that none is
-    missing)."""
+    """One instance of every built-in controller type, by its canonical name (the round-trip
+    test checks that none is missing)."""
     p = p or fs.QuadrotorParams()
-    return {"SMC": fs.SMC(p, switching="sat"), "ISMC": fs.ISMC(p, switching="sgn"),
-            "AFGSISMC": fs.AFGSISMC(p, orientation="paper"),
-            "OpenLoop": fs.OpenLoop((p.m * p.g, 0.0, 0.0, 0.0), amplitude=(0.1, 0, 0, 0),
-                                    frequency=(1.0, 0, 0, 0), phase=(0, 0, 0, 0.5)),
-            "PositionController": fs.PositionController(
+    return {"SMC": fs.SMC(p, switching="sat"), "ISMC-sgn": fs.ISMC(p, switching="sgn"),
+            "ISMC-sat": fs.ISMC(p, switching="sat"),
+            "AFGS-ISMC": fs.AFGSISMC(p, switching="sat"),
+            "AFGS-ISMC-paper": fs.AFGSISMC(p, orientation="paper"),
+            "open-loop": fs.OpenLoop((p.m * p.g, 0.0, 0.0, 0.0), amplitude=(0.1, 0, 0, 0),
+                                     frequency=(1.0, 0, 0, 0), phase=(0, 0, 0, 0.5)),
+            # user controllers, by reference (tests/user_controllers.py)
+            "user_controllers:ISMC_SAT": uc.ISMC_SAT,
+            "user_controllers:PythonISMC": build_controller("user_controllers:PythonISMC", p,
+                                                            {"z_K": 6.0}),
+            "position": fs.PositionController(
                 p, fs.ISMC(p, switching="sat"), kp=2.0, kd=3.0, ki=0.1, max_tilt=0.5,
                 anti_windup=False)}
 

@@ -12,11 +12,11 @@ from scipy import stats
 import fuzzysmc as fs
 from fuzzysmc.analysis.metrics import result_metrics
 from fuzzysmc.campaign import Campaign, Factor, design, outcome, run_campaign
-from fuzzysmc.campaign.controllers import build_controller, register_controller
 from fuzzysmc.campaign.description import ControllerSpec
 from fuzzysmc.campaign.outcome import BAND_FLOOR, step_sizes
 from fuzzysmc.campaign.sampling import unit_samples
 from fuzzysmc.channels import CHANNEL, CHANNELS
+from fuzzysmc.control.registry import build_controller, register_controller
 
 P = fs.QuadrotorParams()
 SHORT = {"preset": "empty", "duration": 2.0, "references": {"z": 1.0, "phi": 0.2}}
@@ -206,8 +206,9 @@ def test_build_sets_every_kind_of_target():
 
 
 def test_registry_takes_new_controllers():
-    register_controller("hover-test", lambda nominal, config, options: fs.OpenLoop.hover(nominal),
-                        takes_config=False, replace=True)
+    register_controller("hover-test",
+                        builder=lambda nominal, config, options: fs.OpenLoop.hover(nominal),
+                        replace=True)
     c = Campaign(controllers=["hover-test"], cases=2, scenario={"preset": "empty", "duration": 1.0,
                                                                "x0": [0] * 10 + [1.0, 0]},
                  factors=[Factor("vehicle.m", scale=True, low=1.0, high=1.0)])

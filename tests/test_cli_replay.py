@@ -22,8 +22,8 @@ def _run(name, decimation=1):
                        decimation=decimation)
 
 
-@pytest.mark.parametrize("name,decimation", [("SMC", 1), ("ISMC", 3), ("AFGSISMC", 1),
-                                             ("OpenLoop", 7)])
+@pytest.mark.parametrize("name,decimation", [("SMC", 1), ("ISMC-sgn", 3), ("AFGS-ISMC-paper", 1),
+                                             ("open-loop", 7)])
 @pytest.mark.parametrize("via", ["csv", "sidecar"])
 def test_replay_is_bit_for_bit(tmp_path, capsys, name, decimation, via):
     original = _run(name, decimation)
@@ -40,7 +40,7 @@ def test_replay_is_bit_for_bit(tmp_path, capsys, name, decimation, via):
 
 
 def test_replay_of_an_old_format_sidecar_rewrites_it(tmp_path, capsys):
-    original = _run("ISMC")
+    original = _run("ISMC-sgn")
     csv = original.save(tmp_path / "run.csv")
     meta = json.loads(sidecar_path(csv).read_text())
     old = {k: meta[k] for k in ("label", "status", "rows", "columns", "fuzzysmc_version",
@@ -56,7 +56,7 @@ def test_replay_of_an_old_format_sidecar_rewrites_it(tmp_path, capsys):
 
 
 def test_a_sidecar_that_describes_another_flight_is_caught(tmp_path, capsys):
-    original = _run("ISMC")
+    original = _run("ISMC-sgn")
     csv = original.save(tmp_path / "run.csv")
     side = sidecar_path(csv)
     meta = json.loads(side.read_text())
@@ -75,7 +75,7 @@ def test_a_sidecar_that_describes_another_flight_is_caught(tmp_path, capsys):
 
 
 def test_first_difference_names_the_column_and_time():
-    a, b = _run("OpenLoop"), _run("OpenLoop")
+    a, b = _run("open-loop"), _run("open-loop")
     assert first_difference(a, b) == ""
     b.x[5, 10] += 1e-9
     text = first_difference(a, b)
@@ -90,7 +90,7 @@ def test_first_difference_names_the_column_and_time():
     (["simulate", "--replay", "{dir}/flight.toml"], "not a fuzzysmc result sidecar"),
 ])
 def test_replay_argument_errors(tmp_path, capsys, args, needle):
-    csv = _run("OpenLoop").save(tmp_path / "run.csv")
+    csv = _run("open-loop").save(tmp_path / "run.csv")
     (tmp_path / "flight.toml.json").write_text('{"x": 1}')
     args = [a.format(dir=tmp_path, csv=csv) for a in args]
     assert main(args) == 2
@@ -99,10 +99,10 @@ def test_replay_argument_errors(tmp_path, capsys, args, needle):
 
 
 def test_load_replay_gives_the_flight(tmp_path):
-    original = _run("AFGSISMC", 2)
+    original = _run("AFGS-ISMC-paper", 2)
     csv = original.save(tmp_path / "a.csv")
     rep = load_replay(csv)
-    assert rep.decimation == 2 and rep.label == "run AFGSISMC" and rep.data_file == csv
+    assert rep.decimation == 2 and rep.label == "run AFGS-ISMC-paper" and rep.data_file == csv
     assert rep.format_version == 2 and rep.fuzzysmc_version == fs.__version__
     again = fs.simulate(rep.params, rep.controller, rep.scenario, label=rep.label,
                         decimation=rep.decimation)

@@ -13,9 +13,9 @@ import pytest
 import bad_inputs as bi
 import fuzzysmc as fs
 from fuzzysmc.control.base import Controller
+from fuzzysmc.control.registry import known_types
+from fuzzysmc.control.user import CompiledController, PythonController
 from fuzzysmc.runconfig import (
-    ABSTRACT_CONTROLLERS,
-    controller_classes,
     controller_from_dict,
     load_run_config,
     run_config_from_dict,
@@ -59,10 +59,15 @@ PLANT = fs.QuadrotorParams(m=1.2, friction="physical", gyro_pitch="paper", kappa
 
 def test_every_controller_class_round_trips():
     examples = bi.example_controllers(PLANT)
-    concrete = {c.__name__ for c in _subclasses(Controller)} - ABSTRACT_CONTROLLERS
-    assert concrete == set(controller_classes())
-    assert concrete <= set(examples), (
-        f"new controller class(es) {sorted(concrete - set(examples))}: add an example to "
+    builtins = {t.name: t for t in known_types() if t.source == "built-in"}
+    # Every concrete controller class of the package is the class of a registered type (the
+    # user controllers' wrappers stand for user types).
+    registered = {t.cls for t in builtins.values()} | {CompiledController, PythonController}
+    concrete = {c for c in _subclasses(Controller) if c.__module__.startswith("fuzzysmc.")
+                and c.__name__ != "SlidingModeController"}
+    assert concrete <= registered, f"unregistered controller classes {concrete - registered}"
+    assert set(builtins) <= set(examples), (
+        f"new controller type(s) {sorted(set(builtins) - set(examples))}: add an example to "
         "tests/bad_inputs.py example_controllers() and make its to_dict() name its constructor "
         "arguments")
     for name, ctrl in examples.items():
@@ -162,7 +167,8 @@ def test_derived_keys_must_match():
         controller_from_dict(d)
     with pytest.raises(fs.ConfigError, match="params or vehicle, not both"):
         controller_from_dict({"type": "ISMC", "params": {}, "vehicle": {}})
-    with pytest.raises(fs.ConfigError, match=r"controller.orientation is only for AFGSISMC"):
+    with pytest.raises(fs.ConfigError,
+                       match=r"controller.orientation is only for AFGS-ISMC, AFGS-ISMC-paper"):
         controller_from_dict({"type": "SMC", "orientation": "text"})
-    with pytest.raises(fs.ConfigError, match=r"controller.u0: required for OpenLoop"):
+    with pytest.raises(fs.ConfigError, match=r"controller.u0: required for open-loop"):
         controller_from_dict({"type": "OpenLoop"})

@@ -39,7 +39,7 @@ def _outside_band(result, channel):
 # Table III as printed ("paper" orientation) is not held to this: with K largest at the sliding
 # surface and smallest far from it, it does not recover from the disturbance; the reproduction
 # report shows that result instead of hiding it.
-@pytest.mark.parametrize("name", ["SMC", "ISMC-sgn", "ISMC-sat", "AFGS-ISMC (text)"])
+@pytest.mark.parametrize("name", ["SMC", "ISMC-sgn", "ISMC-sat", "AFGS-ISMC"])
 def test_paper_steps_settle_hold_and_recover(paper_runs, name):
     scenario, runs = paper_runs
     r = runs[name]
@@ -68,7 +68,7 @@ def test_disturbance_pushes_ismc_out_of_band(paper_runs):
 @pytest.mark.parametrize("orientation", ["text", "paper"])
 def test_afgs_gains_stay_in_their_ranges(paper_runs, orientation):
     _, runs = paper_runs
-    r = runs[f"AFGS-ISMC ({orientation})"]
+    r = runs["AFGS-ISMC" if orientation == "text" else "AFGS-ISMC-paper"]
     cfg = fs.ControllerConfig()
     for c in CHANNELS:
         ch = cfg.channel(c)

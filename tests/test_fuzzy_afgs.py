@@ -75,7 +75,7 @@ def test_default_supervisors_are_the_papers_exactly():
     ctrl = fs.AFGSISMC(P)
     np.testing.assert_array_equal(ctrl._fls1.ints, fls1().compile().ints)
     np.testing.assert_array_equal(ctrl._fls2.floats, fls2("text").compile().floats)
-    assert ctrl.name == "AFGS-ISMC (text)" and "fls1" not in ctrl.to_dict()
+    assert ctrl.name == "AFGS-ISMC" and "fls1" not in ctrl.to_dict()
 
 
 def test_fls1_outputs_are_read_by_name_in_any_order(tmp_path):
@@ -117,7 +117,7 @@ def test_toml_paths_are_relative_to_the_toml_file_and_to_dict_replays(tmp_path):
         [OutputVariable("K", (0, 1), uniform_triangles(("L", "H"), 0, 1))],
         ["if a is L then K is H"])), "has 3 inputs"),
     (lambda: fs.AFGSISMC(P, fls2="/nonexistent/k.fis"), "no such file"),
-    (lambda: controller_from_dict({"type": "ISMC", "fls2": "k.fis"}, P), "only for AFGSISMC"),
+    (lambda: controller_from_dict({"type": "ISMC", "fls2": "k.fis"}, P), "only for AFGS-ISMC"),
     (lambda: controller_from_dict({"type": "AFGS-ISMC", "fls2": 3}, P), "expected the path"),
 ])
 def test_bad_supervisors_name_what_is_missing(make, match):

@@ -42,8 +42,8 @@ CONTROLLERS = {
     "SMC": lambda: fs.SMC(P),
     "ISMC-sgn": lambda: fs.ISMC(P, switching="sgn"),
     "ISMC-sat": lambda: fs.ISMC(P, switching="sat"),
-    "AFGS-text": lambda: fs.AFGSISMC(P),
-    "AFGS-paper": lambda: fs.AFGSISMC(P, orientation="paper"),
+    "AFGS-ISMC": lambda: fs.AFGSISMC(P),
+    "AFGS-ISMC-paper": lambda: fs.AFGSISMC(P, orientation="paper"),
 }
 
 

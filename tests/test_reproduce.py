@@ -24,7 +24,7 @@ from fuzzysmc.progress import Progress
 
 # --- claims on synthetic metric tables -----------------------------------------------------
 
-ROLES = {"SMC": "smc", "ISMC-sgn": "sgn", "ISMC-sat": "sat", "AFGS-text": "afgs"}
+ROLES = {"SMC": "smc", "ISMC-sgn": "sgn", "ISMC-sat": "sat", "AFGS-ISMC": "afgs"}
 
 
 def base_metrics(label: str, ch: str, **kw: float) -> ChannelMetrics:
@@ -61,7 +61,7 @@ def test_claims_follow_the_numbers():
     assert by_id(res, "C2")[0].holds                # 1.0 s < 3.2 s and < 4.0 s everywhere
     assert by_id(res, "C3")[0].holds                # 3 % overshoot: slight and visible
     c4 = {r.subject: r.holds for r in by_id(res, "C4")}
-    assert c4 == {"ISMC (sgn)": True, "ISMC (sat)": False}   # 3.2 <= 3.5 < 4.0
+    assert c4 == {"ISMC-sgn": True, "ISMC-sat": False}   # 3.2 <= 3.5 < 4.0
     assert by_id(res, "C5")[0].holds and by_id(res, "C6")[0].holds
     c7 = by_id(res, "C7")[0]
     assert c7.holds and "20 of 20" in c7.numbers

@@ -82,7 +82,7 @@ def test_sidecar_holds_configuration_and_version(tmp_path, flight):
     assert meta["columns"] == csv_columns() and meta["format_version"] == 2
     assert meta["fuzzysmc_version"] == __version__
     assert meta["config"]["params"] == QuadrotorParams().to_dict()
-    assert meta["config"]["controller"]["type"] == "OpenLoop"
+    assert meta["config"]["controller"]["type"] == "open-loop"
     assert Scenario.from_dict(meta["config"]["scenario"]).duration == 0.5
     header = (tmp_path / "run.csv").read_text().splitlines()[0].split(",")
     assert header == csv_columns()

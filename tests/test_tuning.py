@@ -337,7 +337,7 @@ def _tuning_dict(**changes):
     (dict(tune={"optimiser": "nelder-mead"}), "tune.optimiser = 'nelder-mead'"),
     (dict(tune={"budget": 5, "populaton": 4}), "tune.populaton: unknown field"),
     (dict(controllers=[{"type": "PID", "parameters": []}]), "controllers[0].type = 'PID'"),
-    (dict(controllers=[{"type": "SMC"}]), "needs parameters"),
+    (dict(controllers=[{"type": "open-loop"}]), "takes no ControllerConfig"),
     (dict(controllers=[{"type": "SMC", "parameters": [
         {"target": "config.z.Kd", "low": 1, "high": 2}]}]), "unknown ChannelConfig field 'Kd'"),
     (dict(controllers=[{"type": "SMC", "parameters": [

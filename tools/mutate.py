@@ -136,7 +136,8 @@ TARGETS: dict[str, Target] = {
         (("tests/test_plants.py", "-k", "wind or gust or dryden or turbulence"),
          ("tests/test_plants.py",), ("tests/test_simulate.py",))),
     "simulate": Target(
-        "src/fuzzysmc/sim/simulate.py", ("_simulate_kernel", "_plant_rates", "_after_step"),
+        "src/fuzzysmc/sim/kernel.py", ("_simulate_kernel", "_plant_rates", "_after_step",
+                                       "_sense", "_actuate"),
         (("tests/test_simulate.py",), ("tests/test_plants.py", "tests/test_decimation.py"),
          ("tests/test_loop_metrics.py", "tests/test_controllers.py", "tests/test_position.py"))),
     "loop_metrics": Target(

@@ -14,7 +14,15 @@ from .control.base import Controller
 from .control.config import ChannelConfig, ControllerConfig
 from .control.openloop import OpenLoop
 from .control.position import PositionController
+from .control.registry import (
+    Tunable,
+    controller_factory,
+    controller_types,
+    register_controller,
+    set_reference_policy,
+)
 from .control.smc import ISMC, SMC
+from .control.user import CompiledController, PythonController
 from .errors import ConfigError, FileFormatError, FuzzysmcError, OutputError
 from .fuzzy import (
     FuzzySystem,
@@ -73,8 +81,15 @@ __all__ = [
     "FlightMetrics",
     "measure",
     "measure_many",
-    # controllers (issue 4)
+    # controllers
     "AFGSISMC",
+    "CompiledController",
+    "PythonController",
+    "Tunable",
+    "controller_factory",
+    "controller_types",
+    "register_controller",
+    "set_reference_policy",
     "ChannelConfig",
     "ControllerConfig",
     "ISMC",

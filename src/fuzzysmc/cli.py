@@ -118,7 +118,7 @@ fuzzysmc-incomplete.jsonl; a rerun after Ctrl-C replaces what fuzzysmc wrote, no
 def _add_reproduce(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "reproduce", help="reproduce the paper's figures, metrics and claims in one command",
-        description="Fly the paper's scenario with SMC, ISMC (sgn), ISMC (sat) and AFGS-ISMC "
+        description="Fly the paper's scenario with SMC, ISMC-sgn, ISMC-sat and AFGS-ISMC "
                     "(both Table III orientations), compute the metrics, check the paper's "
                     "claims and write figures, tables and a report.",
         epilog=EPILOG_REPRODUCE, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -391,8 +391,10 @@ def _add_envelope(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="seed of the set-point draw (default: %(default)s)")
     p.add_argument("--controllers", default="SMC,ISMC-sgn,ISMC-sat,AFGS-ISMC",
-                   metavar="NAMES", help="comma-separated, from "
-                                         f"{', '.join(CONTROLLER_CHOICES)} (default: %(default)s)")
+                   metavar="NAMES", help="comma-separated controller types: "
+                                         f"{', '.join(CONTROLLER_CHOICES)}, an installed "
+                                         "entry point or package.module:Class (default: "
+                                         "%(default)s)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="threads for the flights (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDR", default=None,

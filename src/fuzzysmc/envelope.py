@@ -34,9 +34,10 @@ from typing import Any
 
 import numpy as np
 
-from .campaign.controllers import BUILTIN, build_controller
 from .campaign.outcome import BAND_FLOOR as _FLOOR
 from .campaign.stats import wilson_interval
+from .control.registry import PAPER_TYPES as BUILTIN
+from .control.registry import controller_type
 from .errors import ConfigError, require
 from .params import QuadrotorParams
 from .sim.scenario import PAPER_DISTURBANCE_DURATION, Scenario
@@ -46,17 +47,10 @@ SETPOINT_CHANNELS = ("phi", "theta", "psi", "z")
 #: Absolute floor of the 2 % band for set-points close to the start (rad, rad, rad, m).
 BAND_FLOOR = {c: _FLOOR[c] for c in SETPOINT_CHANNELS}
 BAND_FRACTION = 0.02
-#: Controllers a study can fly, by the names the CLI takes (the campaign registry's built-ins).
+#: The paper's controllers (the study can fly any registered type or reference as well).
 CONTROLLER_CHOICES = BUILTIN
 
 _MAX_CASES = 1_000_000
-
-
-def make_controller(name: str, params: QuadrotorParams) -> Any:
-    """The controller called ``name`` (one of :data:`CONTROLLER_CHOICES`) with its defaults."""
-    if name not in CONTROLLER_CHOICES:
-        raise ConfigError(f"controller = {name!r}: must be one of {CONTROLLER_CHOICES}")
-    return build_controller(name, params)
 
 
 def _span(owner: str, name: str, value: Any) -> tuple[float, float]:
@@ -146,9 +140,7 @@ class EnvelopeStudy:
                 "the pulses must start after t = 0 and end at least 1 s before the end")
         names = tuple(self.controllers)
         require(len(names) > 0, o, "controllers", self.controllers, "needs at least one")
-        for n in names:
-            require(n in CONTROLLER_CHOICES, o, "controllers", n,
-                    f"must be one of {CONTROLLER_CHOICES}")
+        names = tuple(controller_type(n, f"{o}.controllers").name for n in names)
         require(len(set(names)) == len(names), o, "controllers", self.controllers,
                 "names a controller twice")
         object.__setattr__(self, "controllers", names)

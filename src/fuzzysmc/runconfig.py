@@ -7,9 +7,9 @@ A flight description (every table and field is optional; what is left out keeps 
     m = 1.2                   # kg
 
     [controller]
-    type = "AFGS-ISMC"        # "SMC", "ISMC", "AFGS-ISMC" (or "AFGSISMC") or "OpenLoop"
-    switching = "sgn"         # "sgn" or "sat"
-    orientation = "text"      # AFGS-ISMC only: "text" or "paper" (Table III as printed)
+    type = "AFGS-ISMC"        # a controller type: "SMC", "ISMC-sgn", "ISMC-sat", "AFGS-ISMC",
+                              # "AFGS-ISMC-paper", "open-loop", or "package.module:Class"
+    switching = "sgn"         # SMC and AFGS-ISMC: "sgn" or "sat"
     fls1 = "lambda_beta.fis"  # AFGS-ISMC only: user supervisors (.fis, relative to this file)
     fls2 = "k.fis"
 
@@ -27,11 +27,11 @@ The controller's nominal model is the ``[vehicle]`` table unless ``[controller.v
 its own (to study model errors: plant and controller differ).
 
 The ``[controller]`` table is also exactly what ``controller.to_dict()`` gives (and what a
-result sidecar holds under ``config.controller``): its ``type`` is the class name, the nominal
-model is under ``params`` and the derived ``name`` and ``fixed_gains`` are checked against the
-controller they describe. :func:`controller_from_dict` builds any :class:`~fuzzysmc.Controller`
-subclass generically from the arguments of its constructor, so a new controller class is
-readable as soon as its ``to_dict()`` names those arguments.
+result sidecar holds under ``config.controller``): its ``type`` is the canonical name of the
+controller registry (:mod:`fuzzysmc.control.registry`), the nominal model is under ``params``
+and the derived ``name`` and ``fixed_gains`` are checked against the controller they describe.
+A user controller (a compiled law, a Python class, by reference) is ``type =
+"package.module:Class"`` with its parameters in ``[controller.config]``.
 
 With a preset, ``[scenario]`` fields replace the preset's; ``references`` is merged channel by
 channel (``[scenario.references.z]`` changes z only), ``disturbances`` is replaced whole.
@@ -49,6 +49,7 @@ from typing import Any
 
 from .control.base import Controller
 from .control.config import ControllerConfig
+from .control.registry import controller_type, known_types
 from .errors import ConfigError, FileFormatError
 from .params import QuadrotorParams
 from .sim.result import (
@@ -61,10 +62,6 @@ from .sim.result import (
 from .sim.scenario import Scenario
 from .sim.simulate import _check_inputs as check_case
 
-#: Spellings of ``controller.type`` besides the class names.
-CONTROLLER_ALIASES = {"AFGS-ISMC": "AFGSISMC", "open-loop": "OpenLoop"}
-#: Controller classes that only share code and cannot be flown themselves.
-ABSTRACT_CONTROLLERS = frozenset({"SlidingModeController"})
 #: Keys of a controller table that are derived, not set: checked when present.
 DERIVED_CONTROLLER_KEYS = ("name", "fixed_gains")
 DEFAULT_CONTROLLER = "AFGS-ISMC"
@@ -72,21 +69,6 @@ SCENARIO_PRESETS = ("paper", "empty")
 #: A flight description larger than this is refused before it is parsed, bytes.
 MAX_CONFIG_BYTES = 16 * 2**20
 _TOP_LEVEL = ("vehicle", "controller", "scenario")
-
-
-def _all_subclasses(cls: type) -> list[type]:
-    out: list[type] = []
-    sub: type
-    for sub in cls.__subclasses__():
-        out.append(sub)
-        out.extend(_all_subclasses(sub))
-    return out
-
-
-def controller_classes() -> dict[str, type[Controller]]:
-    """Every controller class that can be flown, by ``type`` name (the class name)."""
-    return {c.__name__: c for c in _all_subclasses(Controller)
-            if c.__name__ not in ABSTRACT_CONTROLLERS}
 
 
 def _short(value: Any, limit: int = 60) -> str:
@@ -100,6 +82,18 @@ def _table(where: str, value: Any) -> Mapping[str, Any]:
     return value
 
 
+def _nominal(data: Mapping[str, Any], params: QuadrotorParams | None,
+             where: str) -> QuadrotorParams:
+    """The nominal model of a controller table: ``params`` or ``vehicle``, else ``params``."""
+    if "params" in data and "vehicle" in data:
+        raise ConfigError(f"{where}: give the nominal model as params or vehicle, not both")
+    key = "params" if "params" in data else "vehicle"
+    table = data.get(key)
+    if table is None:
+        return params or QuadrotorParams()
+    return QuadrotorParams.from_dict(_table(f"{where}.{key}", table))
+
+
 def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None = None,
                          where: str = "controller") -> Controller:
     """Build a controller from a mapping: a ``[controller]`` TOML table or ``to_dict()``.
@@ -107,11 +101,15 @@ def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None
     Parameters
     ----------
     data : mapping
-        ``type`` (a class name such as ``"ISMC"``, or an alias in :data:`CONTROLLER_ALIASES`;
-        default AFGS-ISMC) and the arguments of that class's constructor: ``params`` (or
-        ``vehicle``) as a QuadrotorParams table, ``config`` as a ControllerConfig table, the
-        others as plain values. ``name`` and ``fixed_gains``, when present, must be what the
-        controller derives.
+        ``type``: a controller type of the registry (:func:`fuzzysmc.controller_types`: the
+        canonical names ``"SMC"``, ``"ISMC-sgn"``, ``"ISMC-sat"``, ``"AFGS-ISMC"``,
+        ``"AFGS-ISMC-paper"``, ``"open-loop"``, ``"position"``, their aliases such as ``"ISMC"``
+        with ``switching``, an installed entry point, or a reference
+        ``"package.module:Class"``; default AFGS-ISMC). A built-in takes the arguments of its
+        class's constructor: ``params`` (or ``vehicle``) as a QuadrotorParams table, ``config``
+        as a ControllerConfig table, the others as plain values. A user controller takes its
+        parameters as the ``config`` table. ``name`` and ``fixed_gains``, when present, must be
+        what the controller derives.
     params : QuadrotorParams, optional
         Nominal model used when ``data`` has neither ``params`` nor ``vehicle`` (default: Table
         IV).
@@ -124,16 +122,17 @@ def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None
         Naming the key and the value.
     """
     data = _table(where, data)
-    classes = controller_classes()
-    kind = data.get("type", DEFAULT_CONTROLLER)
-    name = CONTROLLER_ALIASES.get(kind, kind) if isinstance(kind, str) else kind
-    if not isinstance(name, str) or name not in classes:
-        choices = sorted(set(classes) | set(CONTROLLER_ALIASES))
-        raise ConfigError(f"{where}.type = {_short(kind)}: must be one of {choices}")
-    cls = classes[name]
-    own = cls.__dict__.get("from_dict")
-    if own is not None:  # a class that reads its own description
-        return cls.from_dict(data, params)  # type: ignore[attr-defined]
+    kind = controller_type(data.get("type", DEFAULT_CONTROLLER), f"{where}.type", table=data)
+    cls = kind.cls
+    if cls is not None and cls.__dict__.get("from_dict") is not None:
+        return cls.from_dict(data, params)  # type: ignore[attr-defined]  # reads its own table
+    if kind.source != "built-in":
+        _check_user_keys(where, data, kind.name)
+        config = kind.make_config(_table(f"{where}.config", data.get("config", {})), where)
+        controller = kind.build(_nominal(data, params, where), config)
+        _check_derived(where, data, controller)
+        return controller
+    assert cls is not None
     signature = inspect.signature(cls.__init__)
     arguments = [p for p in signature.parameters if p != "self"]
     known = set(arguments) | {"type", *DERIVED_CONTROLLER_KEYS}
@@ -141,32 +140,32 @@ def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None
         known.add("vehicle")
     for key in data:
         if key not in known:
-            others = sorted(c for c, k in classes.items()
-                            if key in inspect.signature(k.__init__).parameters)
+            others = sorted({t.name for t in known_types()
+                             if t.source == "built-in" and t.cls is not None
+                             and key in inspect.signature(t.cls.__init__).parameters})
             if others:
                 implied = "" if "type" in data else \
                     f" (the type when {where}.type is not given)"
                 raise ConfigError(f"{where}.{key} is only for {', '.join(others)}, not "
-                                  f"{name!r}{implied}")
-            raise ConfigError(f"{where}.{key}: unknown field for {name} (known: "
+                                  f"{kind.name!r}{implied}")
+            raise ConfigError(f"{where}.{key}: unknown field for {kind.name} (known: "
                               f"{sorted(known)})")
     kwargs: dict[str, Any] = {}
     for arg in arguments:
-        if arg == "params":
-            if "params" in data and "vehicle" in data:
-                raise ConfigError(f"{where}: give the nominal model as params or vehicle, not "
-                                  "both")
-            table = data.get("params", data.get("vehicle"))
-            key = "params" if "params" in data else "vehicle"
-            kwargs["params"] = (QuadrotorParams.from_dict(_table(f"{where}.{key}", table))
-                                if table is not None else (params or QuadrotorParams()))
+        if arg in kind.fixed:
+            if arg in data and data[arg] != kind.fixed[arg]:
+                raise ConfigError(f"{where}.{arg} = {_short(data[arg])}: {kind.name} has "
+                                  f"{arg} = {kind.fixed[arg]!r}")
+            kwargs[arg] = kind.fixed[arg]
+        elif arg == "params":
+            kwargs["params"] = _nominal(data, params, where)
         elif arg == "config":
             kwargs["config"] = ControllerConfig.from_dict(
                 dict(_table(f"{where}.config", data.get("config", {}))))
         elif arg in data:
             kwargs[arg] = data[arg]
         elif signature.parameters[arg].default is inspect.Parameter.empty:
-            raise ConfigError(f"{where}.{arg}: required for {name}")
+            raise ConfigError(f"{where}.{arg}: required for {kind.name}")
     try:
         controller = cls(**kwargs)
     except ConfigError:
@@ -175,6 +174,15 @@ def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None
         raise ConfigError(f"{where}: {exc}") from None
     _check_derived(where, data, controller)
     return controller
+
+
+def _check_user_keys(where: str, data: Mapping[str, Any], name: str) -> None:
+    known = ("type", "name", "config", "params", "vehicle")
+    for key in data:
+        if key not in known:
+            raise ConfigError(f"{where}.{key}: unknown field for the user controller {name!r} "
+                              f"(known: {', '.join(known)}; its parameters go in "
+                              f"[{where}.config])")
 
 
 def _check_derived(where: str, data: Mapping[str, Any], controller: Controller) -> None:
@@ -438,10 +446,7 @@ def first_difference(a: Any, b: Any) -> str:
 
 
 __all__ = [
-    "ABSTRACT_CONTROLLERS",
-    "CONTROLLER_ALIASES",
     "Replay",
-    "controller_classes",
     "controller_from_dict",
     "first_difference",
     "load_replay",

@@ -58,7 +58,7 @@ def run_quick_bench(repeats: int = 7, batch: int = 16) -> list[Timing]:
     p = QuadrotorParams()
     return [time_controller("open loop (plant + mixer + RK4)", OpenLoop.hover(p), repeats, batch),
             time_controller("ISMC-sat", ISMC(p, switching="sat"), repeats, batch),
-            time_controller("AFGS-ISMC (text)", AFGSISMC(p), repeats, batch)]
+            time_controller("AFGS-ISMC", AFGSISMC(p), repeats, batch)]
 
 
 def cores() -> int:

@@ -6,7 +6,7 @@ numbers that decide it and the figures that show it. The verdict is whatever the
 nothing here or elsewhere is tuned to make a claim hold.
 
 Controllers are referred to by *role* (``"SMC"``, ``"ISMC-sgn"``, ``"ISMC-sat"``,
-``"AFGS-text"``, ``"AFGS-paper"``); the caller maps roles to run labels.
+``"AFGS-ISMC"``, ``"AFGS-ISMC-paper"``); the caller maps roles to run labels.
 """
 
 from __future__ import annotations
@@ -56,9 +56,8 @@ SSE_RESOLUTION = 1e-6
 FIG_STEPS = ("fig11", "fig12", "fig13", "fig14")
 FIG_CONTROLS = ("fig15", "fig16", "fig17", "fig18")
 
-ROLE_NAMES = {"SMC": "SMC", "ISMC-sgn": "ISMC (sgn)", "ISMC-sat": "ISMC (sat)",
-              "AFGS-text": "AFGS-ISMC (text orientation)",
-              "AFGS-paper": "AFGS-ISMC (paper orientation)"}
+ROLE_NAMES = {"SMC": "SMC", "ISMC-sgn": "ISMC-sgn", "ISMC-sat": "ISMC-sat",
+              "AFGS-ISMC": "AFGS-ISMC", "AFGS-ISMC-paper": "AFGS-ISMC-paper"}
 
 
 @dataclass(frozen=True)
@@ -97,7 +96,7 @@ CLAIMS: dict[str, Claim] = {c.id: c for c in (
     Claim("C2", "The AFGS-based controllers provide better results in terms of disturbances "
           "rejection", "Section IV, on Figs 11-14",
           "on every channel the AFGS-ISMC recovery time (2 % band) is shorter than that of both "
-          "ISMC (sgn) and ISMC (sat); 'never' counts as infinite"),
+          "ISMC-sgn and ISMC-sat; 'never' counts as infinite"),
     Claim("C3", "A slight overshoot is observed in the AFGS-based controllers' responses",
           "Section IV, on Figs 11-14",
           f"the initial step overshoots by more than {OVERSHOOT_MIN:g} % on at least one channel "
@@ -111,27 +110,27 @@ CLAIMS: dict[str, Claim] = {c.id: c for c in (
           "fuzzy gains-scheduling supervisors in the contrast to the classical ISMC",
           "Section IV, on Figs 15-18",
           "on every input u1..u4 the total variation per second of AFGS-ISMC is lower than "
-          "that of ISMC (sgn)"),
+          "that of ISMC-sgn"),
     Claim("C6", "the control laws are smoother due to the use of adaptive fuzzy "
           "gains-scheduling supervisors in the contrast to the classical ISMC",
           "Section IV, on Figs 15-18",
           "on every input u1..u4 the share of the power above the cutoff (steady hold) of "
-          f"AFGS-ISMC is lower than that of ISMC (sgn) by at least {HF_SHARE_MARGIN:g} "
+          f"AFGS-ISMC is lower than that of ISMC-sgn by at least {HF_SHARE_MARGIN:g} "
           "percentage point"),
     Claim("C7", "the proposed fuzzy gains-scheduling approach outperforms all other classical "
           "ISMC techniques with sign and saturation-based sliding functions",
           "Section V (conclusion)",
           "AFGS-ISMC has the lower value in a strict majority of the per-channel comparisons of "
-          + ", ".join(OUTPERFORM_METRICS) + " against ISMC (sat)"),
+          + ", ".join(OUTPERFORM_METRICS) + " against ISMC-sat"),
     Claim("C8", "the proposed fuzzy gains-scheduling approach outperforms all other classical "
           "ISMC techniques with sign and saturation-based sliding functions",
           "Section V (conclusion)",
-          "as C7, against ISMC (sgn)"),
+          "as C7, against ISMC-sgn"),
     Claim("C9", "The steady-state precision and fastness of the AFGS-based controlled UAV "
           "dynamics are more improved related to the standard ISMC approach",
           "Section IV, on Figs 11-14",
           "AFGS-ISMC has the lower steady-state error before the disturbance (sse_hold) in a "
-          "strict majority of the 8 comparisons (4 channels x ISMC (sgn), ISMC (sat)), and the "
+          "strict majority of the 8 comparisons (4 channels x ISMC-sgn, ISMC-sat), and the "
           "lower settling time of the initial step in a strict majority of its 8; ties are "
           f"not wins, and errors below {SSE_RESOLUTION:g} (m or rad) are equal"),
 )}
@@ -237,7 +236,7 @@ def _chattering(cid: str, table: Table, labels: Mapping[str, str], afgs: str,
         parts.append(f"{CHANNEL_INPUT[ch][1]}: TV {fmt(a.tv_rate, unit)} vs "
                      f"{fmt(s.tv_rate, unit)}, HF {fmt(a.hf_share, '%')} vs "
                      f"{fmt(s.hf_share, '%')}" + ("" if win else " (not lower)"))
-    return _result(cid, ROLE_NAMES[afgs] + " vs ISMC (sgn)", ok, "; ".join(parts),
+    return _result(cid, ROLE_NAMES[afgs] + " vs ISMC-sgn", ok, "; ".join(parts),
                    FIG_CONTROLS)
 
 
@@ -278,7 +277,7 @@ def _precision_fastness(table: Table, labels: Mapping[str, str], afgs: str) -> C
         ok &= 2 * wins > total
         parts.append(f"{name}: AFGS-ISMC lower in {wins} of {total}"
                      + (" (not lower: " + ", ".join(lost) + ")" if lost else ""))
-    return _result("C9", ROLE_NAMES[afgs] + " vs ISMC (sgn), ISMC (sat)", ok, "; ".join(parts),
+    return _result("C9", ROLE_NAMES[afgs] + " vs ISMC-sgn, ISMC-sat", ok, "; ".join(parts),
                    FIG_STEPS)
 
 
@@ -303,7 +302,7 @@ def evaluate_claims(table: Table, labels: Mapping[str, str],
         C5, C6, C7, C8, C9 (per orientation).
     """
     status = status or {}
-    afgs_roles = [r for r in ("AFGS-text", "AFGS-paper") if r in labels]
+    afgs_roles = [r for r in ("AFGS-ISMC", "AFGS-ISMC-paper") if r in labels]
     ismc_ok = all(r in labels for r in ("ISMC-sgn", "ISMC-sat"))
     out = [_c1(table, labels, status)]
     if ismc_ok:

@@ -9,7 +9,8 @@ in ``DIR/flights.parquet`` (resumable); :func:`write_report` summarises a folder
 
 from __future__ import annotations
 
-from .controllers import BUILTIN, build_controller, controller_types, register_controller
+from ..control.registry import PAPER_TYPES as BUILTIN
+from ..control.registry import build_controller, controller_types, register_controller
 from .description import Campaign, ControllerSpec, Factor
 from .outcome import BAND_FLOOR, OUTCOME_COLUMNS, outcome
 from .replay import rebuild, replay

@@ -53,10 +53,11 @@ from typing import Any
 from ..channels import CHANNELS, REFERENCE_ORDER, STATE_NAMES
 from ..control.base import Controller
 from ..control.config import ChannelConfig, ControllerConfig
+from ..control.registry import UserParameters, controller_type, ensure_type, type_of
+from ..control.user import PythonController
 from ..errors import ConfigError, require
 from ..params import QuadrotorParams
 from ..sim.scenario import Scenario
-from .controllers import build_controller, controller_type
 
 SAMPLINGS = ("random", "lhs", "sobol", "grid")
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "truncnormal", "choice", "share")
@@ -301,7 +302,8 @@ class ControllerSpec:
     options: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        kind = controller_type(self.type)
+        kind = controller_type(self.type, table=self.options)
+        object.__setattr__(self, "type", kind.name)  # the canonical name (aliases on input)
         label = self.type if self.label is None else self.label
         require(isinstance(label, str) and label != "", "controllers", "label", label,
                 "must be a non-empty string")
@@ -314,14 +316,11 @@ class ControllerSpec:
         object.__setattr__(self, "config", copy.deepcopy(dict(self.config)))
         object.__setattr__(self, "options", dict(self.options))
 
-    def base_config(self) -> ControllerConfig | None:
-        """Its :class:`fuzzysmc.ControllerConfig` (defaults with the overrides), or None."""
-        if not controller_type(self.type).takes_config:
-            return None
-        try:
-            return ControllerConfig.from_dict(copy.deepcopy(dict(self.config)))
-        except ConfigError as exc:
-            raise ConfigError(f"controllers[{self.label}].config: {exc}") from None
+    def base_config(self) -> Any:
+        """Its configuration (a :class:`fuzzysmc.ControllerConfig` or a user controller's
+        parameters: defaults with the overrides), or None."""
+        return controller_type(self.type).make_config(copy.deepcopy(dict(self.config)),
+                                                      f"controllers[{self.label}]")
 
     @classmethod
     def from_any(cls, item: Any, i: int) -> ControllerSpec:
@@ -335,7 +334,10 @@ class ControllerSpec:
             data = dict(item)
             if "type" not in data:
                 raise ConfigError(f"controllers[{i}]: needs a type (e.g. type = \"AFGS-ISMC\")")
-            kind = controller_type(data["type"], f"controllers[{i}].type")
+            reference = data.pop("reference", None)
+            if reference is not None:  # a type registered in the process that wrote the file
+                ensure_type(data["type"], reference, f"controllers[{i}].reference")
+            kind = controller_type(data["type"], f"controllers[{i}].type", table=data)
             known = ("type", "label", "config", *kind.options)
             _check_keys(f"controllers[{i}]", data, known)
             options = {k: data.pop(k) for k in kind.options if k in data}
@@ -355,38 +357,29 @@ class ControllerSpec:
         from ..runconfig import load_run_config
 
         _, controller, _ = load_run_config(path)
-        name = registered_type(controller)
-        if name is None:
+        name = type_of(controller)
+        if name is None or name == "position":
             raise ConfigError(f"controllers[{i}].file = {str(path)!r}: its controller "
-                              f"({controller.name}) is none of SMC, ISMC, AFGS-ISMC")
+                              f"({controller.name}) is not a registered attitude and altitude "
+                              "controller")
         if getattr(controller, "user_fls1", None) or getattr(controller, "user_fls2", None):
             raise ConfigError(f"controllers[{i}].file = {str(path)!r}: user supervisors "
                               "(fls1, fls2) cannot fly in campaigns")
-        options = {"switching": getattr(controller, "switching", "sgn")} \
-            if name in ("SMC", "AFGS-ISMC", "AFGS-ISMC-paper") else {}
-        config = controller.config.to_dict()  # type: ignore[attr-defined]
+        kind = controller_type(name)
+        described = controller.to_dict()
+        options = {k: described[k] for k in kind.options if k in described}
+        config = described.get("config", {}) if kind.takes_config else {}
         return cls(name, item.get("label"), config, options)
 
-    def to_dict(self, resolved: ControllerConfig | None) -> dict[str, Any]:
+    def to_dict(self, resolved: Any) -> dict[str, Any]:
         out: dict[str, Any] = {"type": self.type, "label": self.label, **self.options}
+        kind = controller_type(self.type)
+        if kind.source == "registered" and kind.reference is not None:
+            # Process and Dask workers rebuild the campaign from this: they import it.
+            out["reference"] = kind.reference
         if resolved is not None:
             out["config"] = resolved.to_dict()
         return out
-
-
-def registered_type(controller: Controller) -> str | None:
-    """The campaign controller type of a built-in controller object (SMC, ISMC-sgn, ISMC-sat,
-    AFGS-ISMC, AFGS-ISMC-paper), or None."""
-    from ..control.afgs import AFGSISMC
-    from ..control.smc import ISMC, SMC
-
-    if isinstance(controller, AFGSISMC):
-        return "AFGS-ISMC" if controller.orientation == "text" else "AFGS-ISMC-paper"
-    if isinstance(controller, ISMC):
-        return f"ISMC-{controller.switching}"
-    if isinstance(controller, SMC):
-        return "SMC"
-    return None
 
 
 # ======================================================================================= targets
@@ -506,6 +499,10 @@ def _parse_target(text: str, params: QuadrotorParams, scenario: Scenario,
         if config is None:
             raise ConfigError(f"factor target {text!r}: no controller of the campaign has a "
                               "ControllerConfig")
+        if isinstance(config, UserParameters):
+            if len(tok) != 2 or tok[1] not in config:
+                raise _unknown(text, "parameter of the user controller", list(config))
+            return _Target(text, "config", tok[1], value_type=_type_of(config[str(tok[1])]))
         top = [f.name for f in dataclasses.fields(ControllerConfig)]
         if len(tok) < 2 or tok[1] not in top:
             raise _unknown(text, "ControllerConfig field", top)
@@ -933,13 +930,13 @@ class Campaign:
                 _apply(t, draft, v, f.scale)
             spec = self.controllers[j]
             nominal = QuadrotorParams.from_dict(draft.nominal)
-            cfg = ControllerConfig.from_dict(draft.config) if controller_type(
-                spec.type).takes_config else None
-            ctrl = build_controller(spec.type, nominal, cfg, spec.options)
-            with self._lock:  # type: ignore[attr-defined]
-                if len(self._cache) > 256:  # type: ignore[attr-defined]
-                    self._cache.clear()  # type: ignore[attr-defined]
-                self._cache[key] = ctrl  # type: ignore[attr-defined]
+            kind = controller_type(spec.type)
+            ctrl = kind.build(nominal, kind.make_config(draft.config), spec.options)
+            if not isinstance(ctrl, PythonController):  # its state is its own: one per flight
+                with self._lock:  # type: ignore[attr-defined]
+                    if len(self._cache) > 256:  # type: ignore[attr-defined]
+                        self._cache.clear()  # type: ignore[attr-defined]
+                    self._cache[key] = ctrl  # type: ignore[attr-defined]
         return params, ctrl, scenario
 
     def _trial_builds(self) -> None:
@@ -950,7 +947,8 @@ class Campaign:
         base = {f.name: _base_or_first(f) for f in self.factors}
         for j in range(len(self.controllers)):
             try:
-                self.build(base, j)
+                _, ctrl, scenario = self.build(base, j)
+                ctrl.check_scenario(scenario)  # a user controller's first sample, tried
             except ConfigError as exc:
                 raise ConfigError(f"controllers[{self.controller_labels[j]}]: {exc}") from None
         for f in self.factors:

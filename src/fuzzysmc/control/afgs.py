@@ -108,8 +108,10 @@ class AFGSISMC(SlidingModeController):
         self.user_fls1 = None if fls1 is None else load_supervisor("fls1", fls1)
         self.user_fls2 = None if fls2 is None else load_supervisor("fls2", fls2)
         custom = [n for n, s in (("FLS1", self.user_fls1), ("FLS2", self.user_fls2)) if s]
-        self.name = f"AFGS-ISMC ({orientation})" if not custom else \
+        self.name = ("AFGS-ISMC" if orientation == "text" else "AFGS-ISMC-paper") \
+            if not custom else \
             f"AFGS-ISMC (user {', '.join(custom)})"
+        self.type_name = "AFGS-ISMC" if orientation == "text" else "AFGS-ISMC-paper"
         self._fls1 = self._compiled("fls1", self.user_fls1, paper_fls1)
         self._fls2 = self._compiled("fls2", self.user_fls2, lambda: paper_fls2(orientation))
 

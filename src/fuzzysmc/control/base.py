@@ -44,6 +44,9 @@ class Controller:
     """
 
     name: str = "controller"
+    #: The canonical name of its type in the controller registry (fuzzysmc.control.registry):
+    #: what files, rows and reports call it.
+    type_name: str | None = None
 
     def __init__(self) -> None:
         self._state: ControllerState | None = None

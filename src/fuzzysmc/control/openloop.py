@@ -47,6 +47,7 @@ class OpenLoop(Controller):
     """
 
     name = "open-loop"
+    type_name = "open-loop"
 
     def __init__(self, u0: Sequence[float], amplitude: Sequence[float] = (0, 0, 0, 0),
                  frequency: Sequence[float] = (0, 0, 0, 0),
@@ -71,5 +72,5 @@ class OpenLoop(Controller):
         return empty_kernel(KIND_OPEN_LOOP)._replace(open_loop=inputs)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"type": "OpenLoop", "u0": list(self.u0), "amplitude": list(self.amplitude),
+        return {"type": self.type_name, "u0": list(self.u0), "amplitude": list(self.amplitude),
                 "frequency": list(self.frequency), "phase": list(self.phase)}

@@ -121,6 +121,7 @@ class PositionController(Controller):
                 "must be true or false")
         self.anti_windup = anti_windup
         self.name = f"{inner.name} + position"
+        self.type_name = "position"
 
     # --- kernel data ------------------------------------------------------------------------
     def position_config(self) -> PositionConfig:
@@ -166,7 +167,7 @@ class PositionController(Controller):
         check_reachable(self, scenario.reference_rows(t), t)
 
     def to_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"type": "PositionController", "name": self.name,
+        out: dict[str, Any] = {"type": self.type_name, "name": self.name,
                                "params": self.params.to_dict(), "inner": self.inner.to_dict()}
         for key in POSITION_OPTIONS:
             out[key] = getattr(self, key)
@@ -188,9 +189,9 @@ class PositionController(Controller):
             if key not in known:
                 raise ConfigError(f"PositionController.{key}: unknown field (known: "
                                   f"{sorted(known)})")
-        if data.get("type", "PositionController") != "PositionController":
+        if data.get("type", "position") not in ("position", "PositionController"):
             raise ConfigError(f"PositionController.type = {data['type']!r}: must be "
-                              "'PositionController'")
+                              "'position'")
         if "params" in data and "vehicle" in data:
             raise ConfigError("PositionController: give the nominal model as params or "
                               "vehicle, not both")

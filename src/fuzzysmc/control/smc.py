@@ -124,7 +124,7 @@ class SlidingModeController(Controller):
                                                 fis2_i=f2i, fis2_f=f2f)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"type": type(self).__name__, "name": self.name, "switching": self.switching,
+        return {"type": self.type_name, "name": self.name, "switching": self.switching,
                 "params": self.params.to_dict(), "config": self.config.to_dict(),
                 "fixed_gains": self.gains()}
 
@@ -149,6 +149,7 @@ class SMC(SlidingModeController):
                  switching: str = "sgn") -> None:
         super().__init__(params, config, switching)
         self.name = "SMC" if switching == "sgn" else "SMC-sat"
+        self.type_name = "SMC"
 
 
 class ISMC(SlidingModeController):
@@ -168,3 +169,4 @@ class ISMC(SlidingModeController):
                  config: ControllerConfig | None = None) -> None:
         super().__init__(params, config, switching)
         self.name = f"ISMC-{switching}"
+        self.type_name = f"ISMC-{switching}"

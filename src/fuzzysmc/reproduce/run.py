@@ -20,6 +20,7 @@ from ..analysis.report import (
     write_metrics_csv,
 )
 from ..control.base import Controller
+from ..control.registry import controller_type, type_of
 from ..errors import ConfigError
 from ..files import OutputFolder, output_error_from
 from ..params import QuadrotorParams
@@ -32,10 +33,10 @@ from .text import report_markdown, slug
 #: Run label of each controller role; the claims refer to roles.
 PAPER_LABELS = {
     "SMC": "SMC",
-    "ISMC-sgn": "ISMC (sgn)",
-    "ISMC-sat": "ISMC (sat)",
-    "AFGS-text": "AFGS-ISMC (text)",
-    "AFGS-paper": "AFGS-ISMC (paper)",
+    "ISMC-sgn": "ISMC-sgn",
+    "ISMC-sat": "ISMC-sat",
+    "AFGS-ISMC": "AFGS-ISMC",
+    "AFGS-ISMC-paper": "AFGS-ISMC-paper",
 }
 
 #: ``--quick`` keeps the disturbance and flies this long after its start, s.
@@ -55,23 +56,16 @@ def paper_controllers(params: QuadrotorParams) -> list[tuple[str, Controller]]:
         (PAPER_LABELS["SMC"], SMC(params)),
         (PAPER_LABELS["ISMC-sgn"], ISMC(params, switching="sgn")),
         (PAPER_LABELS["ISMC-sat"], ISMC(params, switching="sat")),
-        (PAPER_LABELS["AFGS-text"], AFGSISMC(params, orientation="text")),
-        (PAPER_LABELS["AFGS-paper"], AFGSISMC(params, orientation="paper")),
+        (PAPER_LABELS["AFGS-ISMC"], AFGSISMC(params, orientation="text")),
+        (PAPER_LABELS["AFGS-ISMC-paper"], AFGSISMC(params, orientation="paper")),
     ]
 
 
 def controller_role(controller: Controller) -> str | None:
-    """The paper role of a controller (a key of :data:`PAPER_LABELS`), or None."""
-    from ..control.afgs import AFGSISMC
-    from ..control.smc import ISMC, SMC
-
-    if isinstance(controller, AFGSISMC):
-        return "AFGS-text" if controller.orientation == "text" else "AFGS-paper"
-    if isinstance(controller, ISMC):
-        return f"ISMC-{controller.switching}"
-    if isinstance(controller, SMC):
-        return "SMC"
-    return None
+    """The paper role of a controller (a key of :data:`PAPER_LABELS`, the role of its type in
+    the controller registry), or None."""
+    name = type_of(controller)
+    return controller_type(name).role if name is not None else None
 
 
 def controllers_from_files(paths: Sequence[str | Path], params: QuadrotorParams
@@ -79,9 +73,11 @@ def controllers_from_files(paths: Sequence[str | Path], params: QuadrotorParams
     """The paper's controllers with some replaced by those of flight descriptions (e.g. the
     ``best/*.toml`` of ``fuzzysmc tune``): each file's controller takes the place of the
     default of its role (SMC; ISMC with sgn or sat switching; AFGS-ISMC in either orientation)
-    and its label gets `` tuned``; the roles without a file keep their default. A folder stands
-    for the ``*.toml`` files in it. Returns ``(controllers, roles)`` for
-    :func:`reproduce_paper`."""
+    and its label gets `` tuned``; the roles without a file keep their default. A file whose
+    controller has no role in the paper (your own controller) joins the comparison under its
+    own name: it is flown, measured and drawn beside the paper's, and the claims, which concern
+    the paper's controllers, do not judge it. A folder stands for the ``*.toml`` files in it.
+    Returns ``(controllers, roles)`` for :func:`reproduce_paper`."""
     from ..runconfig import load_run_config
 
     files: list[Path] = []
@@ -99,18 +95,25 @@ def controllers_from_files(paths: Sequence[str | Path], params: QuadrotorParams
     ctrls = dict(paper_controllers(params))
     by_role = {role: (label, ctrls[label]) for role, label in PAPER_LABELS.items()}
     source: dict[str, Path] = {}
+    extra: list[tuple[str, Controller]] = []
     for f in files:
         _, controller, _ = load_run_config(f)
         role = controller_role(controller)
         if role is None:
-            raise ConfigError(f"{f}: its controller ({controller.name}) plays no role in the "
-                              "paper's comparison (SMC, ISMC sgn or sat, AFGS-ISMC)")
+            label = controller.name
+            taken = {lab for lab, _ in by_role.values()} | {lab for lab, _ in extra}
+            if label in taken:
+                label = f"{label} ({f.stem})"
+            if label in taken:
+                raise ConfigError(f"{f}: a second controller labelled {label!r}")
+            extra.append((label, controller))
+            continue
         if role in source:
             raise ConfigError(f"{f}: a second {PAPER_LABELS[role]} (the first is "
                               f"{source[role]})")
         source[role] = f
         by_role[role] = (f"{PAPER_LABELS[role]} tuned", controller)
-    controllers = [by_role[r] for r in PAPER_LABELS]
+    controllers = [by_role[r] for r in PAPER_LABELS] + extra
     return controllers, {r: by_role[r][0] for r in PAPER_LABELS}
 
 
@@ -258,7 +261,7 @@ def reproduce_paper(out_dir: str | Path, *, quick: bool = False, progress: bool 
         # (matplotlib and the CSV writer hold the GIL) or one by one with workers = 1.
         t0 = time.perf_counter()
         by_label = {r.label: r for r in results}
-        afgs = [by_label[roles[r]] for r in ("AFGS-text", "AFGS-paper") if r in roles]
+        afgs = [by_label[roles[r]] for r in ("AFGS-ISMC", "AFGS-ISMC-paper") if r in roles]
         makers = figure_makers(results, afgs if afgs else results, t_dist, params)
         # Every file is recorded before it is written (the workers write them).
         run_files = {r.label: folder.file(f"runs/{slug(r.label)}.csv") for r in results}

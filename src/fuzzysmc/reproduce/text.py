@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 
 def slug(label: str) -> str:
-    """A file name for a run label (``"AFGS-ISMC (text)"`` -> ``"afgs-ismc-text"``)."""
+    """A file name for a run label (``"AFGS-ISMC-paper"`` -> ``"afgs-ismc-paper"``)."""
     import re
 
     s = re.sub(r"[^a-z0-9]+", "-", label.lower()).strip("-")

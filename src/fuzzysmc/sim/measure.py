@@ -33,10 +33,10 @@ from .simulate import (
     _as_case,
     _check_inputs,
     _flight,
+    _fly,
     _no_recording,
-    _plant,
-    _simulate_kernel,
     _status_message,
+    as_controller,
 )
 
 _EPS = 5e-7
@@ -138,6 +138,7 @@ def measure(params: QuadrotorParams, controller: Controller, scenario: Scenario 
     >>> m.status, round(m.channels["z"]["settling_time"], 2)
     ('ok', 2.92)
     """
+    controller = as_controller(controller)
     sc = _check_inputs(params, controller, scenario)
     if sc.trajectory is not None:
         raise ConfigError("measure: the in-loop metrics are those of attitude and altitude "
@@ -146,10 +147,8 @@ def measure(params: QuadrotorParams, controller: Controller, scenario: Scenario 
     settings = settings or MetricsSettings()
     flight = _flight(sc, params)
     meas = _measurement(params, sc, flight.refs, settings)
-    kernel = controller.kernel()
-    status, samples, index, value = _simulate_kernel(
-        _plant(params, kernel, sc), kernel, controller.new_state(), flight, _no_recording(),
-        meas)
+    outcome = _fly(params, controller, sc, flight, _no_recording(), meas)
+    status, samples = outcome.status, outcome.samples
     out = np.full((4, len(LOOP_METRICS)), np.nan)
     finish(meas.windows[0], meas.channels, meas.accumulators, meas.flight, out)
     channels = {c: {m: float(out[i, j]) for j, m in enumerate(LOOP_METRICS)}
@@ -158,7 +157,8 @@ def measure(params: QuadrotorParams, controller: Controller, scenario: Scenario 
     saturated = int(meas.flight[0]["saturated"])
     t_div = math.nan if status == STATUS_OK else samples * sc.Ts
     return FlightMetrics(label=label if label is not None else controller.name,
-                         status=_status_message(status, samples, index, value, sc), samples=n,
+                         status=_status_message(status, samples, outcome.index, outcome.value, sc,
+                                                outcome.error), samples=n,
                          t_diverged=t_div,
                          saturation_fraction=saturated / n if n else math.nan,
                          channels=channels)

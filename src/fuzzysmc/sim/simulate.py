@@ -1,456 +1,74 @@
-"""The fixed-step simulator: one compiled loop (controller, mixer, RK4 plant) per flight.
+"""The fixed-step simulator's drivers: :func:`simulate` and :func:`simulate_many`.
 
-Every controller sample ``t_k = k Ts`` the loop reads the precomputed reference row, calls the
-controller kernel, mixes the command into rotor speeds and applied inputs, records row ``k``, then
-integrates the plant over ``[t_k, t_k + Ts)`` with ``substeps`` classical RK4 steps, holding the
-applied inputs and the residual rotor speed (zero-order hold) and the sampled noise, and checks for
-divergence. The loop releases the GIL, so :func:`simulate_many` runs flights in parallel threads.
+They validate a flight, turn it into the layouts of :mod:`fuzzysmc.sim.kernel` and run the one
+loop that fits the controller: the built-in kernel for the built-in laws, or a loop of
+:mod:`fuzzysmc.sim.user_loops` for a user's compiled or Python controller. The loops release
+the GIL, so :func:`simulate_many` runs flights in parallel threads.
 """
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
-from numba import njit
 
-from ..channels import (
-    CHANNELS,
-    N_SIGNALS,
-    N_STATES,
-    OUTPUT_INDEX,
-    REFERENCE_COLUMN,
-    SIGNAL_NAMES,
-    STATE_NAMES,
-)
+from ..channels import CHANNELS, N_SIGNALS, N_STATES, SIGNAL_NAMES, STATE_NAMES
 from ..control.base import Controller
-from ..control.laws import KIND_OPEN_LOOP, KIND_POSITION, ControllerKernel, open_loop_update
-from ..control.position_law import position_update
-from ..control.sliding import sliding_mode_update
+from ..control.laws import ControllerKernel
+from ..control.user import KIND_COMPILED, KIND_PYTHON, PythonController
 from ..errors import ConfigError
-from ..mixer import MixerCoefficients, mix_rotors, mixer_coefficients
-from ..model import ModelCoefficients, ground_projection, model_coefficients, rates
+from ..mixer import mixer_coefficients
+from ..model import model_coefficients
 from ..params import QuadrotorParams
-from ..plants.rigid_body import (
-    RigidBodyCoefficients,
-    ground_projected,
-    normalised,
-    paper_state,
-    rigid_body_coefficients,
-    rigid_rates,
-    rigid_state,
+from ..plants.rigid_body import rigid_body_coefficients
+from ..plants.rotors import fault_table, rotor_physics
+from ..plants.sensors import sensor_model
+from ..plants.wind import Wind
+from .kernel import (
+    STATUS_NONFINITE_STATE,
+    STATUS_OK,
+    STATUS_RATE,
+    STATUS_SPEED,
+    Flight,
+    Measurement,
+    Plant,
+    Recording,
+    _simulate_kernel,
 )
-from ..plants.rotors import (
-    RotorPhysics,
-    clamp_speed,
-    fault_table,
-    motor_rate,
-    rotor_condition,
-    rotor_inputs,
-    rotor_physics,
-)
-from ..plants.sensors import SensorModel, measure_state, sensor_model
-from ..plants.wind import Wind, gusts_at
-from .disturbances import disturbance_at
-from .loop_metrics import (
-    CHANNEL_WINDOWS,
-    WINDOWS,
-    accumulate,
-    count_saturation,
-    new_accumulators,
-)
+from .loop_metrics import CHANNEL_WINDOWS, WINDOWS, new_accumulators
 from .result import Result
 from .scenario import REFERENCE_CHANNELS, Scenario
+from .user_loops import STATUS_CONTROLLER, LoopOutcome, fly_compiled, fly_python
 
-# Status codes of the compiled loop.
-STATUS_OK = 0
-STATUS_NONFINITE_STATE = 1
-STATUS_RATE = 2
-STATUS_SPEED = 3
-STATUS_NONFINITE_INPUT = 4
-
-# Steps and pulses are evaluated this fraction of a sub-step inside it, so that an edge on a
-# sub-step boundary switches exactly there whatever the rounding of the stage times.
-_EDGE_INSET = 1e-6
+__all__ = ["Case", "simulate", "simulate_many", "STATUS_OK", "STATUS_CONTROLLER",
+           "STATUS_NONFINITE_STATE", "STATUS_RATE", "STATUS_SPEED", "_simulate_kernel"]
 
 
-# --- the plant state of the loop --------------------------------------------------------------
-# One 17-value tuple for both plants, so that one compiled loop flies them: the four rotor
-# speeds (rad/s), then the reduced model's paper-order 12-state and a spare slot, or the rigid
-# body's 13 values (fuzzysmc.plants.rigid_body).
-N_PLANT = 17
-S_W1 = 0
-S_BODY = 4
+def _fly(params: QuadrotorParams, controller: Controller, sc: Scenario, flight: Flight,
+         rec: Recording, meas: Measurement) -> LoopOutcome:
+    """Run one flight in the loop that fits the controller (module docstring)."""
+    kernel = controller.kernel()
+    plant = _plant(params, kernel, sc)
+    if kernel.kind == KIND_COMPILED:
+        return fly_compiled(plant, flight, rec, meas, plant.mixer, controller)
+    if kernel.kind == KIND_PYTHON:
+        return fly_python(plant, flight, rec, meas, plant.mixer, controller)
+    status, samples, index, value = _simulate_kernel(plant, kernel, controller.new_state(),
+                                                     flight, rec, meas)
+    return LoopOutcome(int(status), int(samples), int(index), float(value))
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _axpy(x, a, k):
-    """The 17-tuple ``x + a k`` (RK4 stage states)."""
-    return (x[0] + a * k[0], x[1] + a * k[1], x[2] + a * k[2], x[3] + a * k[3], x[4] + a * k[4],
-            x[5] + a * k[5], x[6] + a * k[6], x[7] + a * k[7], x[8] + a * k[8], x[9] + a * k[9],
-            x[10] + a * k[10], x[11] + a * k[11], x[12] + a * k[12], x[13] + a * k[13],
-            x[14] + a * k[14], x[15] + a * k[15], x[16] + a * k[16])
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _rk4_combine(x, h6, k1, k2, k3, k4):
-    """The classical RK4 update ``x + h/6 (k1 + 2 k2 + 2 k3 + k4)`` on 17-tuples."""
-    return (x[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-            x[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            x[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-            x[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-            x[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
-            x[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
-            x[6] + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
-            x[7] + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
-            x[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
-            x[9] + h6 * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
-            x[10] + h6 * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]),
-            x[11] + h6 * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]),
-            x[12] + h6 * (k1[12] + 2.0 * k2[12] + 2.0 * k3[12] + k4[12]),
-            x[13] + h6 * (k1[13] + 2.0 * k2[13] + 2.0 * k3[13] + k4[13]),
-            x[14] + h6 * (k1[14] + 2.0 * k2[14] + 2.0 * k3[14] + k4[14]),
-            x[15] + h6 * (k1[15] + 2.0 * k2[15] + 2.0 * k3[15] + k4[15]),
-            x[16] + h6 * (k1[16] + 2.0 * k2[16] + 2.0 * k3[16] + k4[16]))
-
-
-class Plant(NamedTuple):
-    """The simulated vehicle as the compiled loop reads it."""
-
-    rigid: bool                 # the rigid-body plant (else the paper's reduced model)
-    model: ModelCoefficients    # eq. (6) coefficients, ground contact as configured
-    body: RigidBodyCoefficients  # the rigid body's constants
-    rotors: RotorPhysics        # what the rotors produce: constants, limits, motor lag
-    mixer: MixerCoefficients    # the plant's own allocation, for controllers without one
-    exact_rotors: bool          # no lag, no faults, rotor constants equal to the allocation's:
-    #                             the rotors produce exactly what the allocation computes
-
-
-class Flight(NamedTuple):
-    """One flight's arrays and options (from a :class:`fuzzysmc.Scenario`)."""
-
-    x0: np.ndarray              # (12,) initial state, paper order
-    rotor_speeds0: np.ndarray   # (4,) initial rotor speeds with a motor lag, rad/s; NaN: the
-    #                             first command
-    ts: float                   # controller sample period, s
-    substeps: int               # RK4 steps per sample
-    refs: np.ndarray            # (3, N, 4) reference rows (value, rate, acceleration), or
-    #                             (5, N, 4) trajectory rows (derivatives 0..4 of x, y, z, yaw)
-    disturbances: np.ndarray    # DISTURBANCE records
-    noise: np.ndarray           # (N, 4) held noise per sample in channel order, or (1, 4) zeros
-    faults: np.ndarray          # FAULT records
-    wind_mean: np.ndarray       # (3,) constant wind, earth frame, m/s
-    gusts: np.ndarray           # GUST records
-    turbulence: np.ndarray      # (N, 3) turbulence per sample, or (1, 3) zeros
-    sensors: SensorModel        # what the controller sees
-    max_rate: float             # divergence bounds, rad/s and m/s
-    max_speed: float
-
-
-class Recording(NamedTuple):
-    """Where the loop writes the time series (zero-length arrays when it only measures)."""
-
-    enabled: bool
-    decimation: int             # record samples k = 0, d, 2d, ...
-    t: np.ndarray               # (rows,)
-    x: np.ndarray               # (rows, 12) true state, paper order
-    u_cmd: np.ndarray           # (rows, 4)
-    u: np.ndarray               # (rows, 4) what the rotors produce at the sample
-    w: np.ndarray               # (rows, 4) rotor speeds
-    w_cmd: np.ndarray           # (rows, 4) rotor speed commands of the allocation
-    x_measured: np.ndarray      # (rows, 12) what the controller saw (0 rows without sensors)
-    signals: np.ndarray         # (4, N_SIGNALS, rows)
-    ref: np.ndarray             # (3, rows, 4) references a position controller's outer loop
-                                # computed for the inner law, or (3, 0, 4) when not recorded
-
-
-class Measurement(NamedTuple):
-    """The loop's metric accumulators (:mod:`fuzzysmc.sim.loop_metrics`)."""
-
-    enabled: bool
-    windows: np.ndarray         # one WINDOWS record
-    channels: np.ndarray        # four CHANNEL_WINDOWS records
-    accumulators: np.ndarray    # four ACCUMULATOR records
-    flight: np.ndarray          # one FLIGHT_ACCUMULATOR record
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _plant_rates(plant, s, lag, c1, c2, c3, c4, e1, e2, e3, e4, u1, u2, u3, u4, omega_r,
-                 d0, d1, d2, d3, wx, wy, wz):
-    """d/dt of the 17-value plant state ``s``: the rotor speeds follow their commands
-    ``c1..c4`` through the motor lag (``lag``; a stuck rotor's command is its stuck speed),
-    and then produce the inputs with effectiveness ``e1..e4``; without a lag the rotors hold
-    their speeds over the sample and ``u1..u4``, ``omega_r`` are what they produce."""
-    if lag:
-        rp = plant.rotors
-        r1 = motor_rate(rp, s[0], c1)
-        r2 = motor_rate(rp, s[1], c2)
-        r3 = motor_rate(rp, s[2], c3)
-        r4 = motor_rate(rp, s[3], c4)
-        u1, u2, u3, u4, omega_r = rotor_inputs(rp, s[0], s[1], s[2], s[3], e1, e2, e3, e4)
-    else:
-        r1 = r2 = r3 = r4 = 0.0
-    if plant.rigid:
-        b = rigid_rates(plant.body, s[4:17], u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy,
-                        wz)
-        return (r1, r2, r3, r4) + b
-    b = rates(plant.model, s[4:16], u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
-    return (r1, r2, r3, r4) + b + (0.0,)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _after_step(plant, s, lag):
-    """Constraints after an integration step: rotor speeds within their limits, the ground, a
-    unit quaternion."""
-    if lag:
-        rp = plant.rotors
-        w = (clamp_speed(rp, s[0]), clamp_speed(rp, s[1]), clamp_speed(rp, s[2]),
-             clamp_speed(rp, s[3]))
-    else:
-        w = (s[0], s[1], s[2], s[3])
-    if plant.rigid:
-        return w + ground_projected(plant.body, normalised(s[4:17]))
-    return w + ground_projection(plant.model, s[4:16]) + (0.0,)
-
-
-@njit(cache=True, nogil=True)
-def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
-    """Run one flight of ``flight.refs.shape[1]`` samples; returns (status, samples run,
-    offending state index, its value).
-
-    ``plant`` is a :class:`Plant`, ``ctrl`` and ``ctrl_state`` the controller's
-    :class:`fuzzysmc.control.laws.ControllerKernel` and fresh
-    :class:`fuzzysmc.control.laws.ControllerState`, ``flight`` a :class:`Flight`; the time
-    series go to ``rec`` (:class:`Recording`) and the metrics to ``meas``
-    (:class:`Measurement`) when they are enabled. The plant state and the RK4 stages live in
-    tuples, not arrays: numba reference-counts arrays passed into the inlined helpers, which
-    doubled the cost of a step.
-    """
-    ts = flight.ts
-    refs = flight.refs
-    table = flight.disturbances
-    noise = flight.noise
-    x0 = flight.x0
-    n = refs.shape[1]
-    lag = plant.rotors.time_constant > 0.0
-    has_faults = flight.faults.shape[0] > 0
-    exact = plant.exact_rotors and not has_faults
-    alloc = ctrl.allocation if ctrl.has_allocation else plant.mixer
-    has_gusts = flight.gusts.shape[0] > 0
-    has_turbulence = flight.turbulence.shape[0] > 1
-    wm0 = flight.wind_mean[0]
-    wm1 = flight.wind_mean[1]
-    wm2 = flight.wind_mean[2]
-    if plant.rigid:
-        body = rigid_state(x0)
-        s = (0.0, 0.0, 0.0, 0.0) + body
-    else:
-        s = (0.0, 0.0, 0.0, 0.0, x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7],
-             x0[8], x0[9], x0[10], x0[11], 0.0)
-    psi_cont = x0[4]
-    xa = np.empty(N_STATES)  # the measured state handed to the controller
-    u_cmd = np.zeros(4)
-    sig = np.full((4, N_SIGNALS), np.nan)
-    ref = np.zeros((refs.shape[0], 4))
-    h = ts / flight.substeps
-    half = 0.5 * h
-    h6 = h / 6.0
-    inset = _EDGE_INSET * h
-    decimation = rec.decimation
-    # The controller's fields, taken out of its tuples once. The loop dispatches on the kind
-    # itself (the dispatch of fuzzysmc.control.laws.controller_update, which the standalone
-    # update() runs): an inlined function pays a reference-count increment and decrement per
-    # array argument at every call, and controller_update's 13 arrays cost ~180 ns per sample,
-    # as much as the open-loop flight's physics (bench/bench_step_parts.py).
-    kind = ctrl.kind
-    open_loop = ctrl.open_loop
-    sliding = ctrl.sliding
-    fis1_i, fis1_f, fis2_i, fis2_f = ctrl.fis1_i, ctrl.fis1_f, ctrl.fis2_i, ctrl.fis2_f
-    memory, channels = ctrl_state.memory, ctrl_state.channels
-    fuzzy_in, fuzzy_out = ctrl_state.fuzzy_in, ctrl_state.fuzzy_out
-    work1, work2 = ctrl_state.work1, ctrl_state.work2
-    position, position_memory = ctrl.position, ctrl_state.position
-    outer_reference = ctrl_state.reference
-    for k in range(n):
-        t = k * ts
-        # The true state in the paper's order (the rigid body's Euler angles and their rates).
-        if plant.rigid:
-            x = paper_state(s[4:17], psi_cont)
-            psi_cont = x[4]
-        else:
-            x = s[4:16]
-        if flight.sensors.enabled:
-            measure_state(flight.sensors, k, x, xa)
-        else:
-            for i in range(N_STATES):
-                xa[i] = x[i]
-        for a in range(refs.shape[0]):
-            for c in range(4):
-                ref[a, c] = refs[a, k, c]
-        if kind == KIND_OPEN_LOOP:
-            open_loop_update(open_loop, t, u_cmd, sig)
-        elif kind == KIND_POSITION:
-            position_update(position, position_memory, t, xa, ref, outer_reference)
-            sliding_mode_update(ctrl.inner_kind, sliding, fis1_i, fis1_f, fis2_i, fis2_f,
-                                memory, channels, fuzzy_in, fuzzy_out, work1, work2, t, xa,
-                                outer_reference, u_cmd, sig)
-        else:
-            sliding_mode_update(kind, sliding, fis1_i, fis1_f, fis2_i, fis2_f, memory,
-                                channels, fuzzy_in, fuzzy_out, work1, work2, t, xa, ref, u_cmd,
-                                sig)
-        # What the attitude and altitude laws tracked: the references, or those the outer loop
-        # of a position controller computed from the trajectory sample.
-        inner = outer_reference if kind == KIND_POSITION else ref
-        # The flight computer's allocation: rotor speed commands, and what it expects them to
-        # produce (eq. 5).
-        c1, c2, c3, c4, u1, u2, u3, u4, omega_r = mix_rotors(alloc, u_cmd[0], u_cmd[1],
-                                                             u_cmd[2], u_cmd[3])
-        e1 = e2 = e3 = e4 = 1.0
-        k1s = k2s = k3s = k4s = -1.0
-        if has_faults:
-            e1, e2, e3, e4, k1s, k2s, k3s, k4s = rotor_condition(flight.faults, t)
-            # A stuck rotor turns at its stuck speed whatever the allocation commands.
-            c1 = k1s if k1s >= 0.0 else c1
-            c2 = k2s if k2s >= 0.0 else c2
-            c3 = k3s if k3s >= 0.0 else c3
-            c4 = k4s if k4s >= 0.0 else c4
-        if lag:
-            if k == 0:
-                w0 = flight.rotor_speeds0
-                if math.isnan(w0[0]):
-                    s = (c1, c2, c3, c4) + s[4:17]
-                else:
-                    s = (w0[0], w0[1], w0[2], w0[3]) + s[4:17]
-            if has_faults:
-                # Stuck rotors do not follow the lag either.
-                s = ((c1 if k1s >= 0.0 else s[0]), (c2 if k2s >= 0.0 else s[1]),
-                     (c3 if k3s >= 0.0 else s[2]), (c4 if k4s >= 0.0 else s[3])) + s[4:17]
-        else:
-            rp = plant.rotors
-            s = (clamp_speed(rp, c1), clamp_speed(rp, c2), clamp_speed(rp, c3),
-                 clamp_speed(rp, c4)) + s[4:17]
-        if not exact:
-            # What the plant's rotors produce at this sample (with a lag: at its start).
-            u1, u2, u3, u4, omega_r = rotor_inputs(plant.rotors, s[0], s[1], s[2], s[3], e1, e2,
-                                                   e3, e4)
-        if rec.enabled and k % decimation == 0:
-            row = k // decimation
-            rec.t[row] = t
-            for i in range(N_STATES):
-                rec.x[row, i] = x[i]
-            if rec.x_measured.shape[0] > 0:
-                for i in range(N_STATES):
-                    rec.x_measured[row, i] = xa[i]
-            rec.u[row, 0] = u1
-            rec.u[row, 1] = u2
-            rec.u[row, 2] = u3
-            rec.u[row, 3] = u4
-            rec.w[row, 0] = s[0]
-            rec.w[row, 1] = s[1]
-            rec.w[row, 2] = s[2]
-            rec.w[row, 3] = s[3]
-            rec.w_cmd[row, 0] = c1
-            rec.w_cmd[row, 1] = c2
-            rec.w_cmd[row, 2] = c3
-            rec.w_cmd[row, 3] = c4
-            for i in range(4):
-                rec.u_cmd[row, i] = u_cmd[i]
-                for j in range(N_SIGNALS):
-                    rec.signals[i, j, row] = sig[i, j]
-            if rec.ref.shape[1] > 0:
-                for a in range(3):
-                    for c in range(4):
-                        rec.ref[a, row, c] = inner[a, c]
-        if meas.enabled:
-            win = meas.windows[0]
-            applied = (u1, u2, u3, u4)
-            for c in range(4):
-                accumulate(win, meas.channels, meas.accumulators, c, k, t, x[OUTPUT_INDEX[c]],
-                           inner[0, REFERENCE_COLUMN[c]], applied[c])
-            count_saturation(win, meas.flight, s[0], s[1], s[2], s[3])
-            meas.flight[0].samples = k + 1
-            meas.flight[0].t_last = t
-        finite = (math.isfinite(u1) and math.isfinite(u2) and math.isfinite(u3)
-                  and math.isfinite(u4) and math.isfinite(u_cmd[0]) and math.isfinite(u_cmd[1])
-                  and math.isfinite(u_cmd[2]) and math.isfinite(u_cmd[3]))
-        if not finite:
-            return STATUS_NONFINITE_INPUT, k + 1, -1, np.nan
-        if k == n - 1:
-            break
-        # Noise held over the sample; the inputs (without a lag) and omega_r held (zero-order
-        # hold), the commands held (with a lag).
-        kn = k if noise.shape[0] > 1 else 0  # a single zero row when there is no noise
-        n0 = noise[kn, 0]
-        n1 = noise[kn, 1]
-        n2 = noise[kn, 2]
-        n3 = noise[kn, 3]
-        # Wind: the mean and the turbulence held over the sample, the gusts at the stage times.
-        wx0 = wm0
-        wy0 = wm1
-        wz0 = wm2
-        if has_turbulence:
-            wx0 += flight.turbulence[k, 0]
-            wy0 += flight.turbulence[k, 1]
-            wz0 += flight.turbulence[k, 2]
-        wx = wx0
-        wy = wy0
-        wz = wz0
-        for j in range(flight.substeps):
-            ta = t + j * h
-            # Disturbances and gusts at the RK4 stage times (windows tested just inside the
-            # sub-step), turbulence held over the sample.
-            d0, d1, d2, d3 = disturbance_at(table, ta, ta + inset, n0, n1, n2, n3)
-            if has_gusts:
-                gx, gy, gz = gusts_at(flight.gusts, ta)
-                wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
-            k1 = _plant_rates(plant, s, lag, c1, c2, c3, c4, e1, e2, e3, e4, u1, u2, u3, u4,
-                              omega_r, d0, d1, d2, d3, wx, wy, wz)
-            d0, d1, d2, d3 = disturbance_at(table, ta + half, ta + half, n0, n1, n2, n3)
-            if has_gusts:
-                gx, gy, gz = gusts_at(flight.gusts, ta + half)
-                wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
-            k2 = _plant_rates(plant, _axpy(s, half, k1), lag, c1, c2, c3, c4, e1, e2, e3, e4,
-                              u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
-            k3 = _plant_rates(plant, _axpy(s, half, k2), lag, c1, c2, c3, c4, e1, e2, e3, e4,
-                              u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
-            d0, d1, d2, d3 = disturbance_at(table, ta + h, ta + h - inset, n0, n1, n2, n3)
-            if has_gusts:
-                gx, gy, gz = gusts_at(flight.gusts, ta + h)
-                wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
-            k4 = _plant_rates(plant, _axpy(s, h, k3), lag, c1, c2, c3, c4, e1, e2, e3, e4,
-                              u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
-            s = _after_step(plant, _rk4_combine(s, h6, k1, k2, k3, k4), lag)
-        # Divergence check on the new state x(t_{k+1}); rows 0..k stay recorded. The rigid
-        # body is checked on its body rates and earth-frame velocity.
-        for i in range(S_BODY, N_PLANT):
-            if not math.isfinite(s[i]):
-                # The paper-order index for the reduced model; -2 for a rigid-body component.
-                return STATUS_NONFINITE_STATE, k + 1, -2 if plant.rigid else i - S_BODY, s[i]
-        if plant.rigid:
-            for i in range(3):
-                if abs(s[S_BODY + 10 + i]) > flight.max_rate:
-                    return STATUS_RATE, k + 1, 2 * i + 1, s[S_BODY + 10 + i]
-                if abs(s[S_BODY + 3 + i]) > flight.max_speed:
-                    return STATUS_SPEED, k + 1, 7 + 2 * i, s[S_BODY + 3 + i]
-        else:
-            for i in (1, 3, 5):
-                if abs(s[S_BODY + i]) > flight.max_rate:
-                    return STATUS_RATE, k + 1, i, s[S_BODY + i]
-            for i in (7, 9, 11):
-                if abs(s[S_BODY + i]) > flight.max_speed:
-                    return STATUS_SPEED, k + 1, i, s[S_BODY + i]
-    return STATUS_OK, n, -1, 0.0
-
-
-def _status_message(status: int, samples: int, index: int, value: float, sc: Scenario) -> str:
+def _status_message(status: int, samples: int, index: int, value: float, sc: Scenario,
+                    error: str | None = None) -> str:
     t_bad = samples * sc.Ts  # the sample whose state failed the check
     if status == STATUS_OK:
         return "ok"
+    if status == STATUS_CONTROLLER:
+        return f"controller failed at t = {t_bad:.6g} s: {error}"
     if status == STATUS_NONFINITE_STATE:
         name = STATE_NAMES[index] if index >= 0 else "of the rigid body"
         return f"diverged: non-finite state {name} = {value} at t = {t_bad:.6g} s"
@@ -476,12 +94,24 @@ class Case:
     label: str | None = None
 
 
+def as_controller(controller: Any) -> Controller:
+    """``controller`` itself, or a Python object with ``reset()`` and ``update(t, x, ref)``
+    wrapped as a :class:`fuzzysmc.PythonController`."""
+    if isinstance(controller, Controller):
+        return controller
+    if callable(getattr(controller, "reset", None)) and callable(
+            getattr(controller, "update", None)):
+        return PythonController(controller)
+    return controller  # refused with a message by _check_inputs
+
+
 def _check_inputs(params: Any, controller: Any, scenario: Any) -> Scenario:
     if not isinstance(params, QuadrotorParams):
         raise ConfigError(f"params = {params!r}: expected a fuzzysmc.QuadrotorParams")
     if not isinstance(controller, Controller):
         raise ConfigError(f"controller = {controller!r}: expected a fuzzysmc controller "
-                          "(fs.SMC, fs.ISMC, fs.AFGSISMC, fs.OpenLoop, ...)")
+                          "(fs.SMC, fs.ISMC, fs.AFGSISMC, fs.OpenLoop, fs.CompiledController, "
+                          "or any object with reset() and update(t, x, ref))")
     if scenario is None:
         scenario = Scenario.paper()
     if not isinstance(scenario, Scenario):
@@ -545,6 +175,7 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     >>> r.status, len(r.t), float(r.output("z")[-1])
     ('ok', 1001, 1.0)
     """
+    controller = as_controller(controller)
     sc = _check_inputs(params, controller, scenario)
     decimation = _check_decimation(decimation, sc.n_samples)
     flight = _flight(sc, params)
@@ -567,10 +198,8 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
     out_ref = np.zeros((3, n if sc.trajectory is not None else 0, 4))
     rec = Recording(True, decimation, out_t, out_x, out_ucmd, out_u, out_w, out_wcmd, out_meas,
                     out_sig, out_ref)
-    kernel = controller.kernel()
-    status, samples, index, value = _simulate_kernel(
-        _plant(params, kernel, sc), kernel, controller.new_state(), flight, rec,
-        _NO_MEASUREMENT)
+    outcome = _fly(params, controller, sc, flight, rec, _NO_MEASUREMENT)
+    samples = outcome.samples
     rows = (samples - 1) // decimation + 1
     if decimation > 1:
         refs = np.ascontiguousarray(refs[:, ::decimation])  # do not keep the full table alive
@@ -592,7 +221,8 @@ def simulate(params: QuadrotorParams, controller: Controller, scenario: Scenario
                   rotor_speeds_cmd=out_wcmd[:rows],
                   x_measured=out_meas[:rows] if measured_rows else None, signals=signals,
                   position_ref=position_ref,
-                  status=_status_message(status, samples, index, value, sc),
+                  status=_status_message(outcome.status, samples, outcome.index,
+                                         outcome.value, sc, outcome.error),
                   label=label if label is not None else controller.name, config=config)
 
 
@@ -651,10 +281,10 @@ _NO_MEASUREMENT = _no_measurement()
 
 
 def _as_case(item: Any, i: int) -> Case:
-    if isinstance(item, Case):
-        return item
     if isinstance(item, tuple) and len(item) in (3, 4):
-        return Case(*item)
+        item = Case(*item)
+    if isinstance(item, Case):
+        return Case(item.params, as_controller(item.controller), item.scenario, item.label)
     raise ConfigError(f"cases[{i}] = {item!r}: expected a fuzzysmc.Case or a tuple "
                       "(params, controller, scenario[, label])")
 
@@ -693,6 +323,10 @@ def simulate_many(cases: Iterable[Case] | Iterable[tuple[Any, ...]],
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers = {workers!r}: must be an integer >= 1")
     decimation = _check_decimation(decimation)
+    if any(isinstance(c.controller, PythonController) for c in items):
+        # Python controllers hold their state in their own objects and call Python every
+        # sample under the GIL: one at a time.
+        workers = 1
     total = len(items)
     results: list[Result | None] = [None] * total
     if total == 0:

@@ -20,9 +20,8 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
-from ..campaign.controllers import build_controller
 from ..campaign.tomlwrite import dumps
-from ..control.config import ControllerConfig
+from ..control.registry import build_controller
 from ..runconfig import DERIVED_CONTROLLER_KEYS
 
 if TYPE_CHECKING:
@@ -38,7 +37,7 @@ def best_table(tuning: Tuning, t: TunedController, config: dict[str, Any]) -> di
     ``fixed_gains``) and without its nominal model, which is the ``[vehicle]`` table unless the
     training gave the controllers another nominal model (then ``[controller.vehicle]``)."""
     nominal = tuning.nominal
-    ctrl = build_controller(t.type, nominal, ControllerConfig.from_dict(dict(config)), t.options)
+    ctrl = build_controller(t.type, nominal, dict(config), t.options)
     table = ctrl.to_dict()
     for key in (*DERIVED_CONTROLLER_KEYS, "params"):
         table.pop(key, None)

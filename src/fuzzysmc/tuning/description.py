@@ -64,9 +64,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..campaign.controllers import build_controller, controller_type
 from ..campaign.description import Campaign, ControllerSpec
-from ..control.config import ControllerConfig
+from ..control.registry import build_controller, controller_type
 from ..errors import ConfigError
 from ..params import QuadrotorParams
 from .objective import Objective
@@ -107,8 +106,9 @@ class TunedController:
     type : str
         A registered campaign controller (SMC, ISMC-sgn, ISMC-sat, AFGS-ISMC, AFGS-ISMC-paper,
         or a later one that takes a :class:`fuzzysmc.ControllerConfig`).
-    parameters : sequence of Parameter or mappings
-        The search space.
+    parameters : sequence of Parameter or mappings, optional
+        The search space (default: the parameters the controller type declares tunable,
+        :attr:`fuzzysmc.control.registry.ControllerType.tunable`).
     label : str, optional
         Its name (default: the type); unique within a tuning. Output files are named after it.
     config : mapping, optional
@@ -119,13 +119,14 @@ class TunedController:
     """
 
     type: str
-    parameters: Any
+    parameters: Any = None
     label: str | None = None
     config: Mapping[str, Any] = field(default_factory=dict)
     options: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        kind = controller_type(self.type, "controllers.type")
+        kind = controller_type(self.type, "controllers.type", table=self.options)
+        object.__setattr__(self, "type", kind.name)  # the canonical name (aliases on input)
         label = self.type if self.label is None else self.label
         if not isinstance(label, str) or not _LABEL.match(label):
             raise ConfigError(f"controllers.label = {label!r}: must be letters, digits and "
@@ -135,6 +136,13 @@ class TunedController:
         if not kind.takes_config:
             raise ConfigError(f"{where}.type = {self.type!r}: takes no ControllerConfig, "
                               "nothing to tune")
+        if self.parameters is None or (isinstance(self.parameters, Sequence)
+                                       and not isinstance(self.parameters, str)
+                                       and len(self.parameters) == 0):
+            if not kind.tunable:
+                raise ConfigError(f"{where}.parameters: {kind.name} declares no tunable "
+                                  "parameters; give the search space")
+            object.__setattr__(self, "parameters", [t.to_parameter() for t in kind.tunable])
         space = self.parameters if isinstance(self.parameters, SearchSpace) else SearchSpace(
             self.parameters, f"{where}.parameters")
         object.__setattr__(self, "parameters", space)
@@ -170,7 +178,7 @@ class TunedController:
     def derived_gains(self, nominal: QuadrotorParams) -> dict[str, Any] | None:
         """``controller.gains()`` of the starting configuration (the fixed gains that unset
         fields derive), or None for a controller without them."""
-        ctrl = build_controller(self.type, nominal, ControllerConfig.from_dict(self.base_dict),
+        ctrl = build_controller(self.type, nominal, self.base_dict,
                                 self.options)
         gains = getattr(ctrl, "gains", None)
         return gains() if callable(gains) else None
@@ -192,10 +200,13 @@ class TunedController:
         d = dict(data)
         if "type" not in d:
             raise ConfigError(f"controllers[{i}]: needs a type (e.g. type = \"ISMC-sat\")")
-        kind = controller_type(d["type"], f"controllers[{i}].type")
+        kind = controller_type(d["type"], f"controllers[{i}].type", table=d)
         _check_keys(f"controllers[{i}]", d, ("type", "label", "config", "parameters",
                                              *kind.options))
-        if "parameters" not in d:
+        if not kind.takes_config:
+            raise ConfigError(f"controllers[{i}].type = {d['type']!r}: takes no "
+                              "ControllerConfig, nothing to tune")
+        if "parameters" not in d and not kind.tunable:
             raise ConfigError(f"controllers[{i}] ({d['type']}): needs parameters (the search "
                               "space, [[controllers.parameters]] tables)")
         options = {k: d.pop(k) for k in kind.options if k in d}

@@ -25,10 +25,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..campaign.controllers import build_controller
 from ..campaign.runner import run_campaign
 from ..campaign.stats import paired_comparison, success_rates
-from ..control.config import ControllerConfig
+from ..control.registry import PAPER_TYPES, build_controller
 from .checkpoint import PAPER, TEST
 
 if TYPE_CHECKING:
@@ -37,8 +36,7 @@ if TYPE_CHECKING:
 __all__ = ["ROLES", "default_label", "evaluate_tuning", "tuned_label"]
 
 #: The claim role of each controller type (fuzzysmc.reproduce.PAPER_LABELS).
-ROLES = {"SMC": "SMC", "ISMC-sgn": "ISMC-sgn", "ISMC-sat": "ISMC-sat", "AFGS-ISMC": "AFGS-text",
-         "AFGS-ISMC-paper": "AFGS-paper"}
+ROLES = {name: name for name in PAPER_TYPES}
 #: Metrics compared besides the objective (lower is better).
 COMPARED = ("objective", "settling_time", "recovery_time")
 
@@ -137,7 +135,7 @@ def paper_flight(result: TuneResult, *, workers: int | None = None) -> dict[str,
         label = str(t.label)
         for name, cfg in ((default_label, t.base_dict),
                           (tuned_label, result.controllers[label].config)):
-            ctrl = build_controller(t.type, nominal, ControllerConfig.from_dict(dict(cfg)),
+            ctrl = build_controller(t.type, nominal, dict(cfg),
                                     t.options)
             runs.append((name(label), ctrl))
     results = fs.simulate_many([(plant, c, scenario, lbl) for lbl, c in runs], workers=workers)

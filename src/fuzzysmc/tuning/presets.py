@@ -30,6 +30,7 @@ from typing import Any
 
 from ..campaign.description import Factor
 from ..campaign.presets import ENVELOPE, setpoint_factors
+from ..control.registry import AFGS_BOUNDS, FIXED_GAIN_BOUNDS
 from ..errors import ConfigError
 from ..sim.scenario import PAPER_DISTURBANCE_DURATION, PAPER_DISTURBANCES, PAPER_TS
 from .description import TestSet, TunedController, Tuning
@@ -53,18 +54,9 @@ def _p(group: str, field: str, low: float, high: float, *, scale: bool = False) 
                      name=name, scale=scale)
 
 
-# Bounds per group: (lambda_, beta, K, boundary_layer) of the fixed-gain laws, defaults
-# (4, 4, 6.5 N, 0.5) for z and (6, 11, 0.16 / 0.0275 N m, 0.2) for the angles.
-_FIXED = {"z": ((0.5, 16.0), (0.25, 32.0), (0.5, 40.0), (0.02, 5.0)),
-          "rollpitch": ((1.0, 30.0), (1.0, 100.0), (0.01, 2.0), (0.01, 2.0)),
-          "psi": ((1.0, 30.0), (1.0, 100.0), (0.002, 0.4), (0.01, 2.0))}
-# AFGS-ISMC: K_range[0] and [1] (disjoint), e_scale, de_scale, s_scale, ds_scale; defaults
-# (1, 12) N, 4 m, 2 m/s, 1, 5 for z; (0.02, 0.3) / (0.005, 0.05) N m, 1 rad, 4 rad/s, 0.2, 5.
-_AFGS = {"z": ((0.1, 6.0), (6.0, 60.0), (0.5, 16.0), (0.25, 16.0), (0.1, 10.0), (0.5, 50.0)),
-         "rollpitch": ((0.002, 0.16), (0.16, 2.0), (0.1, 4.0), (0.5, 16.0), (0.02, 2.0),
-                       (0.5, 50.0)),
-         "psi": ((0.0005, 0.0275), (0.0275, 0.4), (0.1, 4.0), (0.5, 16.0), (0.02, 2.0),
-                 (0.5, 50.0))}
+# Bounds per group: the registry's default search bounds of the sliding mode laws.
+_FIXED = FIXED_GAIN_BOUNDS
+_AFGS = AFGS_BOUNDS
 _FACTOR = (0.25, 4.0)
 
 

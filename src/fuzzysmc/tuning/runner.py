@@ -31,10 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from ..campaign.controllers import build_controller
 from ..campaign.description import ControllerSpec
 from ..campaign.runner import run_campaign
-from ..control.config import ControllerConfig
+from ..control.registry import build_controller
 from ..errors import ConfigError
 from ..params import QuadrotorParams
 from .checkpoint import TuneFolder, history_csv
@@ -262,7 +261,7 @@ class _Run:
                 try:
                     cfg = t.space.apply(t.base_dict, values, gains)
                     build_controller(t.type, self.nominal,
-                                     ControllerConfig.from_dict(copy.deepcopy(cfg)), t.options)
+                                     copy.deepcopy(cfg), t.options)
                 except ConfigError as exc:
                     out[k] = Evaluation(number, generation, k, np.array(u, dtype=float),
                                         values, tuning.objective.aggregate_of(

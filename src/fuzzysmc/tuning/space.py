@@ -97,11 +97,16 @@ def parse_target(text: str, where: str = "parameter") -> Target:
                                   "index, [0] or [1]")
             return Target(text, first, second, int(index))
         return Target(text, first, second, None, pair)
-    if first not in top:
+    if first not in top and (second is not None or index is not None):
         raise ConfigError(f"{where}.target = {text!r}: unknown ControllerConfig field "
-                          f"{first!r} (known: {', '.join(top)})")
+                          f"{first!r} (known: {', '.join(top)}; a user controller's "
+                          "parameter is config.<name>)")
     if second is not None or index is not None:
         raise ConfigError(f"{where}.target = {text!r}: config.{first} has no parts")
+    if first not in top:
+        # A user controller's parameter, or a typo: SearchSpace.check_against decides, against
+        # the configuration of the controller being tuned.
+        return Target(text, None, first)
     value = getattr(ControllerConfig(), first)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{where}.target = {text!r}: config.{first} is not numeric "
@@ -349,7 +354,23 @@ class SearchSpace:
         return cfg
 
     def check_against(self, base: Mapping[str, Any], gains: Mapping[str, Any] | None) -> None:
-        """Refuse what only the base configuration can tell: ``scale`` on an unset field."""
+        """Refuse what only the base configuration can tell: a field it does not have (a user
+        controller's parameters are its own), a non-numeric one, ``scale`` on an unset
+        field."""
+        builtin = all(c in base for c in CHANNELS)
+        for p in self.parameters:
+            for t in p.parsed:
+                if t.channel is not None:
+                    continue
+                if t.field not in base:
+                    what = "ControllerConfig field" if builtin else "parameter of the controller"
+                    known = [k for k in base if k not in CHANNELS]
+                    raise ConfigError(f"{self.where}.target = {t.text!r}: unknown {what} "
+                                      f"{t.field!r} (known: {', '.join(known) or 'none'})")
+                v = base[t.field]
+                if isinstance(v, bool) or not isinstance(v, (int, float)):
+                    raise ConfigError(f"{self.where}.target = {t.text!r}: config.{t.field} is "
+                                      f"not numeric ({v!r}); only numbers can be tuned")
         self.apply(base, {n: 1.0 for n in self.names}, gains)
 
 

@@ -139,7 +139,9 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--controllers", nargs="+", default=None, metavar="PATH",
                    help="flight descriptions (or folders of them, e.g. the best/ folder of "
                         "`fuzzysmc tune run`) whose controllers replace the defaults of their "
-                        "role (SMC, ISMC sgn/sat, AFGS-ISMC text/paper); labelled '... tuned'")
+                        "role (SMC, ISMC-sgn, ISMC-sat, AFGS-ISMC, AFGS-ISMC-paper; labelled "
+                        "'... tuned'); any other controller (your own) joins the comparison "
+                        "under its name")
     p.set_defaults(func=_cmd_reproduce)
 
 
@@ -373,9 +375,20 @@ def _progress(args: argparse.Namespace) -> bool | None:
     return False if args.no_progress else (True if args.progress else None)
 
 
-def _add_envelope(sub: argparse._SubParsersAction) -> None:
-    from .envelope import CONTROLLER_CHOICES
+def _listed_types() -> list[str]:
+    """The controller types --help lists: the paper's, the registered ones and those of
+    installed packages' entry points (not open-loop and position, which fly no set-points)."""
+    from .control.registry import controller_types
 
+    try:
+        return [n for n in controller_types() if n not in ("open-loop", "position")]
+    except ConfigError:  # a broken entry point: named when it is used, not in --help
+        from .control.registry import PAPER_TYPES
+
+        return list(PAPER_TYPES)
+
+
+def _add_envelope(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("envelope", help="fly every controller to random set-points across the "
                                         "operating envelope",
                        description="The operating-envelope study: random set-points over the "
@@ -392,9 +405,8 @@ def _add_envelope(sub: argparse._SubParsersAction) -> None:
                    help="seed of the set-point draw (default: %(default)s)")
     p.add_argument("--controllers", default="SMC,ISMC-sgn,ISMC-sat,AFGS-ISMC",
                    metavar="NAMES", help="comma-separated controller types: "
-                                         f"{', '.join(CONTROLLER_CHOICES)}, an installed "
-                                         "entry point or package.module:Class (default: "
-                                         "%(default)s)")
+                                         f"{', '.join(_listed_types())}, or a reference "
+                                         "package.module:Class (default: %(default)s)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="threads for the flights (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDR", default=None,

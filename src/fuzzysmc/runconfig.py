@@ -122,6 +122,17 @@ def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None
         Naming the key and the value.
     """
     data = _table(where, data)
+    if "type" not in data:
+        try:
+            return _controller_from_table(data, params, where)
+        except ConfigError as exc:  # say which type the table was read as
+            raise ConfigError(f"{exc} ({where}.type is not given: read as the default, "
+                              f"{DEFAULT_CONTROLLER})") from None
+    return _controller_from_table(data, params, where)
+
+
+def _controller_from_table(data: Mapping[str, Any], params: QuadrotorParams | None,
+                           where: str) -> Controller:
     kind = controller_type(data.get("type", DEFAULT_CONTROLLER), f"{where}.type", table=data)
     cls = kind.cls
     if cls is not None and cls.__dict__.get("from_dict") is not None:

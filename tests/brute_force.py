@@ -92,8 +92,8 @@ def brute_aggregate(system: FuzzySystem, x, n: int = N_BRUTE):
     mu = {}
     for v, xv in zip(system.inputs, x, strict=True):
         xc = min(max(float(xv), v.lo), v.hi)
-        for t in v.terms:
-            mu[(v.name, t.name)] = float(np_membership(t, np.array([xc]))[0])
+        for i, t in enumerate(v.terms):
+            mu[(v.name, i)] = float(np_membership(t, np.array([xc]))[0])
     sets = []
     for o in system.outputs:
         y = np.linspace(o.lo, o.hi, n)
@@ -105,9 +105,9 @@ def brute_aggregate(system: FuzzySystem, x, n: int = N_BRUTE):
             degrees = []
             for var, term in r.antecedent:
                 if term.startswith("not "):
-                    degrees.append(1.0 - mu[(var, term[4:])])
+                    degrees.append(1.0 - mu[(var, system.input(var).index(term[4:]))])
                 else:
-                    degrees.append(mu[(var, term)])
+                    degrees.append(mu[(var, system.input(var).index(term))])
             if r.connective == "and":
                 s = min(degrees) if system.and_method == "min" else float(np.prod(degrees))
             elif system.or_method == "max":
@@ -162,8 +162,8 @@ def sugeno_evaluate(system: FuzzySystem, x) -> np.ndarray:
     """MATLAB's Sugeno output, sum_r w_r z_r / sum_r w_r (wtaver) or sum_r w_r z_r (wtsum),
     written directly from the documentation."""
     xc = [min(max(float(xv), v.lo), v.hi) for v, xv in zip(system.inputs, x, strict=True)]
-    mu = {(v.name, t.name): float(np_membership(t, np.array([xi]))[0])
-          for v, xi in zip(system.inputs, xc, strict=True) for t in v.terms}
+    mu = {(v.name, i): float(np_membership(t, np.array([xi]))[0])
+          for v, xi in zip(system.inputs, xc, strict=True) for i, t in enumerate(v.terms)}
     out = []
     for o in system.outputs:
         num = den = 0.0
@@ -171,8 +171,8 @@ def sugeno_evaluate(system: FuzzySystem, x) -> np.ndarray:
             cons = dict(r.consequent)
             if o.name not in cons:
                 continue
-            d = [1.0 - mu[(v, t[4:])] if t.startswith("not ") else mu[(v, t)]
-                 for v, t in r.antecedent]
+            d = [1.0 - mu[(v, system.input(v).index(t[4:]))] if t.startswith("not ")
+                 else mu[(v, system.input(v).index(t))] for v, t in r.antecedent]
             if r.connective == "and":
                 w = min(d) if system.and_method == "min" else float(np.prod(d))
             elif system.or_method == "max":

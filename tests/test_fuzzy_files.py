@@ -107,7 +107,8 @@ BAD_FILES = [
     (_mutate("[Input2]", "[Plot]\nx=1\n[Input2]"), "line 21: unknown section \\['Plot'\\]"),
     (_mutate("NumMFs=2\nMF1='cool'", "NumMFs=2\nMFx='cool':'gbellmf',[1 2 3]\nMF1='cool'"),
      "line 25: unknown key 'MFx' in \\[Input2\\]"),
-    (_mutate("Type='sugeno'", "Type='sugeno'\nType='mamdani'"), "line 5: key 'Type' appears twice"),
+    (_mutate("NumMFs=2\nMF1='light'", "NumMFs=2\nNumMFs=2\nMF1='light'"),
+     "line 18: key 'NumMFs' appears twice in \\[Input1\\] \\(first on line 17\\)"),
     (_mutate("MF1='short':'constant',[15]", "MF1='short':'trimf',[0 15 30]"),
      "line 32: MF1 'trimf' on an output of a sugeno system"),
     (_mutate("1 2, 1 (1) : 1", "1 2, -1 (1) : 1"), "line 37: .*Sugeno conclusion cannot be "

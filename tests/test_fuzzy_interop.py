@@ -117,7 +117,7 @@ def _broken(old: str, new: str) -> str:
     (_broken("NumMFs=2\nMF1='cold'", "NumMFs=2\nNumMFs=3\nMF1='cold'"),
      "line 18: key 'NumMFs' appears twice"),
     (_broken("[Input2]", "[Input3]"), "NumInputs=2 but the file has sections"),
-    (_broken("MF2='hot'", "MF2='cold'"), "duplicate term name 'cold'"),
+    (_broken("Range=[0 36]", "Range=[0 36 40]"), "line 16: Range=.*expected two numbers"),
     ("Name='x'\n", "line 1: expected a section header"),
     ("", "missing section \\[System\\]"),
 ])

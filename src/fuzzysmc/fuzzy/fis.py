@@ -34,7 +34,24 @@ _SECTION = re.compile(r"^\[([^\]]*)\]$")
 _SECTION_NAME = re.compile(r"^(System|Input[1-9]\d*|Output[1-9]\d*|Rules)$")
 _KEYVAL = re.compile(r"^(\w+)\s*=\s*(.*)$")
 _MF = re.compile(r"^'([^']*)'\s*:\s*'(\w+)'\s*,\s*\[([^\]]*)\]$")
-_RULE = re.compile(r"^([-\d\s.]+),([-\d\s.]+)\(\s*([-+\d.eE]+)\s*\)\s*:\s*(\d+)$")
+# A rule line: "i1 i2 ..., o1 o2 ... (weight) : connective", every field a number (other
+# tools write 1.000); MATLAB reads the line as numbers, so the punctuation is optional.
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_RULE = re.compile(rf"^((?:{_NUMBER}\s*)+),\s*((?:{_NUMBER}\s*)+)\(\s*({_NUMBER})\s*\)\s*:"
+                   rf"\s*({_NUMBER})$")
+_RULE_BARE = re.compile(rf"^(?:{_NUMBER}\s+)*{_NUMBER}$")
+
+
+def _rule_numbers(line: str) -> list[float] | None:
+    """The numbers of a rule line (inputs, outputs, weight, connective), or None if it is not
+    one: the canonical ``1 2, 1 (1) : 1`` form or the bare numbers of old files."""
+    m = _RULE.match(line)
+    if m:
+        return ([float(x) for x in m.group(1).split()] + [float(x) for x in m.group(2).split()]
+                + [float(m.group(3)), float(m.group(4))])
+    if _RULE_BARE.match(line):
+        return [float(x) for x in line.split()]
+    return None
 
 _SYSTEM_KEYS = {"Name", "Type", "Version", "NumInputs", "NumOutputs", "NumRules", "AndMethod",
                 "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod"}
@@ -154,8 +171,10 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
         if key not in known and not (current != "System" and re.fullmatch(r"MF[1-9]\d*", key)):
             raise fail(n, f"unknown key {quote_line(key)} in [{current}] (known: "
                           f"{', '.join(sorted(known))}{', MF1..' if current != 'System' else ''})")
-        if key in sections[current]:
-            raise fail(n, f"key {key!r} appears twice in [{current}]")
+        if key in sections[current] and current != "System":
+            raise fail(n, f"key {key!r} appears twice in [{current}] (first on line "
+                          f"{sections[current][key][0]})")
+        # [System]: MATLAB's readfis evaluates each line, so a repeated key takes the last value.
         sections[current][key] = (n, val)
     end = max(last_line, 1)
 
@@ -188,8 +207,14 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
     n, fis_type = string("System", "Type")
     fis_type = fis_type.lower()
     if fis_type not in ("mamdani", "sugeno"):
-        raise fail(n, f"Type={quote_line(fis_type)}: expected 'mamdani' or 'sugeno' "
-                      "(type-2 systems are not supported)")
+        hint = {"tsukamoto": "a fuzzylite extension: Tsukamoto systems are not supported",
+                "hybrid": "a fuzzylite extension: hybrid (Mamdani and Sugeno outputs in one "
+                          "system) is not supported",
+                "type-2": "interval type-2 systems are not supported",
+                "mamdanitype2": "interval type-2 systems are not supported",
+                "sugenotype2": "interval type-2 systems are not supported"}.get(
+                    fis_type.replace(" ", ""), "unknown system type")
+        raise fail(n, f"Type={quote_line(fis_type)}: expected 'mamdani' or 'sugeno' ({hint})")
     _, name = string("System", "Name")
     options: dict[str, str] = {}
     for key, field in _FIS_METHODS.items():
@@ -206,17 +231,17 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
 
     _, n_inputs = integer("System", "NumInputs")
 
-    def variables(kind: str) -> list[tuple[str, tuple[float, float], list[Term]]]:
+    def variables(kind: str) -> list[InputVariable] | list[OutputVariable]:
         key = "NumInputs" if kind == "Input" else "NumOutputs"
         n_count, count = integer("System", key)
         found = sorted(int(s[len(kind):]) for s in sections if s.startswith(kind))
         if found != list(range(1, count + 1)):
             raise fail(n_count, f"{key}={count} but the file has sections "
                                 f"{[f'{kind}{i}' for i in found] or 'none'}")
-        out = []
+        out: list = []
         for i in range(1, count + 1):
             sec = f"{kind}{i}"
-            _, vname = string(sec, "Name")
+            n_name, vname = string(sec, "Name")
             n_range, rng = get(sec, "Range")
             if not (rng.startswith("[") and rng.endswith("]")):
                 raise fail(n_range, f"Range={quote_line(rng)}: expected [lo hi]")
@@ -224,6 +249,8 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
             if len(bounds) != 2:
                 raise fail(n_range, f"Range={quote_line(rng)}: expected two numbers")
             n_mfs, n_terms = integer(sec, "NumMFs")
+            if n_terms == 0 and kind == "Output":
+                raise fail(n_mfs, f"[{sec}] NumMFs=0: an output needs at least one term")
             terms: list[Term] = []
             for j in range(1, n_terms + 1):
                 n_mf, mf = get(sec, f"MF{j}")
@@ -246,8 +273,11 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
                                      "outputs membership functions)")
                 if count_p == -1:
                     count_p = n_inputs + 1
-                if len(p) != count_p:
+                if len(p) < count_p:
                     raise fail(n_mf, f"MF{j} '{ttype}' needs {count_p} parameters, got {len(p)}")
+                # Extra parameters (old files pad every list to the longest one with zeros)
+                # are ignored, as MATLAB's membership functions ignore them.
+                p = p[:count_p]
                 try:
                     terms.append(build(tname, tuple(p)))
                 except ConfigError as exc:
@@ -256,16 +286,16 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
                      and not 1 <= int(k[2:]) <= n_terms]
             if extra:
                 raise fail(sections[sec][extra[0]][0], f"{extra[0]} beyond NumMFs={n_terms}")
-            out.append((vname, (bounds[0], bounds[1]), terms))
+            cls = InputVariable if kind == "Input" else OutputVariable
+            try:
+                out.append(cls(vname, (bounds[0], bounds[1]), tuple(terms)))
+            except ConfigError as exc:
+                at = n_range if "range" in str(exc) else n_name
+                raise fail(at, f"[{sec}]: {exc}") from None
         return out
 
-    raw_inputs = variables("Input")
-    raw_outputs = variables("Output")
-    try:
-        inputs = [InputVariable(nm, rg, tuple(ts)) for nm, rg, ts in raw_inputs]
-        outputs = [OutputVariable(nm, rg, tuple(ts)) for nm, rg, ts in raw_outputs]
-    except ConfigError as exc:
-        raise FileFormatError(f"{source}: {exc}") from None
+    inputs: list[InputVariable] = variables("Input")  # type: ignore[assignment]
+    outputs: list[OutputVariable] = variables("Output")  # type: ignore[assignment]
 
     n_rules_line, n_rules = integer("System", "NumRules")
     if "Rules" not in sections:
@@ -274,19 +304,23 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
         at = rule_lines[-1][0] if rule_lines else n_rules_line
         raise fail(at, f"NumRules={n_rules} but [Rules] has {len(rule_lines)} rule lines")
     rules = []
+    n_fields = len(inputs) + len(outputs) + 2
     for n, line in rule_lines:
-        m = _RULE.match(line)
-        if not m:
+        values = _rule_numbers(line)
+        if values is None:
             raise fail(n, f"rule {quote_line(line)}: expected 'i1 i2 ..., o1 ... (weight) : 1|2'")
-        try:
-            ante = [int(x) for x in m.group(1).split()]
-            cons = [int(x) for x in m.group(2).split()]
-        except ValueError:
-            raise fail(n, f"rule {quote_line(line)}: term indices must be integers") from None
-        if len(ante) != len(inputs) or len(cons) != len(outputs):
+        if len(values) != n_fields:
             raise fail(n, f"rule {quote_line(line)}: needs {len(inputs)} input and "
-                          f"{len(outputs)} output indices")
-        conn = {"1": "and", "2": "or"}.get(m.group(4))
+                          f"{len(outputs)} output indices, a weight and a connective "
+                          f"({n_fields} numbers), got {len(values)}")
+        weight = values[-2]
+        indices = values[:-2] + [values[-1]]
+        bad = next((x for x in indices if x != int(x)), None)
+        if bad is not None:
+            raise fail(n, f"rule {quote_line(line)}: index {bad!r} is not a whole number")
+        ante = [int(x) for x in values[:len(inputs)]]
+        cons = [int(x) for x in values[len(inputs):len(inputs) + len(outputs)]]
+        conn = {1: "and", 2: "or"}.get(int(values[-1]))
         if conn is None:
             raise fail(n, f"rule {quote_line(line)}: connective must be 1 (and) or 2 (or)")
         a_map = {}
@@ -296,7 +330,7 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
             if abs(k) > len(v.terms):
                 raise fail(n, f"rule {quote_line(line)}: input {v.name!r} has no term {abs(k)} "
                               f"(it has {len(v.terms)})")
-            a_map[v.name] = ("not " if k < 0 else "") + v.terms[abs(k) - 1].name
+            a_map[v.name] = ("not " if k < 0 else "") + v.term_ref(abs(k) - 1)
         c_map = {}
         for out_var, k in zip(outputs, cons, strict=True):
             if k == 0:
@@ -307,12 +341,12 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
             if k < 0 and fis_type == "sugeno":
                 raise fail(n, f"rule {quote_line(line)}: a Sugeno conclusion cannot be negated "
                               f"(output {out_var.name!r})")
-            c_map[out_var.name] = ("not " if k < 0 else "") + out_var.terms[abs(k) - 1].name
+            c_map[out_var.name] = ("not " if k < 0 else "") + out_var.term_ref(abs(k) - 1)
         if not a_map or not c_map:
             raise fail(n, f"rule {quote_line(line)}: has no "
                           f"{'premise' if not a_map else 'conclusion'} (all indices 0)")
         try:
-            rules.append(Rule(a_map, c_map, connective=conn, weight=float(m.group(3))))
+            rules.append(Rule(a_map, c_map, connective=conn, weight=weight))
         except ConfigError as exc:
             raise fail(n, str(exc)) from None
     try:

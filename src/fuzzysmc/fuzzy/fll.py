@@ -21,7 +21,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ._io import atomic_write_text
-from .system import FuzzySystem, Rule
+from .system import FuzzySystem, iter_rule_codes
 from .terms import (
     Bell,
     Constant,
@@ -92,9 +92,10 @@ def _term(t: Term) -> str:
     raise ConfigError(f"term {t.name!r}: {type(t).__name__} cannot be written to .fll")
 
 
-def _identifiers(names: list[str]) -> dict[str, str]:
-    """A distinct fuzzylite identifier for every name."""
-    out: dict[str, str] = {}
+def _identifiers(names: list[str]) -> list[str]:
+    """A distinct fuzzylite identifier for every name, in order (repeated names get a suffix:
+    fuzzylite's rules address terms by name)."""
+    out: list[str] = []
     used: set[str] = set()
     for n in names:
         ident = re.sub(r"\W", "_", n)
@@ -105,7 +106,7 @@ def _identifiers(names: list[str]) -> dict[str, str]:
             k += 1
             ident = f"{base}_{k}"
         used.add(ident)
-        out[n] = ident
+        out.append(ident)
     return out
 
 
@@ -114,15 +115,16 @@ def to_fll(system: FuzzySystem, resolution: int = 10_000) -> str:
     if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution < 2:
         raise ConfigError(f"to_fll.resolution = {resolution!r}: must be an integer >= 2")
     engine = re.sub(r"[^A-Za-z0-9_]", "_", system.name)
-    variables = _identifiers([v.name for v in system.inputs + system.outputs])
-    terms = {v.name: _identifiers([t.name for t in v.terms])
-             for v in system.inputs + system.outputs}
+    all_vars = system.inputs + system.outputs
+    variables = dict(zip((v.name for v in all_vars), _identifiers([v.name for v in all_vars]),
+                         strict=True))
+    terms = {v.name: _identifiers([t.name for t in v.terms]) for v in all_vars}
     sugeno = system.fis_type == "sugeno"
     lines = [f"Engine: {engine}"]
     for v in system.inputs:
         lines += [f"InputVariable: {variables[v.name]}", "  enabled: true",
                   f"  range: {_nums(v.lo, v.hi)}", "  lock-range: true"]
-        lines += [f"  term: {terms[v.name][t.name]} {_term(t)}" for t in v.terms]
+        lines += [f"  term: {terms[v.name][j]} {_term(t)}" for j, t in enumerate(v.terms)]
     defuzz = _DEFUZZ[str(system.defuzzification)]  # always set by FuzzySystem
     defuzz += " TakagiSugeno" if sugeno else f" {resolution}"
     for out_var in system.outputs:
@@ -131,26 +133,26 @@ def to_fll(system: FuzzySystem, resolution: int = 10_000) -> str:
                   f"  range: {_nums(out_var.lo, out_var.hi)}", "  lock-range: false",
                   f"  aggregation: {aggregation}", f"  defuzzifier: {defuzz}",
                   f"  default: {_num(out_var.default_value)}", "  lock-previous: false"]
-        lines += [f"  term: {terms[out_var.name][t.name]} {_term(t)}" for t in out_var.terms]
+        lines += [f"  term: {terms[out_var.name][j]} {_term(t)}"
+                  for j, t in enumerate(out_var.terms)]
     lines += ["RuleBlock: rules", "  enabled: true",
               f"  conjunction: {_TNORM[system.and_method]}",
               f"  disjunction: {_SNORM[system.or_method]}",
               f"  implication: {'none' if sugeno else _TNORM[system.implication]}",
               "  activation: General"]
-    lines += [f"  rule: {_rule(r, variables, terms)}" for r in system.rules]
+    names_in = [variables[v.name] for v in system.inputs]
+    names_out = [variables[v.name] for v in system.outputs]
+    for ante, cons, conn, weight in iter_rule_codes(system):
+        premises = [f"{names_in[i]} is {'not ' if k < 0 else ''}"
+                    f"{terms[system.inputs[i].name][abs(k) - 1]}"
+                    for i, k in enumerate(ante) if k != 0]
+        conclusions = [f"{names_out[o]} is {'not ' if k < 0 else ''}"
+                       f"{terms[system.outputs[o].name][abs(k) - 1]}"
+                       for o, k in enumerate(cons) if k != 0]
+        w = "" if weight == 1.0 else f" with {weight!r}"
+        lines.append(f"  rule: if {f' {conn} '.join(premises)} then "
+                     f"{' and '.join(conclusions)}{w}")
     return "\n".join(lines) + "\n"
-
-
-def _rule(r: Rule, variables: dict[str, str], terms: dict[str, dict[str, str]]) -> str:
-    def clause(var: str, term: str) -> str:
-        neg = term.lower().startswith("not ")
-        name = term[4:].strip() if neg else term
-        return f"{variables[var]} is {'not ' if neg else ''}{terms[var][name]}"
-
-    ante = f" {r.connective} ".join(clause(v, t) for v, t in r.premises)
-    cons = " and ".join(clause(v, t) for v, t in r.conclusions)
-    w = "" if r.weight == 1.0 else f" with {r.weight!r}"
-    return f"if {ante} then {cons}{w}"
 
 
 def write_fll(system: FuzzySystem, path: str | Path, resolution: int = 10_000) -> Path:

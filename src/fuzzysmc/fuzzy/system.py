@@ -35,21 +35,32 @@ from . import inference as _inf
 from .terms import LeftShoulder, RightShoulder, Term, Trapezoid, check_name
 
 
-def _range(owner: str, value: Any) -> tuple[float, float]:
+def _range(owner: str, value: Any, allow_point: bool = False) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in value)
     except (TypeError, ValueError):
         raise ConfigError(f"{owner}.range = {value!r}: must be a pair (lo, hi)") from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise ConfigError(f"{owner}.range = {value!r}: must be finite")
-    if not lo < hi:
-        raise ConfigError(f"{owner}.range = {value!r}: empty or inverted range (need lo < hi)")
+    if not (lo < hi or (allow_point and lo == hi)):
+        raise ConfigError(f"{owner}.range = {value!r}: empty or inverted range (need lo < hi"
+                          f"{'; lo == hi only for a Sugeno output' if lo == hi else ''})")
     return lo, hi
+
+
+_INDEX_REF = re.compile(r"^#([1-9]\d*)$")
 
 
 @dataclass(frozen=True)
 class Variable:
-    """A linguistic variable: a name, a range ``(lo, hi)`` in its units, and its terms."""
+    """A linguistic variable: a name, a range ``(lo, hi)`` in its units, and its terms.
+
+    Term names need not be unique (MATLAB's juggler demo names nine outputs ``out1mf``; its
+    rules address them by index). A rule names a term by its name when that name is unique in
+    the variable, or by its 1-based position ``"#k"`` (always allowed); a repeated name alone
+    is ambiguous and raises :class:`ConfigError`. An input may have no terms at all (MATLAB's
+    ``NumMFs=0``: it then only feeds the linear levels of a Sugeno system).
+    """
 
     name: str
     range: tuple[float, float]
@@ -58,17 +69,15 @@ class Variable:
     def __post_init__(self) -> None:
         owner = f"{type(self).__name__}({self.name!r})"
         check_name(owner, self.name)
-        object.__setattr__(self, "range", _range(owner, self.range))
         terms = tuple(self.terms)
-        if not terms:
+        point = (isinstance(self, OutputVariable) and bool(terms)
+                 and all(isinstance(t, Term) and t.sugeno for t in terms))
+        object.__setattr__(self, "range", _range(owner, self.range, allow_point=point))
+        if not terms and not isinstance(self, InputVariable):
             raise ConfigError(f"{owner}.terms = (): needs at least one term")
-        seen: set[str] = set()
         for t in terms:
             if not isinstance(t, Term):
                 raise ConfigError(f"{owner}.terms: {t!r} is not a fuzzysmc term")
-            if t.name in seen:
-                raise ConfigError(f"{owner}.terms: duplicate term name {t.name!r}")
-            seen.add(t.name)
         object.__setattr__(self, "terms", terms)
 
     @property
@@ -83,16 +92,35 @@ class Variable:
     def term_names(self) -> tuple[str, ...]:
         return tuple(t.name for t in self.terms)
 
-    def term(self, name: str) -> Term:
-        """The term called ``name`` (:class:`ConfigError` naming the variable if unknown)."""
-        for t in self.terms:
-            if t.name == name:
-                return t
-        raise ConfigError(f"variable {self.name!r} has no term {name!r} "
-                          f"(terms: {', '.join(self.term_names)})")
+    def term_ref(self, k: int) -> str:
+        """How a rule names term ``k`` (0-based): its name if unique here, else ``"#k+1"``."""
+        name = self.terms[k].name
+        return name if self.term_names.count(name) == 1 else f"#{k + 1}"
 
     def index(self, name: str) -> int:
-        return self.term_names.index(self.term(name).name)
+        """The 0-based position of the term ``name`` (a unique name or ``"#k"``, 1-based);
+        :class:`ConfigError` naming the variable if unknown or ambiguous."""
+        m = _INDEX_REF.match(name)
+        if m:
+            k = int(m.group(1))
+            if k > len(self.terms):
+                raise ConfigError(f"variable {self.name!r} has no term {name} (it has "
+                                  f"{len(self.terms)})")
+            return k - 1
+        hits = [i for i, t in enumerate(self.terms) if t.name == name]
+        if not hits:
+            raise ConfigError(f"variable {self.name!r} has no term {name!r} "
+                              f"(terms: {', '.join(self.term_names) or 'none'})")
+        if len(hits) > 1:
+            raise ConfigError(f"variable {self.name!r}: term name {name!r} is ambiguous (terms "
+                              f"{', '.join(f'#{i + 1}' for i in hits)} have it); name one by "
+                              "its position, e.g. '#" + str(hits[0] + 1) + "'")
+        return hits[0]
+
+    def term(self, name: str) -> Term:
+        """The term called ``name`` (a unique name or ``"#k"``; :class:`ConfigError` naming the
+        variable if unknown or ambiguous)."""
+        return self.terms[self.index(name)]
 
 
 @dataclass(frozen=True)
@@ -128,7 +156,7 @@ class OutputVariable(Variable):
 
 _RULE_RE = re.compile(r"^\s*if\s+(?P<ante>.+?)\s+then\s+(?P<cons>.+?)"
                       r"(?:\s+with\s+(?P<w>\S+))?\s*$", re.IGNORECASE)
-_CLAUSE_RE = re.compile(r"^\s*(?P<var>\w+)\s+is\s+(?P<neg>not\s+)?(?P<term>\w+)\s*$",
+_CLAUSE_RE = re.compile(r"^\s*(?P<var>\w+)\s+is\s+(?P<neg>not\s+)?(?P<term>\w+|#\d+)\s*$",
                         re.IGNORECASE)
 
 
@@ -556,7 +584,13 @@ class FuzzySystem:
             ``[lo, hi]`` onto [0, 1], ``(y - lo) / (hi - lo)``, clipped to [0, 1] (how the
             controllers read a supervisor's outputs).
         """
-        return self._compiled_normalized if normalized else self._compiled
+        if normalized:
+            point = [v.name for v in self.outputs if v.lo == v.hi]
+            if point:
+                raise ConfigError(f"FuzzySystem({self.name!r}): output {point[0]!r} has an "
+                                  "empty range, which cannot be normalised onto [0, 1]")
+            return self._compiled_normalized
+        return self._compiled
 
     @cached_property
     def _compiled(self) -> CompiledFIS:

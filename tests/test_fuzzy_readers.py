@@ -123,7 +123,7 @@ BAD = [
     (_edit("decimal_indices", "Range=[0 30]", "Range=[0 0]"),
      "line 32: \\[Output1\\]: .*empty or inverted range"),
     (_edit("repeated_names", "NumMFs=9", "NumMFs=0"), "line 35: \\[Output1\\] NumMFs=0"),
-    (_edit("zero_mfs", "NumMFs=0", "NumMFs=1"), "line 30: section \\[Input3\\] has no MF1="),
+    (_edit("zero_mfs", "NumMFs=0\n\n", "NumMFs=1\n\n"), "line 30: section \\[Input3\\] has no MF1="),
     (_edit("zero_mfs", "NumRules=4", "NumRules=5"), "NumRules=5 but \\[Rules\\] has 4"),
     (_edit("zero_mfs", "1 1 0, 1 (1) : 1", "1 1 0, 5 (1) : 1"),
      "line 45: .*output 'force' has no term 5"),

@@ -197,3 +197,81 @@ def brute_evaluate(system: FuzzySystem, x, n: int = N_BRUTE) -> np.ndarray:
     """Every output of ``system`` at the input vector ``x``, brute force."""
     return np.array([brute_defuzz(y, agg, default, system.defuzzification)
                      for y, agg, default in brute_aggregate(system, x, n)])
+
+
+def matlab_evalfis(system: FuzzySystem, x, n: int = 101) -> np.ndarray:
+    """MATLAB's evalfis, written from its C source (evaluate.c, defuzz.c of the Fuzzy Logic
+    Toolbox): firing strengths times weights; no rule fires at all -> the middle of every
+    output's range; Sugeno: sum_r w_r z_r / sum_r w_r over *all* rules (z_r = 0 where a rule
+    does not conclude on the output); Mamdani: the aggregated set on n points lo + step i,
+    then sums (centroid, bisector) or comparisons with the maximum (mom, som, lom)."""
+    xc = [min(max(float(xv), v.lo), v.hi) for v, xv in zip(system.inputs, x, strict=True)]
+    mu = {(v.name, i): float(np_membership(t, np.array([xi]))[0])
+          for v, xi in zip(system.inputs, xc, strict=True) for i, t in enumerate(v.terms)}
+    strengths = []
+    for r in system.rules:
+        d = [1.0 - mu[(v, system.input(v).index(t[4:]))] if t.startswith("not ")
+             else mu[(v, system.input(v).index(t))] for v, t in r.antecedent]
+        if r.connective == "and":
+            w = min(d) if system.and_method == "min" else float(np.prod(d))
+        elif system.or_method == "max":
+            w = max(d)
+        else:
+            w = 0.0
+            for di in d:
+                w = w + di - w * di
+        strengths.append(w * r.weight)
+    total_w = float(sum(strengths))
+    out = []
+    for o in system.outputs:
+        mid = (o.lo + o.hi) / 2
+        if total_w == 0:
+            out.append(mid)
+            continue
+        if system.fis_type == "sugeno":
+            num = 0.0
+            for r, w in zip(system.rules, strengths, strict=True):
+                cons = dict(r.consequent)
+                if o.name in cons:
+                    p = o.term(cons[o.name]).params()
+                    z = p[0] if len(p) == 1 else float(np.dot(p[:-1], xc) + p[-1])
+                    num += w * z
+            out.append(num / total_w if system.defuzzification == "wtaver" else num)
+            continue
+        step = (o.hi - o.lo) / (n - 1)
+        y = o.lo + step * np.arange(n)
+        agg = np.zeros(n)
+        for r, w in zip(system.rules, strengths, strict=True):
+            cons = dict(r.consequent)
+            if o.name not in cons:
+                continue
+            name = cons[o.name]
+            if name.startswith("not "):
+                m = 1.0 - np_membership(o.term(name[4:]), y)
+            else:
+                m = np_membership(o.term(name), y)
+            v = np.minimum(w, m) if system.implication == "min" else w * m
+            if system.aggregation == "max":
+                agg = np.maximum(agg, v)
+            elif system.aggregation == "sum":
+                agg = agg + v
+            else:
+                agg = agg + v - agg * v
+        total = float(np.sum(agg))
+        method = system.defuzzification
+        if total == 0:
+            out.append(mid)
+        elif method == "centroid":
+            out.append(float(np.sum(agg * y)) / total)
+        elif method == "bisector":
+            k = int(np.argmax(np.cumsum(agg) >= total / 2))
+            out.append(o.lo + step * k)
+        else:
+            idx = np.flatnonzero(agg == agg.max())
+            if method == "mom":
+                out.append(o.lo + step * idx.mean())
+            elif method == "som":
+                out.append(o.lo + step * idx[np.argmin(np.abs(y[idx]))])
+            else:
+                out.append(o.lo + step * idx[np.argmax(np.abs(y[idx]))])
+    return np.array(out)

@@ -859,6 +859,11 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--inputs", metavar="IN.csv", required=True, help="inputs, by column name")
     ev.add_argument("--out", metavar="OUT.csv", default="-",
                     help="where to write the results (default: standard output)")
+    ev.add_argument("--matlab", action="store_true",
+                    help="MATLAB's evalfis arithmetic (output universe sampled on --samples "
+                         "points, mid-range when no rule fires) instead of the exact centroid")
+    ev.add_argument("--samples", type=int, default=101, metavar="N",
+                    help="MATLAB's NumSamplePoints with --matlab (default: %(default)s)")
     ev.set_defaults(func=_cmd_fuzzy_eval)
 
 
@@ -902,6 +907,9 @@ def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
     if args.out != "-":
         check_writable(args.out)
     system = read_fis(args.file)
+    if args.matlab or args.samples != 101:
+        system = system.with_options(evaluation="matlab" if args.matlab else "exact",
+                                     samples=args.samples)
     x = read_inputs_csv(args.inputs, system.input_names)
     y = system.evaluate(x) if x.shape[0] else np.empty((0, len(system.outputs)))
     if args.out != "-":

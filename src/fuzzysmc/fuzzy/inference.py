@@ -109,7 +109,9 @@ H_WORK_SIZE = 32
 H_ALL_FAST = 33
 H_W_BPTS = 34
 H_MAX_BPTS = 35
-HEADER_SIZE = 36
+H_MATLAB = 36     # 1: MATLAB's evalfis arithmetic (grid outputs, its no-rule and Sugeno sums)
+H_SAMPLES = 37    # MATLAB's NumSamplePoints of the output grid (MODE_GRID)
+HEADER_SIZE = 38
 
 HEADER_FIELDS: dict[str, int] = {
     name[2:].lower(): value for name, value in dict(globals()).items()
@@ -141,7 +143,7 @@ OUTF_HI = 1
 OUTF_DEFAULT = 2
 OUTF_STRIDE = 3
 
-MODE_EXACT, MODE_FAST, MODE_QUAD, MODE_SUGENO = 0, 1, 2, 3
+MODE_EXACT, MODE_FAST, MODE_QUAD, MODE_SUGENO, MODE_GRID = 0, 1, 2, 3, 4
 
 # --- term record -------------------------------------------------------------------------------
 TI_TYPE = 0
@@ -1069,6 +1071,7 @@ def infer(fis_i, fis_f, work, inputs, outputs):
     wb = fis_i[H_W_BREAKS]
     wl = fis_i[H_W_LINES]
     wp = fis_i[H_W_PIECES]
+    matlab = fis_i[H_MATLAB] == 1
     n_quad = 0
     for o in range(n_out):
         fo = f_off_out + OUTF_STRIDE * o
@@ -1081,11 +1084,21 @@ def infer(fis_i, fis_f, work, inputs, outputs):
         nt = fis_i[base_o + OUT_N_TERMS]
         first = fis_i[base_o + OUT_FIRST]
         y_out = default
-        if mode == MODE_QUAD:
+        if mode == MODE_QUAD or mode == MODE_GRID:
             n_quad += 1
             continue
         if mode == MODE_SUGENO:
             den = work[w_sums + 2 * o + 1]
+            if matlab:
+                # MATLAB's evalfis divides by the strengths of all rules (those without a
+                # conclusion on this output add z = 0), and returns the middle of the range
+                # when no rule fires at all.
+                den = 0.0
+                for r in range(fis_i[H_N_RULES]):
+                    den += work[w_rules + r]
+                if not den > 0.0:
+                    default = 0.5 * (fis_f[fo + OUTF_LO] + fis_f[fo + OUTF_HI])
+                    y_out = default
             if den > 0.0:
                 num = work[w_sums + 2 * o]
                 y_out = num / den if method == DEFUZZ_WTAVER else num
@@ -1471,7 +1484,8 @@ def _quad_outputs(fis_i, fis_f, work, outputs):
     method = fis_i[H_DEFUZZ]
     for o in range(fis_i[H_N_OUT]):
         base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
-        if fis_i[base_o + OUT_MODE] != MODE_QUAD:
+        mode = fis_i[base_o + OUT_MODE]
+        if mode != MODE_QUAD and mode != MODE_GRID:
             continue
         fo = fis_i[H_F_OFF_OUT] + OUTF_STRIDE * o
         first = fis_i[base_o + OUT_FIRST]
@@ -1480,12 +1494,75 @@ def _quad_outputs(fis_i, fis_f, work, outputs):
             if work[g] > 0.0:
                 fired = True
                 break
-        y = _quad_output(fis_i, fis_f, work, o, method) if fired else fis_f[fo + OUTF_DEFAULT]
+        if fis_i[base_o + OUT_MODE] == MODE_GRID:
+            y = _grid_output(fis_i, fis_f, work, o, method)
+        else:
+            y = (_quad_output(fis_i, fis_f, work, o, method) if fired
+                 else fis_f[fo + OUTF_DEFAULT])
         if fis_i[H_NORMALIZE] == 1:
             lo = fis_f[fo + OUTF_LO]
             y = (y - lo) / (fis_f[fo + OUTF_HI] - lo)
             y = 0.0 if y < 0.0 else (1.0 if y > 1.0 else y)
         outputs[o] = y
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _grid_output(fis_i, fis_f, work, o, method):
+    """Defuzzify output ``o`` as MATLAB's evalfis does (``MODE_GRID``): the aggregated set on
+    ``H_SAMPLES`` points ``lo + step i`` (``step = (hi - lo) / (n - 1)``), then MATLAB's sums:
+    centroid ``sum mu y / sum mu``; bisector the first sample where the running sum reaches
+    half; mean of maxima the mean index of the samples equal to the maximum; smallest / largest
+    of maxima the one smallest / largest in magnitude. A zero sum gives the middle of the
+    range."""
+    fo = fis_i[H_F_OFF_OUT] + OUTF_STRIDE * o
+    lo = fis_f[fo + OUTF_LO]
+    hi = fis_f[fo + OUTF_HI]
+    n = fis_i[H_SAMPLES]
+    step = (hi - lo) / (n - 1)
+    total = 0.0
+    moment = 0.0
+    top = 0.0
+    for i in range(n):
+        m = _aggregated(fis_i, fis_f, work, o, lo + step * i)
+        total += m
+        moment += m * (lo + step * i)
+        if m > top:
+            top = m
+    if total == 0.0:
+        return 0.5 * (lo + hi)
+    if method == DEFUZZ_CENTROID:
+        return moment / total
+    if method == DEFUZZ_BISECTOR:
+        acc = 0.0
+        k = n - 1
+        for i in range(n):
+            acc += _aggregated(fis_i, fis_f, work, o, lo + step * i)
+            if acc >= total / 2:
+                k = i
+                break
+        return lo + step * k
+    count = 0
+    index_sum = 0.0
+    best_small = 0
+    best_large = 0
+    d_small = 2.0 ** 31 - 1.0
+    d_large = -(2.0 ** 31 - 1.0)
+    for i in range(n):
+        if _aggregated(fis_i, fis_f, work, o, lo + step * i) == top:
+            count += 1
+            index_sum += i
+            d = abs(lo + step * i)
+            if d_small > d:
+                d_small = d
+                best_small = i
+            if d_large < d:
+                d_large = d
+                best_large = i
+    if method == DEFUZZ_SOM:
+        return lo + step * best_small
+    if method == DEFUZZ_LOM:
+        return lo + step * best_large
+    return lo + step * index_sum / count
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -425,6 +425,14 @@ class FuzzySystem:
     fis_type : {"mamdani", "sugeno"}, optional
         Default: "sugeno" when the output terms are Sugeno levels (:class:`Constant`,
         :class:`Linear`), else "mamdani".
+    evaluation : {"exact", "matlab"}
+        "exact" (default): the exact or adaptive integrals described in docs/fuzzy.md.
+        "matlab": MATLAB's evalfis arithmetic, to reproduce its tables digit for digit:
+        Mamdani outputs are defuzzified on ``samples`` points of the output range (its
+        NumSamplePoints), a Sugeno weighted average divides by the strengths of all rules,
+        and an output is the middle of its range when nothing fires (whatever ``default``).
+    samples : int
+        MATLAB's NumSamplePoints (default 101), used with ``evaluation="matlab"``.
     """
 
     inputs: tuple[InputVariable, ...]
@@ -438,6 +446,8 @@ class FuzzySystem:
     name: str = "fis"
     resolution: int = 1001
     fis_type: str | None = None
+    evaluation: str = "exact"
+    samples: int = 101
     _encoded_rules: tuple[EncodedRule, ...] = field(default=(), init=False, repr=False,
                                                      compare=False)
 
@@ -510,6 +520,13 @@ class FuzzySystem:
         if isinstance(self.resolution, bool) or not isinstance(self.resolution, int | np.integer) \
                 or self.resolution < 3:
             raise ConfigError(f"{owner}.resolution = {self.resolution!r}: must be an integer >= 3")
+        if self.evaluation not in ("exact", "matlab"):
+            raise ConfigError(f"{owner}.evaluation = {self.evaluation!r}: must be 'exact' or "
+                              "'matlab'")
+        if isinstance(self.samples, bool) or not isinstance(self.samples, int | np.integer) \
+                or self.samples < 2:
+            raise ConfigError(f"{owner}.samples = {self.samples!r}: must be an integer >= 2")
+        object.__setattr__(self, "samples", int(self.samples))
         object.__setattr__(self, "inputs", inputs)
         object.__setattr__(self, "outputs", outputs)
         object.__setattr__(self, "rules", rules)
@@ -608,9 +625,10 @@ class FuzzySystem:
 
     def output_modes(self) -> dict[str, str]:
         """How each output is defuzzified: "fast" (closed-form centroid of a uniform
-        partition), "exact" (piecewise-linear envelope), "quadrature" or "sugeno"."""
+        partition), "exact" (piecewise-linear envelope), "quadrature", "sugeno" or
+        "matlab-grid" (MATLAB's sampled output universe, ``evaluation="matlab"``)."""
         names = {_inf.MODE_FAST: "fast", _inf.MODE_EXACT: "exact", _inf.MODE_QUAD: "quadrature",
-                 _inf.MODE_SUGENO: "sugeno"}
+                 _inf.MODE_SUGENO: "sugeno", _inf.MODE_GRID: "matlab-grid"}
         ints = self._compiled.ints
         off = int(ints[_inf.H_OFF_OUT])
         return {v.name: names[int(ints[off + _inf.OUT_STRIDE * o + _inf.OUT_MODE])]
@@ -619,6 +637,8 @@ class FuzzySystem:
     def _compile(self, normalized: bool, fast: bool = True) -> CompiledFIS:
         # fast=False: the general paths only (the tests compare the fast paths with them).
         inf = _inf
+        matlab = self.evaluation == "matlab"
+        fast = fast and not matlab  # MATLAB's arithmetic on the general path only
         n_in, n_out, n_rules = len(self.inputs), len(self.outputs), len(self.rules)
         sugeno = self.fis_type == "sugeno"
         # Term blocks: each variable's terms, then (outputs) the complements of the terms that
@@ -653,6 +673,8 @@ class FuzzySystem:
             peaks = None
             if sugeno:
                 mode = inf.MODE_SUGENO
+            elif matlab:
+                mode = inf.MODE_GRID
             elif self.aggregation == "max" and all(t.piecewise_linear for t in out_var.terms):
                 peaks = (_partition_peaks(out_var, output=True)
                          if fast and self.defuzzification == "centroid"
@@ -662,8 +684,11 @@ class FuzzySystem:
                 mode = inf.MODE_QUAD
             modes.append(mode)
             out_peaks.append(peaks)
-        per_rule = (not sugeno and (self.aggregation == "probor"
-                                    or (self.aggregation == "sum" and self.implication == "min")))
+        # Per-rule strengths: for aggregations that cannot merge rules, and for MATLAB's
+        # arithmetic (its sums run over the rules in order; its Sugeno average over all rules).
+        per_rule = matlab or (not sugeno and (
+            self.aggregation == "probor"
+            or (self.aggregation == "sum" and self.implication == "min")))
         in_peaks = [_partition_peaks(v, output=False) for v in self.inputs]
         fast_inputs = (fast and n_in == 2 and all(p is not None for p in in_peaks)
                        and all(conn == "and" and ante[0] > 0 and ante[1] > 0
@@ -840,7 +865,7 @@ class FuzzySystem:
             f_off_out=f_off_out, f_off_rules=f_off_rules, w_x=w_x, w_sums=w_sums,
             w_rules=w_rules, w_breaks=w_breaks, w_lines=w_lines, w_pieces=w_pieces,
             w_stack=w_stack, w_leaves=w_leaves, max_leaves=inf.QUAD_MAX_LEAVES, w_bpts=w_bpts,
-            max_bpts=max_bpts,
+            max_bpts=max_bpts, matlab=int(matlab), samples=self.samples,
             work_size=work_size)
         return CompiledFIS(ints=ints, floats=floats, work_size=int(work_size),
                            input_names=self.input_names, output_names=self.output_names,
@@ -918,7 +943,8 @@ class FuzzySystem:
         """A copy with some constructor arguments changed (e.g. ``defuzzification="mom"``)."""
         kw: dict[str, object] = {k: getattr(self, k) for k in (
             "inputs", "outputs", "rules", "and_method", "or_method", "implication",
-            "aggregation", "defuzzification", "name", "resolution", "fis_type")}
+            "aggregation", "defuzzification", "name", "resolution", "fis_type", "evaluation",
+            "samples")}
         kw.update(changes)
         return FuzzySystem(**kw)  # type: ignore[arg-type]
 

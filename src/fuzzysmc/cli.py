@@ -822,6 +822,8 @@ EPILOG_FUZZY = """examples:
   fuzzysmc fuzzy export paper-fls2 --orientation paper --format fll --out fls2.fll
   fuzzysmc fuzzy export my.fis --format fll --out my.fll       convert a MATLAB file
   fuzzysmc fuzzy eval fls1.fis --inputs in.csv --out out.csv
+  fuzzysmc fuzzy eval tipper.fis --inputs in.csv --matlab     MATLAB's evalfis numbers
+  fuzzysmc fuzzy explain fls1.fis --inputs e=0.3,de=-0.1 --out why   which rules fired
 
 FILE.fis may be any MATLAB Mamdani or Sugeno system (every built-in membership function).
 in.csv has a header row with one column per input variable, by name (other columns are
@@ -865,6 +867,24 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--samples", type=int, default=101, metavar="N",
                     help="MATLAB's NumSamplePoints with --matlab (default: %(default)s)")
     ev.set_defaults(func=_cmd_fuzzy_eval)
+    xp = fsub.add_parser("explain", help="which rules fired at one input point (table, figure)",
+                         description="Evaluate a .fis system at one point and write which "
+                                     "rules fired: explain.csv (each rule's firing strength, "
+                                     "its conclusions' implied heights or Sugeno levels, the "
+                                     "crisp outputs), sets.csv (the implied and aggregated "
+                                     "output sets sampled on the output range) and a figure "
+                                     "(inputs with their memberships, implied sets, aggregate, "
+                                     "the crisp value marked).",
+                         epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
+    xp.add_argument("file", metavar="FILE.fis", help="the system")
+    xp.add_argument("--inputs", metavar="NAME=VALUE,...", required=True,
+                    help="the input point, e.g. e=0.3,de=-0.1")
+    xp.add_argument("--out", metavar="DIR", required=True, help="folder to write into")
+    xp.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                    help="figure format (default: %(default)s)")
+    xp.add_argument("--matlab", action="store_true",
+                    help="MATLAB's evalfis arithmetic, as for fuzzy eval")
+    xp.set_defaults(func=_cmd_fuzzy_explain)
 
 
 def _fuzzy_source(source: str, orientation: str) -> FuzzySystem:
@@ -919,6 +939,48 @@ def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
     # A reader that goes away (`| head`) is a BrokenPipeError, which main() ends quietly.
     write_results_csv(sys.stdout, system.input_names, system.output_names, x, y)
     sys.stdout.flush()
+    return 0
+
+
+def _point(text: str) -> dict[str, float]:
+    from .errors import ConfigError
+
+    point: dict[str, float] = {}
+    for part in text.split(","):
+        name, eq, value = part.partition("=")
+        name = name.strip()
+        if name in point:
+            raise ConfigError(f"--inputs {text!r}: {name!r} appears twice")
+        try:
+            if not eq or not name:
+                raise ValueError
+            point[name] = float(value)
+        except ValueError:
+            raise ConfigError(f"--inputs {text!r}: expected NAME=VALUE pairs separated by "
+                              f"commas, e.g. e=0.3,de=-0.1 (cannot read {part.strip()!r})"
+                              ) from None
+    return point
+
+
+def _cmd_fuzzy_explain(args: argparse.Namespace) -> int:
+    from .files import OutputFolder
+    from .fuzzy.explain import write_explanation
+    from .fuzzy.fis import read_fis
+
+    OutputFolder(args.out, label="--out")  # validates the folder before any work
+    point = _point(args.inputs)
+    system = read_fis(args.file)
+    if args.matlab:
+        system = system.with_options(evaluation="matlab")
+    ex = system.explain(**point)
+    files = write_explanation(ex, args.out, fmt=args.format,
+                              command=f"fuzzysmc fuzzy explain {args.file}")
+    for o in ex.outputs:
+        print(f"{o.name} = {o.value!r}")
+    print(f"{len(ex.fired)} of {len(ex.rules)} rules fired: "
+          + ", ".join(f"{r.index} ({r.strength:.4g})" for r in ex.fired))
+    for f in files:
+        print(f"wrote {f}", file=sys.stderr)
     return 0
 
 

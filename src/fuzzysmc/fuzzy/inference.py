@@ -1506,6 +1506,24 @@ def _quad_outputs(fis_i, fis_f, work, outputs):
         outputs[o] = y
 
 
+@njit(cache=True, error_model="numpy")
+def aggregated_array(fis_i, fis_f, work, o, ys, out):
+    """The aggregated set of output ``o`` at every ``ys[i]`` into ``out[i]``, after an
+    :func:`infer` call left its activations (and, for systems compiled with per-rule strengths,
+    each rule's) in ``work``: the set the defuzzifiers integrate (for ``explain``)."""
+    for i in range(ys.shape[0]):
+        out[i] = _aggregated(fis_i, fis_f, work, o, ys[i])
+
+
+@njit(cache=True, error_model="numpy")
+def implied_array(fis_i, fis_f, g, alpha, ys, out):
+    """The implied set of global output term ``g`` at firing strength ``alpha`` (the system's
+    implication: clip or scale) at every ``ys[i]`` into ``out[i]`` (for ``explain``)."""
+    clip = fis_i[H_IMPLICATION] == IMP_MIN
+    for i in range(ys.shape[0]):
+        out[i] = _implied(fis_i, fis_f, g, alpha, clip, ys[i])
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _grid_output(fis_i, fis_f, work, o, method):
     """Defuzzify output ``o`` as MATLAB's evalfis does (``MODE_GRID``): the aggregated set on

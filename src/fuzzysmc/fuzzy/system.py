@@ -25,7 +25,7 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -33,6 +33,9 @@ from numpy.typing import ArrayLike
 from ..errors import ConfigError
 from . import inference as _inf
 from .terms import LeftShoulder, RightShoulder, Term, Trapezoid, check_name
+
+if TYPE_CHECKING:
+    from .explain import Explanation
 
 
 def _range(owner: str, value: Any, allow_point: bool = False) -> tuple[float, float]:
@@ -312,6 +315,8 @@ class CompiledFIS:
     input_ranges: tuple[tuple[float, float], ...] = ()
     output_ranges: tuple[tuple[float, float], ...] = ()
     normalized: bool = False
+    #: The kernel's rule order: compiled rule ``r`` is ``system.rules[rule_order[r]]``.
+    rule_order: tuple[int, ...] = ()
 
     @property
     def all_fast(self) -> bool:
@@ -617,6 +622,31 @@ class FuzzySystem:
     def _compiled_normalized(self) -> CompiledFIS:
         return self._compile(True)
 
+    @cached_property
+    def _compiled_explain(self) -> CompiledFIS:
+        # General paths with per-rule strengths kept in the scratch array (for explain).
+        return self._compile(False, fast=False, per_rule_strengths=True)
+
+    def explain(self, **crisp: float) -> Explanation:
+        """Which rules fired at one input point, and how the output was formed.
+
+        Parameters
+        ----------
+        **crisp : float
+            One value per input variable, by name (clamped to its range, as in evaluation).
+
+        Returns
+        -------
+        fuzzysmc.fuzzy.explain.Explanation
+            The inputs' memberships, each rule's firing strength (times its weight), the
+            implied and aggregated output sets sampled on the output range (Mamdani) or each
+            rule's level (Sugeno), and the crisp outputs, which are those of :meth:`evaluate`
+            bit for bit. See docs/fuzzy.md, "Which rules fired".
+        """
+        from .explain import explain
+
+        return explain(self, crisp)
+
     @property
     def uses_fast_cells(self) -> bool:
         """True if :func:`infer` finds the input cell by arithmetic (two uniform triangular
@@ -634,7 +664,8 @@ class FuzzySystem:
         return {v.name: names[int(ints[off + _inf.OUT_STRIDE * o + _inf.OUT_MODE])]
                 for o, v in enumerate(self.outputs)}
 
-    def _compile(self, normalized: bool, fast: bool = True) -> CompiledFIS:
+    def _compile(self, normalized: bool, fast: bool = True,
+                 per_rule_strengths: bool = False) -> CompiledFIS:
         # fast=False: the general paths only (the tests compare the fast paths with them).
         inf = _inf
         matlab = self.evaluation == "matlab"
@@ -686,7 +717,7 @@ class FuzzySystem:
             out_peaks.append(peaks)
         # Per-rule strengths: for aggregations that cannot merge rules, and for MATLAB's
         # arithmetic (its sums run over the rules in order; its Sugeno average over all rules).
-        per_rule = matlab or (not sugeno and (
+        per_rule = per_rule_strengths or matlab or (not sugeno and (
             self.aggregation == "probor"
             or (self.aggregation == "sum" and self.implication == "min")))
         in_peaks = [_partition_peaks(v, output=False) for v in self.inputs]
@@ -742,7 +773,9 @@ class FuzzySystem:
             t1 = ante[1] - 1 if n_in >= 2 and ante[1] > 0 else n1
             return (ante[0] - 1) * (n1 + 1) + t1
 
-        ordered = sorted(self._encoded_rules, key=group)
+        # Stable: equal groups keep the file order, so rule_order maps compiled -> written.
+        rule_order = tuple(sorted(range(n_rules), key=lambda i: group(self._encoded_rules[i])))
+        ordered = [self._encoded_rules[i] for i in rule_order]
         for cell in range(n_cells):
             members = [i for i, rule in enumerate(ordered) if group(rule) == cell]
             ints_l[off_groups + 2 * cell: off_groups + 2 * cell + 2] = (
@@ -871,7 +904,7 @@ class FuzzySystem:
                            input_names=self.input_names, output_names=self.output_names,
                            input_ranges=tuple(v.range for v in self.inputs),
                            output_ranges=tuple(v.range for v in self.outputs),
-                           normalized=normalized)
+                           normalized=normalized, rule_order=rule_order)
 
     # --- evaluation -----------------------------------------------------------------------
     def evaluate(self, inputs: ArrayLike | Mapping[str, ArrayLike]) -> np.ndarray:

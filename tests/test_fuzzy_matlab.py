@@ -212,7 +212,7 @@ def test_sugeno_equals_matlabs_weighted_formula(defuzz):
     (lambda: FuzzySystem((InputVariable("a", (0, 1), (Triangle("A", 0, .5, 1),)),),
                          (OutputVariable("y", (0, 1), (Constant("c", 1.0),
                                                        Triangle("T", 0, .5, 1))),),
-                         ["if a is A then y is c"]), "is a membership function"),
+                         ["if a is A then y is c"]), "mixes Sugeno levels and membership"),
 ])
 def test_sugeno_rejections(make, match):
     with pytest.raises(ConfigError, match=match):

@@ -111,7 +111,8 @@ H_W_BPTS = 34
 H_MAX_BPTS = 35
 H_MATLAB = 36     # 1: MATLAB's evalfis arithmetic (grid outputs, its no-rule and Sugeno sums)
 H_SAMPLES = 37    # MATLAB's NumSamplePoints of the output grid (MODE_GRID)
-HEADER_SIZE = 38
+H_LEVEL_DEFUZZ = 38  # DEFUZZ_WTAVER / DEFUZZ_WTSUM of the Sugeno and Tsukamoto outputs
+HEADER_SIZE = 39
 
 HEADER_FIELDS: dict[str, int] = {
     name[2:].lower(): value for name, value in dict(globals()).items()
@@ -143,7 +144,7 @@ OUTF_HI = 1
 OUTF_DEFAULT = 2
 OUTF_STRIDE = 3
 
-MODE_EXACT, MODE_FAST, MODE_QUAD, MODE_SUGENO, MODE_GRID = 0, 1, 2, 3, 4
+MODE_EXACT, MODE_FAST, MODE_QUAD, MODE_SUGENO, MODE_GRID, MODE_TSUKAMOTO = 0, 1, 2, 3, 4, 5
 
 # --- term record -------------------------------------------------------------------------------
 TI_TYPE = 0
@@ -151,20 +152,37 @@ TI_F_PARAMS = 1
 TI_STRIDE = 2
 
 # --- method codes ----------------------------------------------------------------------------
-TYPE_MAMDANI, TYPE_SUGENO = 0, 1
-AND_MIN, AND_PROD = 0, 1
-OR_MAX, OR_PROBOR = 0, 1
-IMP_MIN, IMP_PROD = 0, 1
+TYPE_MAMDANI, TYPE_SUGENO, TYPE_TSUKAMOTO, TYPE_HYBRID = 0, 1, 2, 3
+# t-norms (conjunction, implication) and s-norms (disjunction; aggregation = AGG_* below):
+# fuzzylite's operators; the first two of each are MATLAB's.
+T_MIN, T_PROD, T_BOUNDED_DIFFERENCE, T_DRASTIC, T_EINSTEIN, T_HAMACHER, T_NILPOTENT = range(7)
+(S_MAX, S_PROBOR, S_BOUNDED_SUM, S_DRASTIC, S_EINSTEIN, S_HAMACHER, S_NILPOTENT, S_NORMALIZED,
+ S_SUM) = range(9)
+AND_MIN, AND_PROD = T_MIN, T_PROD
+OR_MAX, OR_PROBOR = S_MAX, S_PROBOR
+IMP_MIN, IMP_PROD = T_MIN, T_PROD
 AGG_MAX, AGG_SUM, AGG_PROBOR = 0, 1, 2
+# Further aggregations: AGG code = S code + 1 (S_BOUNDED_SUM .. S_NORMALIZED -> 3 .. 8).
+AGG_BOUNDED_SUM, AGG_DRASTIC, AGG_EINSTEIN, AGG_HAMACHER, AGG_NILPOTENT, AGG_NORMALIZED = range(
+    3, 9)
 DEFUZZ_CENTROID, DEFUZZ_BISECTOR, DEFUZZ_MOM, DEFUZZ_SOM, DEFUZZ_LOM = 0, 1, 2, 3, 4
 DEFUZZ_WTAVER, DEFUZZ_WTSUM = 5, 6
 CONN_AND, CONN_OR = 0, 1
 
-TYPE_CODES = {"mamdani": TYPE_MAMDANI, "sugeno": TYPE_SUGENO}
-AND_CODES = {"min": AND_MIN, "prod": AND_PROD}
-OR_CODES = {"max": OR_MAX, "probor": OR_PROBOR}
-IMPLICATION_CODES = {"min": IMP_MIN, "prod": IMP_PROD}
-AGGREGATION_CODES = {"max": AGG_MAX, "sum": AGG_SUM, "probor": AGG_PROBOR}
+TYPE_CODES = {"mamdani": TYPE_MAMDANI, "sugeno": TYPE_SUGENO, "tsukamoto": TYPE_TSUKAMOTO,
+              "hybrid": TYPE_HYBRID}
+TNORM_CODES = {"min": T_MIN, "prod": T_PROD, "bounded_difference": T_BOUNDED_DIFFERENCE,
+               "drastic_product": T_DRASTIC, "einstein_product": T_EINSTEIN,
+               "hamacher_product": T_HAMACHER, "nilpotent_minimum": T_NILPOTENT}
+AND_CODES = TNORM_CODES
+OR_CODES = {"max": S_MAX, "probor": S_PROBOR, "bounded_sum": S_BOUNDED_SUM,
+            "drastic_sum": S_DRASTIC, "einstein_sum": S_EINSTEIN, "hamacher_sum": S_HAMACHER,
+            "nilpotent_maximum": S_NILPOTENT, "normalized_sum": S_NORMALIZED, "sum": S_SUM}
+IMPLICATION_CODES = TNORM_CODES
+AGGREGATION_CODES = {"max": AGG_MAX, "sum": AGG_SUM, "probor": AGG_PROBOR,
+                     "bounded_sum": AGG_BOUNDED_SUM, "drastic_sum": AGG_DRASTIC,
+                     "einstein_sum": AGG_EINSTEIN, "hamacher_sum": AGG_HAMACHER,
+                     "nilpotent_maximum": AGG_NILPOTENT, "normalized_sum": AGG_NORMALIZED}
 DEFUZZ_CODES = {"centroid": DEFUZZ_CENTROID, "bisector": DEFUZZ_BISECTOR, "mom": DEFUZZ_MOM,
                 "som": DEFUZZ_SOM, "lom": DEFUZZ_LOM, "wtaver": DEFUZZ_WTAVER,
                 "wtsum": DEFUZZ_WTSUM}
@@ -186,9 +204,20 @@ TERM_LINS = 12      # linsmf (a, b)
 TERM_LINZ = 13      # linzmf (a, b)
 TERM_CONSTANT = 14  # Sugeno constant (c,)
 TERM_LINEAR = 15    # Sugeno linear (p1 .. pn, c)
+# fuzzylite's terms (parameters in fuzzylite's order)
+TERM_BINARY = 16    # (start, direction): 1 from start towards direction, else 0
+TERM_SPIKE = 17     # (center, width): exp(-|10 (x - center) / width|)
+TERM_COSINE = 18    # (center, width): (1 + cos(2 pi (x - center) / width)) / 2 within width
+TERM_CONCAVE = 19   # (inflection, end)
+TERM_SEMIELLIPSE = 20  # (start, end)
+TERM_ARC = 21       # (start, end): a quarter circle from 0 at start to 1 at end
 TERM_NOT = 32       # added to a type: the complement 1 - mu (negated conclusions)
 
-PIECEWISE_LINEAR_TYPES = (TERM_TRAPEZOID, TERM_LEFT, TERM_RIGHT, TERM_LINS, TERM_LINZ)
+PIECEWISE_LINEAR_TYPES = (TERM_TRAPEZOID, TERM_LEFT, TERM_RIGHT, TERM_LINS, TERM_LINZ,
+                          TERM_BINARY)
+#: Monotonic terms with an inverse: the output terms a Tsukamoto system may use.
+TSUKAMOTO_TYPES = (TERM_LEFT, TERM_RIGHT, TERM_LINS, TERM_LINZ, TERM_SIGMOID, TERM_S, TERM_Z,
+                   TERM_CONCAVE, TERM_ARC)
 
 # Relative tolerance used to recognise the maximum plateau in mom / som / lom.
 _MOM_RTOL = 1e-12
@@ -325,7 +354,126 @@ def _base_membership(ttype, a, b, c, d, x):
         if x >= b:
             return 0.0
         return (b - x) / (b - a)
+    if ttype == TERM_BINARY:
+        if (b > a and x >= a) or (b < a and x <= a):
+            return 1.0
+        return 0.0
+    if ttype == TERM_SPIKE:
+        return math.exp(-abs(10.0 / b * (x - a)))
+    if ttype == TERM_COSINE:
+        if x < a - 0.5 * b or x > a + 0.5 * b:
+            return 0.0
+        return 0.5 * (1.0 + math.cos(2.0 / b * math.pi * (x - a)))
+    if ttype == TERM_CONCAVE:
+        if a <= b and x < b:
+            return (b - a) / (2.0 * b - a - x)
+        if a >= b and x > b:
+            return (a - b) / (a - 2.0 * b + x)
+        return 1.0
+    if ttype == TERM_SEMIELLIPSE:
+        if x < a or x > b:
+            return 0.0
+        r = 0.5 * (b - a)
+        z = x - (a + r)
+        return math.sqrt(max(r * r - z * z, 0.0)) / r
+    if ttype == TERM_ARC:
+        r = b - a
+        if (a < b and a <= x <= b) or (a > b and b <= x <= a):
+            z = x - b
+            return math.sqrt(max(r * r - z * z, 0.0)) / abs(r)
+        if (a < b and x > b) or (a > b and x < b):
+            return 1.0
+        return 0.0
     return np.nan
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def tsukamoto_level(ttype, a, b, w):
+    """The crisp value ``z`` where a monotonic term (``TSUKAMOTO_TYPES``, parameters as
+    :func:`membership`) reaches the degree ``w`` (fuzzylite's ``Term.tsukamoto``)."""
+    if ttype == TERM_RIGHT or ttype == TERM_LINS:
+        return a + (b - a) * w
+    if ttype == TERM_LEFT or ttype == TERM_LINZ:
+        return b + (a - b) * w
+    if ttype == TERM_SIGMOID:
+        return b + math.log(1.0 / w - 1.0) / -a
+    if ttype == TERM_S:
+        if w <= 0.5:
+            return a + (b - a) * math.sqrt(w / 2.0)
+        return b - (b - a) * math.sqrt((1.0 - w) / 2.0)
+    if ttype == TERM_Z:
+        if w <= 0.5:
+            return b - (b - a) * math.sqrt(w / 2.0)
+        return a + (b - a) * math.sqrt((1.0 - w) / 2.0)
+    if ttype == TERM_CONCAVE:
+        return (a - b) / w + 2.0 * b - a
+    if ttype == TERM_ARC:
+        r = b - a
+        sign = -1.0 if a < b else 1.0
+        return b + sign * math.sqrt(max(r * r - (w * r) * (w * r), 0.0))
+    return np.nan
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _tnorm(code, a, b):
+    """t-norm ``code`` (``T_*``) of ``a`` and ``b`` (fuzzylite's formulas)."""
+    if code == T_MIN:
+        return min(a, b)
+    if code == T_PROD:
+        return a * b
+    if code == T_BOUNDED_DIFFERENCE:
+        return max(0.0, a + b - 1.0)
+    if code == T_DRASTIC:
+        return min(a, b) if max(a, b) == 1.0 else 0.0
+    if code == T_EINSTEIN:
+        return (a * b) / (2.0 - (a + b - a * b))
+    if code == T_HAMACHER:
+        return (a * b) / (a + b - a * b) if a + b != 0.0 else 0.0
+    return min(a, b) if a + b > 1.0 else 0.0  # T_NILPOTENT
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _snorm(code, a, b):
+    """s-norm ``code`` (``S_*``) of ``a`` and ``b`` (fuzzylite's formulas)."""
+    if code == S_MAX:
+        return max(a, b)
+    if code == S_PROBOR:
+        return a + b - a * b
+    if code == S_BOUNDED_SUM:
+        return min(1.0, a + b)
+    if code == S_DRASTIC:
+        return max(a, b) if min(a, b) == 0.0 else 1.0
+    if code == S_EINSTEIN:
+        return (a + b) / (1.0 + a * b)
+    if code == S_HAMACHER:
+        return (a + b - 2.0 * a * b) / (1.0 - a * b) if a * b != 1.0 else 1.0
+    if code == S_NILPOTENT:
+        return max(a, b) if a + b < 1.0 else 1.0
+    if code == S_NORMALIZED:
+        return (a + b) / max(1.0, a + b)
+    return a + b  # S_SUM
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _aggregate(agg, m, v):
+    """Aggregation ``agg`` (``AGG_*``) of the running value ``m`` and one implied value."""
+    if agg == AGG_MAX:
+        return v if v > m else m
+    if agg == AGG_SUM:
+        return m + v
+    if agg == AGG_PROBOR:
+        return m + v - m * v
+    return _snorm(agg - 1, m, v)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _implication(imp, mu, alpha):
+    """Implication ``imp`` (a ``T_*`` code) of a membership and a firing strength."""
+    if imp == T_MIN:
+        return min(mu, alpha)
+    if imp == T_PROD:
+        return mu * alpha
+    return _tnorm(imp, mu, alpha)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -352,6 +500,8 @@ def membership_slope(ttype, a, b, c, d, x):
         if x <= c:
             return 0.0
         return -sign / (d - c)
+    if ttype == TERM_BINARY:
+        return 0.0
     if x <= a or x >= b:
         return 0.0
     if ttype == TERM_LEFT or ttype == TERM_LINZ:
@@ -381,7 +531,7 @@ def _term_mu(fis_i, fis_f, g, y):
 @njit(cache=True, nogil=True, error_model="numpy")
 def _aggregated(fis_i, fis_f, work, o, y):
     """The aggregated output set of output ``o`` at ``y`` (general path)."""
-    clip = fis_i[H_IMPLICATION] == IMP_MIN
+    imp = fis_i[H_IMPLICATION]
     agg = fis_i[H_AGGREGATION]
     m = 0.0
     if fis_i[H_PER_RULE] == 1:
@@ -397,13 +547,7 @@ def _aggregated(fis_i, fis_f, work, o, y):
             if code <= 0:
                 continue
             mu = _term_mu(fis_i, fis_f, code - 1, y)
-            v = min(mu, alpha) if clip else mu * alpha
-            if agg == AGG_SUM:
-                m += v
-            elif agg == AGG_PROBOR:
-                m = m + v - m * v
-            elif v > m:
-                m = v
+            m = _aggregate(agg, m, _implication(imp, mu, alpha))
         return m
     base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
     first = fis_i[base_o + OUT_FIRST]
@@ -412,7 +556,7 @@ def _aggregated(fis_i, fis_f, work, o, y):
         if alpha <= 0.0:
             continue
         mu = _term_mu(fis_i, fis_f, g, y)
-        v = min(mu, alpha) if clip else mu * alpha
+        v = _implication(imp, mu, alpha)
         if agg == AGG_SUM:
             m += v  # sum aggregation with product implication: alpha holds the rules' sum
         elif v > m:
@@ -446,8 +590,11 @@ def _gk15(fis_i, fis_f, work, o, a, b, mid):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _implied(fis_i, fis_f, g, alpha, clip, y):
+    # ``clip`` (min implication) is the common case; other t-norms from the header.
     mu = _term_mu(fis_i, fis_f, g, y)
-    return min(mu, alpha) if clip else mu * alpha
+    if clip:
+        return min(mu, alpha)
+    return _implication(fis_i[H_IMPLICATION], mu, alpha)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -913,7 +1060,7 @@ def infer(fis_i, fis_f, work, inputs, outputs):
     off_tt = fis_i[H_OFF_TERMS]
     and_m = fis_i[H_AND_METHOD]
     or_m = fis_i[H_OR_METHOD]
-    sugeno = fis_i[H_FIS_TYPE] == TYPE_SUGENO
+    sugeno = fis_i[H_FIS_TYPE] != TYPE_MAMDANI  # some outputs take weighted levels
     per_rule = fis_i[H_PER_RULE] == 1
     sum_merge = fis_i[H_AGGREGATION] == AGG_SUM and not per_rule
     fast = fis_i[H_FAST_INPUTS] == 1
@@ -1001,7 +1148,14 @@ def infer(fis_i, fis_f, work, inputs, outputs):
             a1 = work[first1 + u] if paired else 0.0
             if paired and not a1 > 0.0:
                 continue
-            pair = (min(a0, a1) if and_m == AND_MIN else a0 * a1) if paired else 1.0
+            pair = 1.0
+            if paired:
+                if and_m == AND_MIN:
+                    pair = min(a0, a1)
+                elif and_m == AND_PROD:
+                    pair = a0 * a1
+                else:
+                    pair = _tnorm(and_m, a0, a1)
             v_first = 2 if paired else 0
             cell = off_gr + 2 * (t * (n1 + 1) + u)
             for r in range(fis_i[cell], fis_i[cell + 1]):
@@ -1023,13 +1177,17 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                         if and_m == AND_MIN:
                             if m < strength:
                                 strength = m
-                        else:
+                        elif and_m == AND_PROD:
                             strength *= m
+                        else:
+                            strength = _tnorm(and_m, strength, m)
                     elif or_m == OR_MAX:
                         if m > strength:
                             strength = m
-                    else:
+                    elif or_m == OR_PROBOR:
                         strength = strength + m - strength * m
+                    else:
+                        strength = _snorm(or_m, strength, m)
                 strength *= fis_f[off_w + r]
                 if strength <= 0.0:
                     continue
@@ -1039,7 +1197,13 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                     code = fis_i[base + 1 + n_in + o]
                     if code <= 0:
                         continue
+                    out_mode = MODE_EXACT
                     if sugeno:
+                        out_mode = fis_i[off_out + OUT_STRIDE * o + OUT_MODE]
+                    if out_mode == MODE_TSUKAMOTO:
+                        # fuzzylite groups a term's rules (unbounded sum), then inverts it
+                        work[code - 1] += strength
+                    elif out_mode == MODE_SUGENO:
                         # Level z of the rule: constant, or linear in the clamped inputs.
                         tr = off_tt + TI_STRIDE * (code - 1)
                         p = fis_i[tr + TI_F_PARAMS]
@@ -1087,7 +1251,19 @@ def infer(fis_i, fis_f, work, inputs, outputs):
         if mode == MODE_QUAD or mode == MODE_GRID:
             n_quad += 1
             continue
-        if mode == MODE_SUGENO:
+        if mode == MODE_TSUKAMOTO:
+            num = 0.0
+            den = 0.0
+            for g in range(first, first + nt):
+                w = work[g]
+                if w > 0.0:
+                    t = off_tt + TI_STRIDE * g
+                    p = fis_i[t + TI_F_PARAMS]
+                    num += w * tsukamoto_level(fis_i[t + TI_TYPE], fis_f[p], fis_f[p + 1], w)
+                    den += w
+            if den > 0.0:
+                y_out = num / den if fis_i[H_LEVEL_DEFUZZ] == DEFUZZ_WTAVER else num
+        elif mode == MODE_SUGENO:
             den = work[w_sums + 2 * o + 1]
             if matlab:
                 # MATLAB's evalfis divides by the strengths of all rules (those without a
@@ -1101,7 +1277,7 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                     y_out = default
             if den > 0.0:
                 num = work[w_sums + 2 * o]
-                y_out = num / den if method == DEFUZZ_WTAVER else num
+                y_out = num / den if fis_i[H_LEVEL_DEFUZZ] == DEFUZZ_WTAVER else num
         elif mode == MODE_FAST:
             area2, moment6 = _uniform_centroid(fis_i, fis_f, work, base_o, clip)
             if area2 > 0.0:

@@ -128,7 +128,17 @@ class Variable:
 
 @dataclass(frozen=True)
 class InputVariable(Variable):
-    """An input variable; crisp inputs outside ``range`` are clamped to it before fuzzification."""
+    """An input variable; crisp inputs outside ``range`` are clamped to it before fuzzification,
+    unless ``clamp=False`` (fuzzylite's ``lock-range: false``: the terms are then evaluated at
+    the value given, and linear Sugeno levels use it)."""
+
+    clamp: bool = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.clamp, bool):
+            raise ConfigError(f"InputVariable({self.name!r}).clamp = {self.clamp!r}: must be "
+                              "True or False")
 
 
 @dataclass(frozen=True)
@@ -147,8 +157,9 @@ class OutputVariable(Variable):
             d = float(d)
         except (TypeError, ValueError):
             raise ConfigError(f"{owner}.default = {self.default!r}: must be a number") from None
-        if not (self.lo <= d <= self.hi):
-            raise ConfigError(f"{owner}.default = {d!r}: must lie in range {self.range}")
+        if not (self.lo <= d <= self.hi or math.isnan(d)):
+            raise ConfigError(f"{owner}.default = {d!r}: must lie in range {self.range} (or "
+                              "be NaN, fuzzylite's default)")
         object.__setattr__(self, "default", d)
 
     @property
@@ -405,31 +416,41 @@ def _partition_peaks(v: Variable, output: bool) -> list[float] | None:
 
 @dataclass(frozen=True)
 class FuzzySystem:
-    """A Mamdani or Sugeno fuzzy inference system (the MATLAB Fuzzy Logic Toolbox model).
+    """A Mamdani, Sugeno, Tsukamoto or hybrid fuzzy inference system (the MATLAB Fuzzy Logic
+    Toolbox model, with fuzzylite's operators, terms and system types).
 
     Parameters
     ----------
     inputs, outputs : sequences of :class:`InputVariable` / :class:`OutputVariable`
     rules : sequence of :class:`Rule` (or rule strings, parsed with :meth:`Rule.parse`)
-    and_method : {"min", "prod"}
-        t-norm combining "and" premises.
-    or_method : {"max", "probor"}
-        s-norm combining "or" premises.
-    implication : {"min", "prod"}
-        Mamdani: how a rule's firing strength shapes its conclusion (clip or scale).
-    aggregation : {"max", "sum", "probor"}
-        Mamdani: how the rules' conclusions on one output combine.
+    and_method : str
+        t-norm combining "and" premises: "min", "prod" (MATLAB's), or fuzzylite's
+        "bounded_difference", "drastic_product", "einstein_product", "hamacher_product",
+        "nilpotent_minimum".
+    or_method : str
+        s-norm combining "or" premises: "max", "probor" (MATLAB's), or fuzzylite's
+        "bounded_sum", "drastic_sum", "einstein_sum", "hamacher_sum", "nilpotent_maximum",
+        "normalized_sum", "sum" (unbounded).
+    implication : str
+        Mamdani: how a rule's firing strength shapes its conclusion: "min" (clip), "prod"
+        (scale) or any other t-norm of ``and_method``.
+    aggregation : str
+        Mamdani: how the rules' conclusions on one output combine: "max", "sum", "probor" or
+        any other s-norm of ``or_method`` but "sum" (which is "sum" here too).
     defuzzification : {"centroid", "bisector", "mom", "som", "lom"} or {"wtaver", "wtsum"}
         Mamdani: centre of gravity (default), bisector of area, mean / smallest / largest of
-        maxima; exact for piecewise-linear outputs with max aggregation, adaptive quadrature
-        otherwise. Sugeno: weighted average (default) or weighted sum of the rules' levels.
+        maxima; exact for piecewise-linear outputs with max aggregation and min / prod
+        implication, adaptive quadrature otherwise. Sugeno and Tsukamoto: weighted average
+        (default) or weighted sum of the rules' levels.
     name : str
     resolution : int
         Samples over the output range that locate the maxima (mom, som, lom) of outputs that
         are integrated by quadrature; unused otherwise.
-    fis_type : {"mamdani", "sugeno"}, optional
-        Default: "sugeno" when the output terms are Sugeno levels (:class:`Constant`,
-        :class:`Linear`), else "mamdani".
+    fis_type : {"mamdani", "sugeno", "tsukamoto", "hybrid"}, optional
+        Default: "sugeno" when every output has Sugeno levels (:class:`Constant`,
+        :class:`Linear`), "hybrid" when some do (those are Sugeno outputs, the others
+        Mamdani), else "mamdani". "tsukamoto": every output term is monotonic and each term's
+        level is where it reaches its (summed) firing strength, as fuzzylite defines it.
     evaluation : {"exact", "matlab"}
         "exact" (default): the exact or adaptive integrals described in docs/fuzzy.md.
         "matlab": MATLAB's evalfis arithmetic, to reproduce its tables digit for digit:
@@ -438,6 +459,9 @@ class FuzzySystem:
         and an output is the middle of its range when nothing fires (whatever ``default``).
     samples : int
         MATLAB's NumSamplePoints (default 101), used with ``evaluation="matlab"``.
+    level_defuzzification : {"wtaver", "wtsum"}, optional
+        The weighted defuzzifier of the Sugeno outputs of a hybrid system (default "wtaver");
+        for Sugeno and Tsukamoto systems it is ``defuzzification``.
     """
 
     inputs: tuple[InputVariable, ...]
@@ -453,6 +477,7 @@ class FuzzySystem:
     fis_type: str | None = None
     evaluation: str = "exact"
     samples: int = 101
+    level_defuzzification: str | None = None
     _encoded_rules: tuple[EncodedRule, ...] = field(default=(), init=False, repr=False,
                                                      compare=False)
 
@@ -484,44 +509,67 @@ class FuzzySystem:
         if not rules:
             raise ConfigError(f"{owner}.rules: needs at least one rule")
         sugeno_terms = [t for v in outputs for t in v.terms if t.sugeno]
+        level_outputs = [v for v in outputs if v.terms and all(t.sugeno for t in v.terms)]
+        for out_var in outputs:
+            kinds = {t.sugeno for t in out_var.terms}
+            if len(kinds) > 1:
+                raise ConfigError(f"{owner}: output {out_var.name!r} mixes Sugeno levels and "
+                                  "membership functions")
         fis_type = self.fis_type
         if fis_type is None:
-            fis_type = "sugeno" if sugeno_terms else "mamdani"
+            fis_type = ("sugeno" if len(level_outputs) == len(outputs)
+                        else "hybrid" if level_outputs else "mamdani")
         if fis_type not in _inf.TYPE_CODES:
-            raise ConfigError(f"{owner}.fis_type = {fis_type!r}: must be 'mamdani' or 'sugeno'")
+            raise ConfigError(f"{owner}.fis_type = {fis_type!r}: must be one of "
+                              f"{', '.join(map(repr, _inf.TYPE_CODES))}")
         object.__setattr__(self, "fis_type", fis_type)
+        weighted = fis_type in ("sugeno", "tsukamoto")
         if self.defuzzification is None:
-            object.__setattr__(self, "defuzzification",
-                               "wtaver" if fis_type == "sugeno" else "centroid")
+            object.__setattr__(self, "defuzzification", "wtaver" if weighted else "centroid")
         for key, codes in _METHODS.items():
             val = getattr(self, key)
             if val not in codes:
                 raise ConfigError(f"{owner}.{key} = {val!r}: must be one of "
                                   f"{', '.join(map(repr, codes))}")
-        if fis_type == "sugeno":
+        for out_var in level_outputs:
+            for t in out_var.terms:
+                if t.kind == "linear" and len(t.params()) != len(inputs) + 1:
+                    raise ConfigError(f"{owner}: output {out_var.name!r} term {t.name!r} has "
+                                      f"{len(t.params())} coefficients; a linear term "
+                                      f"needs {len(inputs) + 1} (one per input, then the "
+                                      "constant)")
+        if weighted:
             if self.defuzzification not in _SUGENO_DEFUZZ:
                 raise ConfigError(f"{owner}.defuzzification = {self.defuzzification!r}: a "
-                                  "Sugeno system needs 'wtaver' or 'wtsum'")
+                                  f"{fis_type.capitalize()} system needs 'wtaver' or 'wtsum'")
             for out_var in outputs:
                 for t in out_var.terms:
-                    if not t.sugeno:
+                    if fis_type == "sugeno" and not t.sugeno:
                         raise ConfigError(f"{owner}: Sugeno output {out_var.name!r} term "
                                           f"{t.name!r} is a membership function ({t.kind}); Sugeno "
                                           "outputs need constant or linear terms")
-                    if t.kind == "linear" and len(t.params()) != len(inputs) + 1:
-                        raise ConfigError(f"{owner}: output {out_var.name!r} term {t.name!r} has "
-                                          f"{len(t.params())} coefficients; a linear term "
-                                          f"needs {len(inputs) + 1} (one per input, then the "
-                                          "constant)")
+                    if fis_type == "tsukamoto" and t.code not in _inf.TSUKAMOTO_TYPES:
+                        raise ConfigError(f"{owner}: Tsukamoto output {out_var.name!r} term "
+                                          f"{t.name!r} ({t.kind}) is not monotonic; Tsukamoto "
+                                          "outputs need ramps, sigmoids, S / Z shapes, concave "
+                                          "or arc terms")
         else:
             if self.defuzzification in _SUGENO_DEFUZZ:
                 raise ConfigError(f"{owner}.defuzzification = {self.defuzzification!r}: only "
-                                  "for Sugeno systems (a Mamdani system takes centroid, "
-                                  "bisector, mom, som or lom)")
-            if sugeno_terms:
+                                  "for Sugeno and Tsukamoto systems (a Mamdani system takes "
+                                  "centroid, bisector, mom, som or lom)")
+            if sugeno_terms and fis_type == "mamdani":
                 t = sugeno_terms[0]
                 raise ConfigError(f"{owner}: output term {t.name!r} is a Sugeno level "
-                                  f"({t.kind}); use fis_type='sugeno' or membership functions")
+                                  f"({t.kind}); use fis_type='sugeno' (or 'hybrid') or "
+                                  "membership functions")
+        level = self.level_defuzzification
+        if level is None:
+            level = self.defuzzification if weighted else "wtaver"
+        if level not in _SUGENO_DEFUZZ:
+            raise ConfigError(f"{owner}.level_defuzzification = {level!r}: must be 'wtaver' or "
+                              "'wtsum'")
+        object.__setattr__(self, "level_defuzzification", level)
         if isinstance(self.resolution, bool) or not isinstance(self.resolution, int | np.integer) \
                 or self.resolution < 3:
             raise ConfigError(f"{owner}.resolution = {self.resolution!r}: must be an integer >= 3")
@@ -531,6 +579,9 @@ class FuzzySystem:
         if isinstance(self.samples, bool) or not isinstance(self.samples, int | np.integer) \
                 or self.samples < 2:
             raise ConfigError(f"{owner}.samples = {self.samples!r}: must be an integer >= 2")
+        if self.evaluation == "matlab" and fis_type not in ("mamdani", "sugeno"):
+            raise ConfigError(f"{owner}.evaluation = 'matlab': only for Mamdani and Sugeno "
+                              f"systems (this one is {fis_type})")
         object.__setattr__(self, "samples", int(self.samples))
         object.__setattr__(self, "inputs", inputs)
         object.__setattr__(self, "outputs", outputs)
@@ -561,7 +612,7 @@ class FuzzySystem:
                     raise ConfigError(f"{owner}: rule '{r}' names unknown output variable "
                                       f"{var!r} (outputs: {', '.join(out_index)})")
                 neg, tname = _split_not(term)
-                if neg and fis_type == "sugeno":
+                if neg and (weighted or outputs[out_index[var]] in level_outputs):
                     raise ConfigError(f"{owner}: rule '{r}': a Sugeno conclusion cannot be "
                                       "negated")
                 oi = out_index[var]
@@ -658,7 +709,8 @@ class FuzzySystem:
         partition), "exact" (piecewise-linear envelope), "quadrature", "sugeno" or
         "matlab-grid" (MATLAB's sampled output universe, ``evaluation="matlab"``)."""
         names = {_inf.MODE_FAST: "fast", _inf.MODE_EXACT: "exact", _inf.MODE_QUAD: "quadrature",
-                 _inf.MODE_SUGENO: "sugeno", _inf.MODE_GRID: "matlab-grid"}
+                 _inf.MODE_SUGENO: "sugeno", _inf.MODE_GRID: "matlab-grid",
+                 _inf.MODE_TSUKAMOTO: "tsukamoto"}
         ints = self._compiled.ints
         off = int(ints[_inf.H_OFF_OUT])
         return {v.name: names[int(ints[off + _inf.OUT_STRIDE * o + _inf.OUT_MODE])]
@@ -672,6 +724,9 @@ class FuzzySystem:
         fast = fast and not matlab  # MATLAB's arithmetic on the general path only
         n_in, n_out, n_rules = len(self.inputs), len(self.outputs), len(self.rules)
         sugeno = self.fis_type == "sugeno"
+        # MATLAB's operators have exact paths; fuzzylite's others go through quadrature.
+        standard = (self.implication in ("min", "prod") and self.and_method in ("min", "prod")
+                    and self.or_method in ("max", "probor"))
         # Term blocks: each variable's terms, then (outputs) the complements of the terms that
         # negated conclusions use, as extra terms of type TERM_NOT + type.
         blocks: list[list[tuple[int, tuple[float, ...], Term]]] = []
@@ -702,13 +757,16 @@ class FuzzySystem:
         out_peaks: list[list[float] | None] = []
         for o, out_var in enumerate(self.outputs):
             peaks = None
-            if sugeno:
+            if self.fis_type == "tsukamoto":
+                mode = inf.MODE_TSUKAMOTO
+            elif out_var.terms[0].sugeno:
                 mode = inf.MODE_SUGENO
             elif matlab:
                 mode = inf.MODE_GRID
-            elif self.aggregation == "max" and all(t.piecewise_linear for t in out_var.terms):
+            elif (self.aggregation == "max" and self.implication in ("min", "prod")
+                  and all(t.piecewise_linear for t in out_var.terms)):
                 peaks = (_partition_peaks(out_var, output=True)
-                         if fast and self.defuzzification == "centroid"
+                         if fast and standard and self.defuzzification == "centroid"
                          and not complement_index[o] else None)
                 mode = inf.MODE_FAST if peaks is not None else inf.MODE_EXACT
             else:
@@ -718,10 +776,12 @@ class FuzzySystem:
         # Per-rule strengths: for aggregations that cannot merge rules, and for MATLAB's
         # arithmetic (its sums run over the rules in order; its Sugeno average over all rules).
         per_rule = per_rule_strengths or matlab or (not sugeno and (
-            self.aggregation == "probor"
-            or (self.aggregation == "sum" and self.implication == "min")))
-        in_peaks = [_partition_peaks(v, output=False) for v in self.inputs]
-        fast_inputs = (fast and n_in == 2 and all(p is not None for p in in_peaks)
+            self.aggregation not in ("max", "sum")
+            or (self.aggregation == "sum" and self.implication != "prod")))
+        in_peaks = [_partition_peaks(v, output=False) if v.clamp else None
+                    for v in self.inputs]
+        fast_inputs = (fast and n_in == 2 and self.and_method in ("min", "prod")
+                       and all(p is not None for p in in_peaks)
                        and all(conn == "and" and ante[0] > 0 and ante[1] > 0
                                for ante, _, conn, _ in self._encoded_rules))
 
@@ -757,8 +817,9 @@ class FuzzySystem:
             fb = f_off_in + inf.INF_STRIDE * i
             ints_l[ib + inf.IN_N_TERMS] = len(v.terms)
             ints_l[ib + inf.IN_FIRST] = term_first[i]
-            floats_l[fb + inf.INF_LO] = v.lo
-            floats_l[fb + inf.INF_HI] = v.hi
+            # An input that is not clamped (fuzzylite's lock-range: false) has an open range.
+            floats_l[fb + inf.INF_LO] = v.lo if v.clamp else -math.inf
+            floats_l[fb + inf.INF_HI] = v.hi if v.clamp else math.inf
             peaks = in_peaks[i]
             if fast_inputs and peaks is not None:
                 ints_l[ib + inf.IN_F_PEAKS] = len(floats_l)
@@ -867,8 +928,8 @@ class FuzzySystem:
         ints = np.array(ints_l, dtype=np.int64)
         floats = np.array(floats_l, dtype=np.float64)
         # The short kernel path: fast cells, and every output a fast centroid or Sugeno level.
-        all_fast = fast_inputs and not per_rule and all(
-            m in (inf.MODE_FAST, inf.MODE_SUGENO) for m in modes)
+        all_fast = (fast_inputs and not per_rule and self.fis_type in ("mamdani", "sugeno")
+                    and all(m in (inf.MODE_FAST, inf.MODE_SUGENO) for m in modes))
 
         # Scratch layout, in the order of the inference module's docstring.
         w_x = n_terms
@@ -899,6 +960,7 @@ class FuzzySystem:
             w_rules=w_rules, w_breaks=w_breaks, w_lines=w_lines, w_pieces=w_pieces,
             w_stack=w_stack, w_leaves=w_leaves, max_leaves=inf.QUAD_MAX_LEAVES, w_bpts=w_bpts,
             max_bpts=max_bpts, matlab=int(matlab), samples=self.samples,
+            level_defuzz=inf.DEFUZZ_CODES[cast(str, self.level_defuzzification)],
             work_size=work_size)
         return CompiledFIS(ints=ints, floats=floats, work_size=int(work_size),
                            input_names=self.input_names, output_names=self.output_names,
@@ -977,7 +1039,7 @@ class FuzzySystem:
         kw: dict[str, object] = {k: getattr(self, k) for k in (
             "inputs", "outputs", "rules", "and_method", "or_method", "implication",
             "aggregation", "defuzzification", "name", "resolution", "fis_type", "evaluation",
-            "samples")}
+            "samples", "level_defuzzification")}
         kw.update(changes)
         return FuzzySystem(**kw)  # type: ignore[arg-type]
 

@@ -459,6 +459,171 @@ class LinearZ(_LinearRamp):
     matlab_type: ClassVar[str] = "linzmf"
 
 
+# --- fuzzylite's terms -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Rectangle(Trapezoid):
+    """1 on ``[start, end]``, 0 elsewhere (fuzzylite ``Rectangle``; a trapezoid with vertical
+    edges, integrated exactly)."""
+
+    kind: ClassVar[str] = "rectangle"
+
+    def __init__(self, name: str, start: float, end: float) -> None:
+        lo, hi = sorted((_finite(f"Rectangle({name!r})", "start", start),
+                         _finite(f"Rectangle({name!r})", "end", end)))
+        super().__init__(name, lo, lo, hi, hi)
+
+    def params(self) -> tuple[float, ...]:
+        return (self.a, self.d)
+
+    def matlab_params(self) -> tuple[float, ...]:
+        return (self.a, self.b, self.c, self.d)
+
+    def mirrored(self, lo: float, hi: float) -> Rectangle:
+        s = lo + hi
+        return Rectangle(self.name, s - self.d, s - self.a)
+
+    def __repr__(self) -> str:
+        return f"Rectangle({self.name!r}, {self.a!r}, {self.d!r})"
+
+
+@dataclass(frozen=True)
+class _FuzzyliteShape(_MatlabShape):
+    """A fuzzylite term: parameters in fuzzylite's order, validated by :meth:`_check`."""
+
+    #: The type name fuzzylite writes into .fis files (its extension of MATLAB's format).
+    fis_name: ClassVar[str] = ""
+
+
+@dataclass(frozen=True)
+class Binary(_FuzzyliteShape):
+    """1 from ``start`` on in the direction of ``direction`` (``direction > start``: for
+    ``x >= start``; ``direction < start``: for ``x <= start``), 0 elsewhere (fuzzylite
+    ``Binary``; piecewise constant, integrated exactly)."""
+
+    start: float = 0.0
+    direction: float = 1.0
+    kind: ClassVar[str] = "binary"
+    code: ClassVar[int] = _inf.TERM_BINARY
+    piecewise_linear: ClassVar[bool] = True
+    fis_name: ClassVar[str] = "binarymf"
+    fields: ClassVar[tuple[str, ...]] = ("start", "direction")
+
+    def _check(self) -> str:
+        return "" if self.direction != self.start else "direction must differ from start"
+
+    def vertices(self) -> tuple[float, ...]:
+        return (self.start,)
+
+
+@dataclass(frozen=True)
+class Spike(_FuzzyliteShape):
+    """``exp(-|10 (x - center) / width|)`` (fuzzylite ``Spike``)."""
+
+    center: float = 0.0
+    width: float = 1.0
+    kind: ClassVar[str] = "spike"
+    code: ClassVar[int] = _inf.TERM_SPIKE
+    fis_name: ClassVar[str] = "spikemf"
+    fields: ClassVar[tuple[str, ...]] = ("center", "width")
+
+    def _check(self) -> str:
+        return "" if self.width > 0 else "width must be > 0"
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.center,)
+
+
+@dataclass(frozen=True)
+class Cosine(_FuzzyliteShape):
+    """``(1 + cos(2 pi (x - center) / width)) / 2`` on ``[center - width / 2, center +
+    width / 2]``, 0 elsewhere (fuzzylite ``Cosine``)."""
+
+    center: float = 0.0
+    width: float = 1.0
+    kind: ClassVar[str] = "cosine"
+    code: ClassVar[int] = _inf.TERM_COSINE
+    fis_name: ClassVar[str] = "cosinemf"
+    fields: ClassVar[tuple[str, ...]] = ("center", "width")
+
+    def _check(self) -> str:
+        return "" if self.width > 0 else "width must be > 0"
+
+    def knots(self) -> tuple[float, ...]:
+        h = 0.5 * self.width
+        return (self.center - h, self.center, self.center + h)
+
+
+@dataclass(frozen=True)
+class Concave(_FuzzyliteShape):
+    """fuzzylite ``Concave``: for ``inflection <= end``, ``(end - inflection) / (2 end -
+    inflection - x)`` below ``end`` and 1 from ``end`` on (0.5 at the inflection); mirrored
+    for ``inflection > end``. Monotonic (a Tsukamoto term)."""
+
+    inflection: float = 0.0
+    end: float = 1.0
+    kind: ClassVar[str] = "concave"
+    code: ClassVar[int] = _inf.TERM_CONCAVE
+    fis_name: ClassVar[str] = "concavemf"
+    fields: ClassVar[tuple[str, ...]] = ("inflection", "end")
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.end,)
+
+
+@dataclass(frozen=True)
+class SemiEllipse(_FuzzyliteShape):
+    """The upper half of an ellipse over ``[start, end]``, height 1 (fuzzylite
+    ``SemiEllipse``)."""
+
+    start: float = 0.0
+    end: float = 1.0
+    kind: ClassVar[str] = "semi_ellipse"
+    code: ClassVar[int] = _inf.TERM_SEMIELLIPSE
+    fields: ClassVar[tuple[str, ...]] = ("start", "end")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.start > self.end:  # fuzzylite takes the smaller one as the start
+            start, end = self.end, self.start
+            object.__setattr__(self, "start", start)
+            object.__setattr__(self, "end", end)
+
+    def _check(self) -> str:
+        return "" if self.end != self.start else "start and end must differ"
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.start, 0.5 * (self.start + self.end), self.end)
+
+
+@dataclass(frozen=True)
+class Arc(_FuzzyliteShape):
+    """A quarter circle from 0 at ``start`` to 1 at ``end``, 1 beyond ``end`` (fuzzylite
+    ``Arc``; monotonic, a Tsukamoto term)."""
+
+    start: float = 0.0
+    end: float = 1.0
+    kind: ClassVar[str] = "arc"
+    code: ClassVar[int] = _inf.TERM_ARC
+    fields: ClassVar[tuple[str, ...]] = ("start", "end")
+
+    def _check(self) -> str:
+        return "" if self.end != self.start else "start and end must differ"
+
+    def knots(self) -> tuple[float, ...]:
+        return (self.start, self.end)
+
+
+def ramp(name: str, start: float, end: float) -> Term:
+    """fuzzylite's ``Ramp``: 0 at ``start`` rising (or falling) linearly to 1 at ``end``;
+    a :class:`RightShoulder` when ``start < end``, a :class:`LeftShoulder` otherwise (the same
+    memberships)."""
+    owner = f"Ramp({name!r})"
+    s, e = _finite(owner, "start", start), _finite(owner, "end", end)
+    if s == e:
+        raise ConfigError(f"{owner}: start = end = {s!r}: the ramp is undefined")
+    return RightShoulder(name, s, e) if s < e else LeftShoulder(name, e, s)
+
+
 # --- Sugeno output levels --------------------------------------------------------------------
 @dataclass(frozen=True)
 class Constant(Term):

@@ -508,6 +508,14 @@ class Binary(_FuzzyliteShape):
     fis_name: ClassVar[str] = "binarymf"
     fields: ClassVar[tuple[str, ...]] = ("start", "direction")
 
+    def __post_init__(self) -> None:
+        # The direction only matters by its side of start: fuzzylite writes -inf / inf.
+        d = self.direction
+        if isinstance(d, int | float) and math.isinf(d):
+            object.__setattr__(self, "direction", float(
+                _finite(f"Binary({self.name!r})", "start", self.start) + (1.0 if d > 0 else -1.0)))
+        super().__post_init__()
+
     def _check(self) -> str:
         return "" if self.direction != self.start else "direction must differ from start"
 

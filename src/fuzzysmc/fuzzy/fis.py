@@ -23,12 +23,26 @@ outputs integrated over it).
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 from ..errors import ConfigError, FileFormatError
+from . import inference as _inf
 from ._io import atomic_write_text, quote_line, read_text
 from .system import FuzzySystem, InputVariable, OutputVariable, Rule, iter_rule_codes
-from .terms import MATLAB_TERMS, LeftShoulder, RightShoulder, Term
+from .terms import (
+    MATLAB_TERMS,
+    Binary,
+    Concave,
+    Cosine,
+    LeftShoulder,
+    Rectangle,
+    RightShoulder,
+    Spike,
+    Term,
+    _FuzzyliteShape,
+    ramp,
+)
 
 _SECTION = re.compile(r"^\[([^\]]*)\]$")
 _SECTION_NAME = re.compile(r"^(System|Input[1-9]\d*|Output[1-9]\d*|Rules)$")
@@ -56,6 +70,9 @@ def _rule_numbers(line: str) -> list[float] | None:
 _SYSTEM_KEYS = {"Name", "Type", "Version", "NumInputs", "NumOutputs", "NumRules", "AndMethod",
                 "OrMethod", "ImpMethod", "AggMethod", "DefuzzMethod"}
 _VARIABLE_KEYS = {"Name", "Range", "NumMFs"}
+# Older fuzzylite releases write these two into [OutputN] (the value when nothing fires and
+# "lock the previous value").
+_OUTPUT_KEYS = _VARIABLE_KEYS | {"Default", "Lock"}
 _FIS_METHODS = {
     "AndMethod": "and_method",
     "OrMethod": "or_method",
@@ -63,14 +80,30 @@ _FIS_METHODS = {
     "AggMethod": "aggregation",
     "DefuzzMethod": "defuzzification",
 }
+# MATLAB's operators first, then fuzzylite's names for its others (its .fis extension).
 _CHOICES = {
-    "and_method": ("min", "prod"),
-    "or_method": ("max", "probor"),
-    "implication": ("min", "prod"),
-    "aggregation": ("max", "sum", "probor"),
+    "and_method": tuple(_inf.TNORM_CODES),
+    "or_method": tuple(_inf.OR_CODES),
+    "implication": tuple(_inf.TNORM_CODES),
+    "aggregation": tuple(_inf.AGGREGATION_CODES),
 }
-_DEFUZZ = {"mamdani": ("centroid", "bisector", "mom", "som", "lom"),
-           "sugeno": ("wtaver", "wtsum")}
+_INTEGRAL = ("centroid", "bisector", "mom", "som", "lom")
+_WEIGHTED = ("wtaver", "wtsum")
+_DEFUZZ = {"mamdani": _INTEGRAL, "sugeno": _WEIGHTED, "tsukamoto": _WEIGHTED,
+           "hybrid": _INTEGRAL + _WEIGHTED}
+#: fuzzylite's names for its own terms in the .fis files it writes: name -> (count, builder).
+FUZZYLITE_FIS_TERMS: dict[str, tuple[int, Callable[[str, tuple[float, ...]], Term]]] = {
+    "rectmf": (2, lambda n, p: Rectangle(n, p[0], p[1])),
+    "rampmf": (2, lambda n, p: ramp(n, p[0], p[1])),
+    "binarymf": (2, lambda n, p: Binary(n, p[0], p[1])),
+    "spikemf": (2, lambda n, p: Spike(n, p[0], p[1])),
+    "cosinemf": (2, lambda n, p: Cosine(n, p[0], p[1])),
+    "concavemf": (2, lambda n, p: Concave(n, p[0], p[1])),
+}
+# fuzzylite writes a hedge into a rule index as a fraction added to it.
+_HEDGE_FRACTIONS = {0.2: "very", 0.3: "extremely", 0.05: "somewhat", 0.01: "seldom", 0.99: "any"}
+# ... and, in fuzzylite 6, binarymf with its closing quote missing.
+_MF_BINARY_BUG = re.compile(r"^'([^']*)'\s*:\s*'(binarymf)\s*,\s*\[([^\]]*)\]$")
 
 
 def _num(v: float) -> str:
@@ -78,6 +111,9 @@ def _num(v: float) -> str:
 
 
 def _mf_text(term: Term, lo: float, hi: float) -> str:
+    if isinstance(term, _FuzzyliteShape) and term.fis_name:
+        p = " ".join(_num(v) for v in term.params())
+        return f"'{term.name}':'{term.fis_name}',[{p}]"
     if term.matlab_type:
         p = " ".join(_num(v) for v in term.matlab_params())
         return f"'{term.name}':'{term.matlab_type}',[{p}]"
@@ -90,7 +126,8 @@ def _mf_text(term: Term, lo: float, hi: float) -> str:
         foot = max(term.b, hi) + width
         p = " ".join(_num(v) for v in (term.a, term.b, foot, foot))
         return f"'{term.name}':'trapmf',[{p}]"
-    raise ConfigError(f"term {term.name!r}: {type(term).__name__} cannot be written to .fis")
+    raise ConfigError(f"term {term.name!r}: {type(term).__name__} has no .fis form (MATLAB's or "
+                      "fuzzylite's); write a .fll file")
 
 
 def to_fis(system: FuzzySystem) -> str:
@@ -167,7 +204,8 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
         if not kv:
             raise fail(n, f"expected Key=value in [{current}], got {quote_line(line)}")
         key, val = kv.group(1), kv.group(2).strip()
-        known = _SYSTEM_KEYS if current == "System" else _VARIABLE_KEYS
+        known = (_SYSTEM_KEYS if current == "System" else
+                 _OUTPUT_KEYS if current.startswith("Output") else _VARIABLE_KEYS)
         if key not in known and not (current != "System" and re.fullmatch(r"MF[1-9]\d*", key)):
             raise fail(n, f"unknown key {quote_line(key)} in [{current}] (known: "
                           f"{', '.join(sorted(known))}{', MF1..' if current != 'System' else ''})")
@@ -206,15 +244,14 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
         raise fail(1, "missing section [System]")
     n, fis_type = string("System", "Type")
     fis_type = fis_type.lower()
-    if fis_type not in ("mamdani", "sugeno"):
-        hint = {"tsukamoto": "a fuzzylite extension: Tsukamoto systems are not supported",
-                "hybrid": "a fuzzylite extension: hybrid (Mamdani and Sugeno outputs in one "
-                          "system) is not supported",
+    if fis_type not in ("mamdani", "sugeno", "tsukamoto", "hybrid"):
+        hint = {"inversetsukamoto": "fuzzylite's inverse Tsukamoto systems are not supported",
                 "type-2": "interval type-2 systems are not supported",
                 "mamdanitype2": "interval type-2 systems are not supported",
                 "sugenotype2": "interval type-2 systems are not supported"}.get(
                     fis_type.replace(" ", ""), "unknown system type")
-        raise fail(n, f"Type={quote_line(fis_type)}: expected 'mamdani' or 'sugeno' ({hint})")
+        raise fail(n, f"Type={quote_line(fis_type)}: expected 'mamdani' or 'sugeno' (or "
+                      f"fuzzylite's 'tsukamoto', 'hybrid'): {hint}")
     _, name = string("System", "Name")
     options: dict[str, str] = {}
     for key, field in _FIS_METHODS.items():
@@ -225,8 +262,10 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
         if val not in allowed:
             raise fail(n, f"{key}={quote_line(val)}: not supported for a {fis_type} system "
                           f"(use one of {', '.join(allowed)})")
-        if fis_type == "sugeno" and field in ("implication", "aggregation"):
+        if fis_type in ("sugeno", "tsukamoto") and field in ("implication", "aggregation"):
             continue  # MATLAB ignores them for Sugeno systems (product and sum by definition)
+        if fis_type == "hybrid" and field == "defuzzification" and val in _WEIGHTED:
+            field = "level_defuzzification"  # fuzzylite writes the first output's defuzzifier
         options[field] = val
 
     _, n_inputs = integer("System", "NumInputs")
@@ -254,20 +293,25 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
             terms: list[Term] = []
             for j in range(1, n_terms + 1):
                 n_mf, mf = get(sec, f"MF{j}")
-                m = _MF.match(mf)
+                m = _MF.match(mf) or _MF_BINARY_BUG.match(mf)
                 if not m:
                     raise fail(n_mf, f"MF{j}={quote_line(mf)}: expected 'name':'type',[params]")
                 tname, ttype, raw = m.group(1), m.group(2), m.group(3)
                 p = numbers(n_mf, f"MF{j}", raw)
-                if ttype not in MATLAB_TERMS:
+                if ttype in ("discretemf", "function"):
+                    raise fail(n_mf, f"MF{j} type '{ttype}': fuzzylite's "
+                                     f"{'Discrete' if ttype == 'discretemf' else 'Function'} "
+                                     "term is not supported")
+                if ttype not in MATLAB_TERMS and ttype not in FUZZYLITE_FIS_TERMS:
                     raise fail(n_mf, f"MF{j} type {quote_line(ttype)} is not a MATLAB "
-                                     f"membership function (known: {', '.join(MATLAB_TERMS)})")
-                count_p, build = MATLAB_TERMS[ttype]
+                                     f"membership function (known: {', '.join(MATLAB_TERMS)}; "
+                                     f"fuzzylite's {', '.join(FUZZYLITE_FIS_TERMS)})")
+                count_p, build = (MATLAB_TERMS.get(ttype) or FUZZYLITE_FIS_TERMS[ttype])
                 if kind == "Input" and ttype in ("constant", "linear"):
                     raise fail(n_mf, f"MF{j} '{ttype}' is a Sugeno output level, not allowed "
                                      "on an input")
-                if kind == "Output" and (fis_type == "sugeno") != (ttype in ("constant",
-                                                                           "linear")):
+                level = ttype in ("constant", "linear")
+                if kind == "Output" and fis_type != "hybrid" and (fis_type == "sugeno") != level:
                     raise fail(n_mf, f"MF{j} '{ttype}' on an output of a {fis_type} system "
                                      "(Sugeno outputs take constant or linear, Mamdani "
                                      "outputs membership functions)")
@@ -286,9 +330,26 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
                      and not 1 <= int(k[2:]) <= n_terms]
             if extra:
                 raise fail(sections[sec][extra[0]][0], f"{extra[0]} beyond NumMFs={n_terms}")
-            cls = InputVariable if kind == "Input" else OutputVariable
+            extra_kw: dict[str, float] = {}
+            if kind == "Output" and "Default" in sections[sec]:
+                n_def, raw_default = sections[sec]["Default"]
+                try:
+                    extra_kw["default"] = float(raw_default)
+                except ValueError:
+                    raise fail(n_def, f"Default={quote_line(raw_default)}: expected a number "
+                                      "(or nan)") from None
+            if kind == "Output" and "Lock" in sections[sec]:
+                n_lock, lock = sections[sec]["Lock"]
+                if lock.strip() not in ("0", "false"):
+                    raise fail(n_lock, f"Lock={quote_line(lock)}: fuzzylite's lock of the "
+                                       "previous value (state between evaluations) is not "
+                                       "supported")
             try:
-                out.append(cls(vname, (bounds[0], bounds[1]), tuple(terms)))
+                if kind == "Input":
+                    out.append(InputVariable(vname, (bounds[0], bounds[1]), tuple(terms)))
+                else:
+                    out.append(OutputVariable(vname, (bounds[0], bounds[1]), tuple(terms),
+                                              **extra_kw))
             except ConfigError as exc:
                 at = n_range if "range" in str(exc) else n_name
                 raise fail(at, f"[{sec}]: {exc}") from None
@@ -317,7 +378,10 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
         indices = values[:-2] + [values[-1]]
         bad = next((x for x in indices if x != int(x)), None)
         if bad is not None:
-            raise fail(n, f"rule {quote_line(line)}: index {bad!r} is not a whole number")
+            hedge = _HEDGE_FRACTIONS.get(round(abs(bad) - int(abs(bad)), 6))
+            raise fail(n, f"rule {quote_line(line)}: index {bad!r} is not a whole number"
+                          + (f" (fuzzylite's hedge '{hedge}' written into the index, which is "
+                             "not supported)" if hedge else ""))
         ante = [int(x) for x in values[:len(inputs)]]
         cons = [int(x) for x in values[len(inputs):len(inputs) + len(outputs)]]
         conn = {1: "and", 2: "or"}.get(int(values[-1]))

@@ -825,7 +825,9 @@ EPILOG_FUZZY = """examples:
   fuzzysmc fuzzy eval tipper.fis --inputs in.csv --matlab     MATLAB's evalfis numbers
   fuzzysmc fuzzy explain fls1.fis --inputs e=0.3,de=-0.1 --out why   which rules fired
 
-FILE.fis may be any MATLAB Mamdani or Sugeno system (every built-in membership function).
+FILE.fis may be any MATLAB Mamdani or Sugeno system (every built-in membership function) or
+a .fis file fuzzylite wrote (its terms, operators, Tsukamoto and hybrid systems); FILE.fll a
+fuzzylite system (docs/fuzzy.md lists what is read and what is refused).
 in.csv has a header row with one column per input variable, by name (other columns are
 ignored; a UTF-8 byte-order mark is accepted, a duplicated column is an error); out.csv has the
 input columns and one column per output variable, written atomically (--out - or no --out:
@@ -846,7 +848,8 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
                          description="Write FLS1, FLS2 or a system read from a .fis file as "
                                      "a MATLAB .fis or a fuzzylite .fll file.",
                          epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ex.add_argument("source", metavar="SOURCE", help="paper-fls1, paper-fls2 or FILE.fis")
+    ex.add_argument("source", metavar="SOURCE",
+                    help="paper-fls1, paper-fls2, FILE.fis or FILE.fll")
     ex.add_argument("--format", choices=("fis", "fll"), required=True, help="file format")
     ex.add_argument("--out", metavar="FILE", required=True, help="file to write")
     ex.add_argument("--orientation", choices=("text", "paper"), default="text",
@@ -857,7 +860,7 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
     ev = fsub.add_parser("eval", help="evaluate a .fis file on a CSV of inputs",
                          description="Evaluate a MATLAB .fis system on every row of a CSV file.",
                          epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ev.add_argument("file", metavar="FILE.fis", help="the system")
+    ev.add_argument("file", metavar="FILE.fis", help="the system (.fis, or .fll: fuzzylite)")
     ev.add_argument("--inputs", metavar="IN.csv", required=True, help="inputs, by column name")
     ev.add_argument("--out", metavar="OUT.csv", default="-",
                     help="where to write the results (default: standard output)")
@@ -876,7 +879,7 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
                                      "(inputs with their memberships, implied sets, aggregate, "
                                      "the crisp value marked).",
                          epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
-    xp.add_argument("file", metavar="FILE.fis", help="the system")
+    xp.add_argument("file", metavar="FILE.fis", help="the system (.fis, or .fll: fuzzylite)")
     xp.add_argument("--inputs", metavar="NAME=VALUE,...", required=True,
                     help="the input point, e.g. e=0.3,de=-0.1")
     xp.add_argument("--out", metavar="DIR", required=True, help="folder to write into")
@@ -887,18 +890,26 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
     xp.set_defaults(func=_cmd_fuzzy_explain)
 
 
+def _read_system(path: str) -> FuzzySystem:
+    """A .fll file (fuzzylite) by its suffix, anything else as a .fis file."""
+    from .fuzzy.fis import read_fis
+    from .fuzzy.fll import read_fll
+
+    return read_fll(path) if path.lower().endswith(".fll") else read_fis(path)
+
+
 def _fuzzy_source(source: str, orientation: str) -> FuzzySystem:
     from .fuzzy import fls1, fls2
-    from .fuzzy.fis import read_fis
 
     if source == "paper-fls1":
         return fls1()
     if source == "paper-fls2":
         return fls2(orientation)
-    if source.lower().endswith(".fis"):
-        return read_fis(source)
+    if source.lower().endswith((".fis", ".fll")):
+        return _read_system(source)
     from .errors import ConfigError
-    raise ConfigError(f"SOURCE = {source!r}: expected paper-fls1, paper-fls2 or a .fis file")
+    raise ConfigError(f"SOURCE = {source!r}: expected paper-fls1, paper-fls2, a .fis or a .fll "
+                      "file")
 
 
 def _cmd_fuzzy_export(args: argparse.Namespace) -> int:
@@ -922,11 +933,10 @@ def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
 
     from .fuzzy._io import check_writable
     from .fuzzy.csvio import read_inputs_csv, write_results_csv
-    from .fuzzy.fis import read_fis
 
     if args.out != "-":
         check_writable(args.out)
-    system = read_fis(args.file)
+    system = _read_system(args.file)
     if args.matlab or args.samples != 101:
         system = system.with_options(evaluation="matlab" if args.matlab else "exact",
                                      samples=args.samples)
@@ -965,11 +975,10 @@ def _point(text: str) -> dict[str, float]:
 def _cmd_fuzzy_explain(args: argparse.Namespace) -> int:
     from .files import OutputFolder
     from .fuzzy.explain import write_explanation
-    from .fuzzy.fis import read_fis
 
     OutputFolder(args.out, label="--out")  # validates the folder before any work
     point = _point(args.inputs)
-    system = read_fis(args.file)
+    system = _read_system(args.file)
     if args.matlab:
         system = system.with_options(evaluation="matlab")
     ex = system.explain(**point)

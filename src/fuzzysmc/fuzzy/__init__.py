@@ -1,11 +1,11 @@
-"""Mamdani and Sugeno fuzzy inference: terms (every MATLAB membership function), variables,
-rules, systems, the compiled exact kernel, the paper's supervisors FLS1 / FLS2, and MATLAB
-``.fis`` / fuzzylite ``.fll`` interop."""
+"""Mamdani, Sugeno, Tsukamoto and hybrid fuzzy inference: terms (every MATLAB membership function
+and fuzzylite's), variables, rules, systems, the compiled exact kernel, the paper's supervisors
+FLS1 / FLS2, MATLAB ``.fis`` and fuzzylite ``.fll`` interop, and ``explain``."""
 
 from __future__ import annotations
 
 from .fis import from_fis, read_fis, to_fis, write_fis
-from .fll import to_fll, write_fll
+from .fll import from_fll, read_fll, to_fll, write_fll
 from .inference import infer, infer_batch
 from .paper import (
     ORIENTATIONS,
@@ -27,8 +27,12 @@ from .system import (
 )
 from .terms import (
     MATLAB_TERMS,
+    Arc,
     Bell,
+    Binary,
+    Concave,
     Constant,
+    Cosine,
     DiffSigmoid,
     Gaussian,
     Gaussian2,
@@ -38,13 +42,17 @@ from .terms import (
     LinearZ,
     PiShape,
     ProdSigmoid,
+    Rectangle,
     RightShoulder,
+    SemiEllipse,
     Sigmoid,
+    Spike,
     SShape,
     Term,
     Trapezoid,
     Triangle,
     ZShape,
+    ramp,
     uniform_triangles,
 )
 
@@ -55,9 +63,13 @@ __all__ = [
     "TABLE_K",
     "TABLE_K_TEXT",
     "TABLE_LAMBDA",
+    "Arc",
     "Bell",
+    "Binary",
     "CompiledFIS",
+    "Concave",
     "Constant",
+    "Cosine",
     "DiffSigmoid",
     "FuzzySystem",
     "Gaussian",
@@ -70,10 +82,13 @@ __all__ = [
     "OutputVariable",
     "PiShape",
     "ProdSigmoid",
+    "Rectangle",
     "RightShoulder",
     "Rule",
     "SShape",
+    "SemiEllipse",
     "Sigmoid",
+    "Spike",
     "Term",
     "Trapezoid",
     "Triangle",
@@ -82,9 +97,12 @@ __all__ = [
     "fls1",
     "fls2",
     "from_fis",
+    "from_fll",
     "infer",
     "infer_batch",
+    "ramp",
     "read_fis",
+    "read_fll",
     "table_rules",
     "to_fis",
     "to_fll",

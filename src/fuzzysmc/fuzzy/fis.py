@@ -110,7 +110,11 @@ def _num(v: float) -> str:
     return repr(float(v))
 
 
-def _mf_text(term: Term, lo: float, hi: float) -> str:
+def _mf_text(term: Term, lo: float, hi: float, fuzzylite: bool = False) -> str:
+    if fuzzylite and isinstance(term, LeftShoulder | RightShoulder):
+        # A Tsukamoto term must stay a ramp (fuzzylite's rampmf), not become a trapezoid.
+        start, end = (term.a, term.b) if isinstance(term, RightShoulder) else (term.b, term.a)
+        return f"'{term.name}':'rampmf',[{_num(start)} {_num(end)}]"
     if isinstance(term, _FuzzyliteShape) and term.fis_name:
         p = " ".join(_num(v) for v in term.params())
         return f"'{term.name}':'{term.fis_name}',[{p}]"
@@ -150,7 +154,8 @@ def to_fis(system: FuzzySystem) -> str:
         for i, v in enumerate(variables, start=1):
             lines += ["", f"[{kind}{i}]", f"Name='{v.name}'",
                       f"Range=[{_num(v.lo)} {_num(v.hi)}]", f"NumMFs={len(v.terms)}"]
-            lines += [f"MF{j}={_mf_text(t, v.lo, v.hi)}" for j, t in enumerate(v.terms, start=1)]
+            lines += [f"MF{j}={_mf_text(t, v.lo, v.hi, system.fis_type == 'tsukamoto')}"
+                      for j, t in enumerate(v.terms, start=1)]
     lines += ["", "[Rules]"]
     for ante, cons, conn, weight in iter_rule_codes(system):
         lines.append(f"{' '.join(map(str, ante))}, {' '.join(map(str, cons))} "

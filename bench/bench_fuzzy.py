@@ -107,6 +107,22 @@ def baseline_ab(src: str, repeats: int, n: int) -> None:
             out = np.empty(c.n_outputs)
             loop(c.ints, c.floats, work, xs, out)
             cases.append((label, who, loop, c, work, out, xs, []))
+        # The general engine (user systems): the same system without the fast path.
+        for who, loop, system in (("baseline general", base_loop, theirs),
+                                  ("this general", _scalar_loop, ours)):
+            c = system._compile(False, fast=False)
+            work = c.new_work()
+            out = np.empty(c.n_outputs)
+            loop(c.ints, c.floats, work, xs, out)
+            cases.append((f"{label} general", who, loop, c, work, out, xs, []))
+    xs = rng.uniform(0.0, 1.0, (n, 2))
+    for who, loop, system in (("baseline infer", base_loop, base.read_fis(EXAMPLE_FIS)),
+                              ("this infer", _scalar_loop, read_fis(EXAMPLE_FIS))):
+        c = system.compile()
+        work = c.new_work()
+        out = np.empty(c.n_outputs)
+        loop(c.ints, c.floats, work, xs, out)
+        cases.append(("Sugeno K example", who, loop, c, work, out, xs, []))
     for _ in range(repeats):
         for _, _, loop, c, work, out, xs, times in cases:
             t0 = time.perf_counter()
@@ -236,6 +252,15 @@ def main() -> None:
     print(f"  {'Sugeno K example (9 rules)':28s} {ns_sug:10.1f} {fast_sug:11.1f}")
     print(f"  {'FLS1, Gaussian outputs':28s} {ns_smooth:10.1f}   (adaptive quadrature, "
           f"{n_smooth} calls)")
+    print("\nFuzzySystem.explain (one point, 1001 samples per output; median of "
+          f"{args.repeats} x 50 calls)")
+    for label, system, point in (("FLS1", f1, {"e": 0.3, "de": -0.1}),
+                                 ("FLS2", f2, {"s": 0.3, "ds": 0.6}),
+                                 ("Sugeno K example", sug, {n: 0.4 for n in sug.input_names})):
+        system.explain(**point)
+        t = median_time(lambda s=system, p=point: [s.explain(**p) for _ in range(50)],
+                        args.repeats) / 50
+        print(f"  {label:28s} {t * 1e3:10.3f} ms/call")
 
     if args.baseline:
         baseline_ab(args.baseline, max(args.repeats, 15), min(args.scalar, 100_000))

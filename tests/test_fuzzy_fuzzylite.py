@@ -19,6 +19,7 @@ from fuzzysmc.fuzzy import (
     Binary,
     Concave,
     Cosine,
+    Discrete,
     FuzzySystem,
     Gaussian,
     InputVariable,
@@ -43,9 +44,7 @@ EXAMPLES = Path(fl.__file__).parent / "examples"
 
 # The shipped examples fuzzysmc refuses, with the construct it names.
 REFUSED = {
-    "mamdani/all_terms.fll": "Discrete",
-    "mamdani/laundry.fll": "Discrete",
-    "terms/discrete.fll": "Discrete",
+    "mamdani/laundry.fll": "chained rules",
     "terms/function.fll": "Function",
     "mamdani/octave/investment_portfolio.fll": "hedge 'extremely'",
     "takagi_sugeno/octave/sugeno_tip_calculator.fll": "hedge 'extremely'",
@@ -102,6 +101,8 @@ FUZZYLITE_TERMS = [
     Spike("t", 0.5, 0.4), Cosine("t", 0.45, 0.5), Concave("t", 0.3, 0.6),
     Concave("t", 0.7, 0.4), SemiEllipse("t", 0.2, 0.8), Arc("t", 0.2, 0.7), Arc("t", 0.8, 0.3),
     ramp("t", 0.2, 0.7), ramp("t", 0.9, 0.3),
+    Discrete("t", ((0.1, 0.0), (0.3, 1.0), (0.45, 0.4), (0.6, 0.9), (0.8, 0.0))),
+    Discrete("t", ((0.2, 0.3), (0.5, 1.0), (0.7, 0.6))),
 ]
 
 

@@ -78,6 +78,21 @@ def test_repeated_names_bound_by_index_and_zero_width_sugeno_range():
         f.compile(normalized=True)
 
 
+def test_fuzzylite_extended_fis_with_discrete_and_norms():
+    text = _edit("padded", "MF1='N':'trimf',[-2 -1 0 0]",
+                 "MF1='N':'discretemf',[-1 1 -0.5 0.8 0 0]").replace(
+        "AndMethod='min'", "AndMethod='einstein_product'").replace(
+        "MF2='medium':'trimf',[2 5 8 0]", "MF2='medium':'cosinemf',[5 6]")
+    f = from_fis(text, "ext.fis")
+    assert f.and_method == "einstein_product"
+    assert type(f.input("x").term("N")).__name__ == "Discrete"
+    x = _points(f, 30, 6)
+    np.testing.assert_allclose(f.evaluate(x), _fuzzylite(f, x, resolution=200_000), rtol=0,
+                               atol=1e-5 * 10)
+    again = from_fis(to_fis(f), "again.fis")
+    np.testing.assert_array_equal(again.evaluate(x), f.evaluate(x))
+
+
 def test_padded_parameters_repeated_key_and_bare_rule_lines():
     f = read_fis(DATA / "padded.fis")
     assert f.implication == "prod"  # the last ImpMethod line, as MATLAB's readfis
@@ -138,8 +153,10 @@ BAD = [
     (_edit("padded", "Type='mamdani'", "Type='type-2'"), "line 6: .*type-2 systems are not"),
     (_edit("decimal_indices", "2.000 0.000, 2.000", "2.200 0.000, 2.000"),
      "line 40: .*index 2.2 is not a whole number \\(fuzzylite's hedge 'very'"),
-    (_edit("padded", "MF1='N':'trimf',[-2 -1 0 0]", "MF1='N':'discretemf',[-2 0 -1 1 0 0]"),
-     "line 21: MF1 type 'discretemf': fuzzylite's Discrete term is not supported"),
+    (_edit("padded", "MF1='N':'trimf',[-2 -1 0 0]", "MF1='N':'function',[x*x]"),
+     "line 21: MF1=.*expected numbers|line 21: MF1 type 'function'"),
+    (_edit("padded", "MF1='N':'trimf',[-2 -1 0 0]", "MF1='N':'discretemf',[-2 0 -1]"),
+     "line 21: MF1 'discretemf' needs x y pairs"),
     (_edit("padded", "AndMethod='min'", "AndMethod='lukasiewicz'"),
      "line 10: AndMethod='lukasiewicz': not supported for a mamdani system"),
     (_text("padded")[:_text("padded").index("[Output1]")],

@@ -35,6 +35,7 @@ from .terms import (
     Binary,
     Concave,
     Cosine,
+    Discrete,
     LeftShoulder,
     Rectangle,
     RightShoulder,
@@ -115,6 +116,9 @@ def _mf_text(term: Term, lo: float, hi: float, fuzzylite: bool = False) -> str:
         # A Tsukamoto term must stay a ramp (fuzzylite's rampmf), not become a trapezoid.
         start, end = (term.a, term.b) if isinstance(term, RightShoulder) else (term.b, term.a)
         return f"'{term.name}':'rampmf',[{_num(start)} {_num(end)}]"
+    if isinstance(term, Discrete):
+        p = " ".join(_num(v) for v in term.params())
+        return f"'{term.name}':'discretemf',[{p}]"
     if isinstance(term, _FuzzyliteShape) and term.fis_name:
         p = " ".join(_num(v) for v in term.params())
         return f"'{term.name}':'{term.fis_name}',[{p}]"
@@ -303,10 +307,20 @@ def from_fis(text: str, source: str = "<string>") -> FuzzySystem:
                     raise fail(n_mf, f"MF{j}={quote_line(mf)}: expected 'name':'type',[params]")
                 tname, ttype, raw = m.group(1), m.group(2), m.group(3)
                 p = numbers(n_mf, f"MF{j}", raw)
-                if ttype in ("discretemf", "function"):
-                    raise fail(n_mf, f"MF{j} type '{ttype}': fuzzylite's "
-                                     f"{'Discrete' if ttype == 'discretemf' else 'Function'} "
-                                     "term is not supported")
+                if ttype == "function":
+                    raise fail(n_mf, f"MF{j} type 'function': fuzzylite's Function term (a "
+                                     "formula) is not supported")
+                if ttype == "discretemf":
+                    pairs = numbers(n_mf, f"MF{j}", raw)
+                    if len(pairs) < 4 or len(pairs) % 2:
+                        raise fail(n_mf, f"MF{j} 'discretemf' needs x y pairs (at least two), "
+                                         f"got {len(pairs)} numbers")
+                    try:
+                        terms.append(Discrete(tname, tuple(zip(pairs[0::2], pairs[1::2],
+                                                                strict=True))))
+                    except ConfigError as exc:
+                        raise fail(n_mf, f"MF{j}: {exc}") from None
+                    continue
                 if ttype not in MATLAB_TERMS and ttype not in FUZZYLITE_FIS_TERMS:
                     raise fail(n_mf, f"MF{j} type {quote_line(ttype)} is not a MATLAB "
                                      f"membership function (known: {', '.join(MATLAB_TERMS)}; "

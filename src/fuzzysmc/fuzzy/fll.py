@@ -32,6 +32,7 @@ from .terms import (
     Constant,
     Cosine,
     DiffSigmoid,
+    Discrete,
     Gaussian,
     Gaussian2,
     LeftShoulder,
@@ -91,6 +92,8 @@ def _term(t: Term) -> str:
         return f"SemiEllipse {_nums(t.start, t.end)}"
     if isinstance(t, Arc):
         return f"Arc {_nums(t.start, t.end)}"
+    if isinstance(t, Discrete):
+        return f"Discrete {_nums(*t.params())}"
     if isinstance(t, Trapezoid):
         return f"Trapezoid {_nums(t.a, t.b, t.c, t.d)}"
     if isinstance(t, Gaussian):
@@ -233,8 +236,17 @@ def _fll_term(name: str, kind: str, p: list[float], n_inputs: int
             return None, (f"Linear needs {n_inputs + 1} coefficients (one per input, then the "
                           f"constant), got {len(p)}")
         return Linear(name, tuple(p)), ""
-    if kind in ("Discrete", "Function"):
-        return None, f"fuzzylite's {kind} term is not supported"
+    if kind == "Discrete":
+        if len(p) % 2 == 1:
+            if p[-1] != 1.0:
+                return None, f"Discrete height {p[-1]!r}: only height 1 is supported"
+            p = p[:-1]
+        try:
+            return Discrete(name, tuple(zip(p[0::2], p[1::2], strict=True))), ""
+        except ConfigError as exc:
+            return None, str(exc)
+    if kind == "Function":
+        return None, "fuzzylite's Function term (a formula) is not supported"
     if kind not in arity:
         return None, f"unknown term type {kind!r}"
     n = arity[kind]
@@ -386,7 +398,7 @@ def from_fll(text: str, source: str = "<string>") -> FuzzySystem:
                 parts = v.split()
                 if len(parts) < 2:
                     raise fail(n, f"term: {quote_line(v)}: expected 'name Type parameters'")
-                if parts[1] in ("Function", "Discrete"):
+                if parts[1] == "Function":
                     raise fail(n, f"term {parts[0]!r}: fuzzylite's {parts[1]} term is not "
                                   "supported")
                 params = [number(n, f"term {parts[0]}", x) for x in parts[2:]]

@@ -211,10 +211,11 @@ TERM_COSINE = 18    # (center, width): (1 + cos(2 pi (x - center) / width)) / 2 
 TERM_CONCAVE = 19   # (inflection, end)
 TERM_SEMIELLIPSE = 20  # (start, end)
 TERM_ARC = 21       # (start, end): a quarter circle from 0 at start to 1 at end
+TERM_DISCRETE = 22  # (n, x1, y1, ..., xn, yn): linear interpolation, constant outside
 TERM_NOT = 32       # added to a type: the complement 1 - mu (negated conclusions)
 
 PIECEWISE_LINEAR_TYPES = (TERM_TRAPEZOID, TERM_LEFT, TERM_RIGHT, TERM_LINS, TERM_LINZ,
-                          TERM_BINARY)
+                          TERM_BINARY, TERM_DISCRETE)
 #: Monotonic terms with an inverse: the output terms a Tsukamoto system may use.
 TSUKAMOTO_TYPES = (TERM_LEFT, TERM_RIGHT, TERM_LINS, TERM_LINZ, TERM_SIGMOID, TERM_S, TERM_Z,
                    TERM_CONCAVE, TERM_ARC)
@@ -521,11 +522,62 @@ def membership_array(ttype, params, xs, out):
 
 
 # --- helpers of the general path (scalar results; the fast path calls none of them) -----------
+@njit(cache=True, nogil=True, error_model="numpy")
+def discrete_membership(fis_f, p, x):
+    """fuzzylite's ``Discrete`` term stored at ``fis_f[p:]`` as ``n, x1, y1, ..., xn, yn``
+    (increasing x): linear interpolation, the end values outside (``numpy.interp``)."""
+    n = int(fis_f[p])
+    if x != x:
+        return np.nan
+    if x <= fis_f[p + 1]:
+        return fis_f[p + 2]
+    if x >= fis_f[p + 2 * n - 1]:
+        return fis_f[p + 2 * n]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:  # bisection: x in [x_lo, x_hi)
+        mid = (lo + hi) // 2
+        if fis_f[p + 1 + 2 * mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    x0 = fis_f[p + 1 + 2 * lo]
+    y0 = fis_f[p + 2 + 2 * lo]
+    x1 = fis_f[p + 1 + 2 * hi]
+    y1 = fis_f[p + 2 + 2 * hi]
+    return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def discrete_slope(fis_f, p, x):
+    """d mu / dx of a ``Discrete`` term (as :func:`discrete_membership`) at a point that is not
+    one of its x values."""
+    n = int(fis_f[p])
+    for i in range(n - 1):
+        x0 = fis_f[p + 1 + 2 * i]
+        x1 = fis_f[p + 3 + 2 * i]
+        if x0 < x < x1:
+            return (fis_f[p + 4 + 2 * i] - fis_f[p + 2 + 2 * i]) / (x1 - x0)
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def discrete_array(params, xs, out):
+    """:func:`discrete_membership` of every ``xs[i]`` into ``out[i]``; ``params`` as stored."""
+    for i in range(xs.shape[0]):
+        out[i] = discrete_membership(params, 0, xs[i])
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _term_mu(fis_i, fis_f, g, y):
     t = fis_i[H_OFF_TERMS] + TI_STRIDE * g
     p = fis_i[t + TI_F_PARAMS]
-    return membership(fis_i[t + TI_TYPE], fis_f[p], fis_f[p + 1], fis_f[p + 2], fis_f[p + 3], y)
+    ttype = fis_i[t + TI_TYPE]
+    if ttype == TERM_DISCRETE:
+        return discrete_membership(fis_f, p, y)
+    if ttype == TERM_DISCRETE + TERM_NOT:
+        return 1.0 - discrete_membership(fis_f, p, y)
+    return membership(ttype, fis_f[p], fis_f[p + 1], fis_f[p + 2], fis_f[p + 3], y)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -1129,10 +1181,7 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                 u_hi = k + 2
         else:
             for g in range(first, first + fis_i[ib + IN_N_TERMS]):
-                t = off_tt + TI_STRIDE * g
-                p = fis_i[t + TI_F_PARAMS]
-                work[g] = membership(fis_i[t + TI_TYPE], fis_f[p], fis_f[p + 1], fis_f[p + 2],
-                                     fis_f[p + 3], x)
+                work[g] = _term_mu(fis_i, fis_f, g, x)
 
     # Rule firing. Rules are grouped (compile time) by the terms (t0, t1) they require of
     # inputs 0 and 1, so only the cells of non-zero pairs are visited (with fast cells, only

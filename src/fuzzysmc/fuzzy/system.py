@@ -372,6 +372,18 @@ _SUGENO_DEFUZZ = ("wtaver", "wtsum")
 EncodedRule = tuple[tuple[int, ...], tuple[tuple[int, bool] | None, ...], str, float]
 
 
+def _value_slope(code: int, params: tuple[float, ...], x: float) -> tuple[float, float]:
+    """The kernel's membership and slope of a piecewise-linear term at ``x`` (not a vertex)."""
+    base = code - _inf.TERM_NOT if code >= _inf.TERM_NOT else code
+    if base == _inf.TERM_DISCRETE:
+        arr = np.asarray(params, dtype=np.float64)
+        mu = float(_inf.discrete_membership(arr, 0, x))
+        slope = float(_inf.discrete_slope(arr, 0, x))
+        return (1.0 - mu, -slope) if code != base else (mu, slope)
+    return (float(_inf.membership(code, *params, x)),  # type: ignore[call-arg]
+            float(_inf.membership_slope(code, *params, x)))  # type: ignore[call-arg]
+
+
 def _partition_peaks(v: Variable, output: bool) -> list[float] | None:
     """The peaks of ``v``'s terms if they form a uniform triangular partition of its range in
     peak order (each foot at the neighbouring peak, outer feet anywhere outside); ``None``
@@ -888,12 +900,10 @@ class FuzzySystem:
                     xm = 0.5 * (x0 + x1)
                     n_cover = 0
                     for j, (code, params, _) in enumerate(block):
-                        mu = inf.membership(code, *params, xm)  # type: ignore[call-arg]
+                        mu, slope = _value_slope(code, params, xm)
                         if mu > 0.0:
                             # The term is linear on (x0, x1): store its value at x0, its slope
                             # and the slope's inverse (for the clip points).
-                            slope = inf.membership_slope(  # type: ignore[call-arg]
-                                code, *params, xm)
                             ints_l.append(first + j)
                             lines.extend((mu - slope * (xm - x0), slope,
                                           1.0 / slope if slope != 0.0 else 0.0))

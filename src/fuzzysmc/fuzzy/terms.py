@@ -621,6 +621,55 @@ class Arc(_FuzzyliteShape):
         return (self.start, self.end)
 
 
+@dataclass(frozen=True)
+class Discrete(Term):
+    """fuzzylite's ``Discrete``: the points ``((x1, y1), ..., (xn, yn))`` (x increasing, y in
+    [0, 1]) joined by straight lines, ``y1`` before ``x1`` and ``yn`` after ``xn``
+    (``numpy.interp``); piecewise linear, integrated exactly."""
+
+    points: tuple[tuple[float, float], ...] = ()
+    kind: ClassVar[str] = "discrete"
+    code: ClassVar[int] = _inf.TERM_DISCRETE
+    fis_name: ClassVar[str] = "discretemf"
+
+    def __post_init__(self) -> None:
+        owner = f"Discrete({self.name!r})"
+        check_name(owner, self.name)
+        try:
+            pts = tuple((_finite(owner, "x", x), _finite(owner, "y", y)) for x, y in self.points)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{owner}.points = {self.points!r}: must be (x, y) pairs"
+                              ) from None
+        if len(pts) < 2:
+            raise ConfigError(f"{owner}.points: needs at least 2 points, got {len(pts)}")
+        xs = [x for x, _ in pts]
+        if any(b <= a for a, b in zip(xs, xs[1:], strict=False)):
+            raise ConfigError(f"{owner}.points: x must increase strictly, got {xs[:8]}")
+        if any(not 0.0 <= y <= 1.0 for _, y in pts):
+            raise ConfigError(f"{owner}.points: y must lie in [0, 1]")
+        object.__setattr__(self, "points", pts)
+
+    def params(self) -> tuple[float, ...]:
+        return tuple(v for xy in self.points for v in xy)
+
+    def encoded(self) -> tuple[float, ...]:  # type: ignore[override]
+        return (float(len(self.points)),) + self.params()
+
+    def vertices(self) -> tuple[float, ...]:
+        return tuple(x for x, _ in self.points)
+
+    def membership(self, x: ArrayLike) -> np.ndarray:
+        xs = np.asarray(x, dtype=np.float64)
+        flat = np.ascontiguousarray(xs.ravel())
+        out = np.empty_like(flat)
+        _inf.discrete_array(np.asarray(self.encoded(), dtype=np.float64), flat, out)
+        return out.reshape(xs.shape)
+
+    def mirrored(self, lo: float, hi: float) -> Discrete:
+        s = lo + hi
+        return Discrete(self.name, tuple((s - x, y) for x, y in reversed(self.points)))
+
+
 def ramp(name: str, start: float, end: float) -> Term:
     """fuzzylite's ``Ramp``: 0 at ``start`` rising (or falling) linearly to 1 at ``end``;
     a :class:`RightShoulder` when ``start < end``, a :class:`LeftShoulder` otherwise (the same

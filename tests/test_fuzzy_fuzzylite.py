@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from fuzzysmc.cli import main
-from fuzzysmc.errors import FileFormatError
+from fuzzysmc.errors import ConfigError, FileFormatError
 from fuzzysmc.fuzzy import (
     Arc,
     Bell,
@@ -165,6 +165,73 @@ def test_every_norm_against_pyfuzzylite(norm):
         assert np.median(np.abs(got - ref)) < 1e-6 * 10
 
 
+ACTIVATIONS = ["first 2", "first 2 0.3", "last 1", "last 2 0.25", "highest 2", "lowest 1",
+               "proportional", "threshold > 0.3", "threshold <= 0.4", "threshold < 0.6"]
+
+
+@pytest.mark.parametrize("activation", ACTIVATIONS)
+@pytest.mark.parametrize("kind", ["mamdani", "sugeno"])
+def test_activation_methods_against_pyfuzzylite(activation, kind):
+    base = _norm_system()
+    if kind == "sugeno":
+        from fuzzysmc.fuzzy import Constant, Linear
+        u = OutputVariable("u", (0.0, 10.0), (Constant("s", 2.0), Linear("m", (1.0, 2.0, 4.0)),
+                                              Constant("l", 8.0)))
+        base = base.with_options(outputs=(u,), fis_type="sugeno", defuzzification="wtaver")
+    system = base.with_options(activation=activation)
+    text = to_fll(system, resolution=200_000)
+    if activation == "proportional":  # pyfuzzylite 8.0.6 fails on it (a shape error)
+        _check_proportional(base, system)
+        return
+    assert "activation: " + activation.split()[0].capitalize() in text
+    pts = np.column_stack([np.linspace(-1, 1, 61), np.linspace(0, 1, 61)[::-1]])
+    # pyfuzzylite's activation methods take one point at a time
+    ref = np.concatenate([_fuzzylite(text, ("e", "d"), p[None, :]) for p in pts])
+    got = system.evaluate(pts)
+    both = np.isnan(ref[:, 0])
+    # nothing triggered: fuzzylite's NaN, fuzzysmc's default (the middle of the range)
+    assert np.all(got[both, 0] == 5.0)
+    tol = 1e-12 if kind == "sugeno" else 2e-5 * 10
+    np.testing.assert_allclose(got[~both], ref[~both], rtol=0, atol=tol, err_msg=activation)
+    # and it changes something: not the general method's numbers everywhere
+    assert not np.array_equal(got, base.evaluate(pts))
+    again = from_fll(text, "again.fll")
+    assert again.activation == system.activation
+    np.testing.assert_array_equal(again.evaluate(pts), got)
+
+
+def _check_proportional(base, system):
+    pts = np.column_stack([np.linspace(-1, 1, 31), np.linspace(0, 1, 31)[::-1]])
+    got = system.evaluate(pts)
+    if base.fis_type == "sugeno":  # the normalisation cancels in a weighted average
+        np.testing.assert_allclose(got, base.evaluate(pts), rtol=0, atol=1e-12)
+        return
+    out = base.output("u")
+    y = np.linspace(0, 10, 200_001)
+    for p, value in zip(pts, got[:, 0], strict=True):
+        w = np.array([r.strength for r in base.explain(e=p[0], d=p[1]).rules])
+        w = w / w.sum()
+        agg = np.zeros_like(y)
+        for wi, rule in zip(w, base.rules, strict=True):
+            agg = np.maximum(agg, np.minimum(wi, out.term(dict(rule.conclusions)["u"])
+                                             .membership(y)))
+        ref = np.trapz(agg * y, y) / np.trapz(agg, y)
+        assert abs(value - ref) < 1e-6 * 10
+    assert not np.array_equal(got, base.evaluate(pts))
+
+
+def test_activation_validation_and_explain():
+    with pytest.raises(ConfigError, match="activation = 'highest 0'"):
+        _norm_system(activation="highest 0")
+    with pytest.raises(ConfigError, match="activation = 'threshold ~ 1'"):
+        _norm_system(activation="threshold ~ 1")
+    f = _norm_system(activation="highest 1")
+    ex = f.explain(e=0.1, d=0.5)
+    assert len(ex.fired) == 1 and ex.value("u") == f(e=0.1, d=0.5)["u"]
+    with pytest.raises(ConfigError, match="no .fis form"):
+        to_fis(f)
+
+
 def test_new_norms_are_exact_by_brute_force():
     # an independent numpy integration on 2e6 points of what the operators define
     system = _norm_system(and_method="einstein_product", or_method="hamacher_sum",
@@ -257,8 +324,8 @@ BAD_FLL = [
     ("Engine: x\nInputVariable: a\n  range: 0 1\n  term: A Triangle 0 0.5 1\n"
      "OutputVariable: y\n  range: 0 1\n  aggregation: Maximum\n  defuzzifier: Centroid\n"
      "  term: B Triangle 0 0.5 1\nRuleBlock:\n  implication: Minimum\n"
-     "  activation: Highest 2\n  rule: if a is A then y is B\n",
-     "line 12: activation: 'Highest 2': fuzzylite's activation methods"),
+     "  activation: Highest two\n  rule: if a is A then y is B\n",
+     "line 12: activation: 'Highest two': .*must be 'general'"),
     ("Engine: x\nInputVariable: a\n  range: 0 1\n  term: A Triangle 0 0.5 1\n"
      "OutputVariable: y\n  range: 0 1\n  aggregation: Maximum\n  defuzzifier: Centroid\n"
      "  term: B Triangle 0 0.5 1\nRuleBlock:\n  implication: Minimum\n"

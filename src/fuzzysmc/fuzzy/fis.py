@@ -140,6 +140,9 @@ def _mf_text(term: Term, lo: float, hi: float, fuzzylite: bool = False) -> str:
 
 def to_fis(system: FuzzySystem) -> str:
     """The ``.fis`` text of a system."""
+    if system.activation != "general":
+        raise ConfigError(f"FuzzySystem({system.name!r}): activation {system.activation!r} "
+                          "has no .fis form (write a .fll file)")
     lines = [
         "[System]",
         f"Name='{system.name}'",

@@ -23,7 +23,14 @@ from pathlib import Path
 
 from ..errors import ConfigError, FileFormatError
 from ._io import atomic_write_text, quote_line, read_text
-from .system import FuzzySystem, InputVariable, OutputVariable, Rule, iter_rule_codes
+from .system import (
+    FuzzySystem,
+    InputVariable,
+    OutputVariable,
+    Rule,
+    _activation_text,
+    iter_rule_codes,
+)
 from .terms import (
     Arc,
     Bell,
@@ -125,6 +132,14 @@ def _term(t: Term) -> str:
     raise ConfigError(f"term {t.name!r}: {type(t).__name__} cannot be written to .fll")
 
 
+def _activation_fll(text: str) -> str:
+    """fuzzylite's spelling of an activation method ("highest 2" -> "Highest 2")."""
+    words = text.split()
+    if words[0] in ("first", "last") and len(words) == 2:
+        words.append("0.0")  # fuzzylite reads both parameters
+    return " ".join([words[0].capitalize(), *words[1:]])
+
+
 def _identifiers(names: list[str]) -> list[str]:
     """A distinct fuzzylite identifier for every name, in order (repeated names get a suffix:
     fuzzylite's rules address terms by name)."""
@@ -181,7 +196,7 @@ def to_fll(system: FuzzySystem, resolution: int = 10_000) -> str:
               f"  conjunction: {_TNORM[system.and_method]}",
               f"  disjunction: {_SNORM[system.or_method]}",
               f"  implication: {_TNORM[system.implication] if any_mamdani else 'none'}",
-              "  activation: General"]
+              f"  activation: {_activation_fll(system.activation)}"]
     names_in = [variables[v.name] for v in system.inputs]
     names_out = [variables[v.name] for v in system.outputs]
     for ante, cons, conn, weight in iter_rule_codes(system):
@@ -222,6 +237,8 @@ _INTEGRAL = {"Centroid": "centroid", "Bisector": "bisector", "MeanOfMaximum": "m
              "SmallestOfMaximum": "som", "LargestOfMaximum": "lom"}
 _WEIGHTED = {"WeightedAverage": "wtaver", "WeightedSum": "wtsum"}
 _HEDGES = ("very", "somewhat", "seldom", "extremely", "any")
+_ACTIVATIONS = {"General": "general", "First": "first", "Last": "last", "Highest": "highest",
+                "Lowest": "lowest", "Proportional": "proportional", "Threshold": "threshold"}
 
 
 def _fll_term(name: str, kind: str, p: list[float], n_inputs: int
@@ -336,6 +353,7 @@ def from_fll(text: str, source: str = "<string>") -> FuzzySystem:
     norms: dict[str, tuple[int, str]] = {}
     rule_lines: list[tuple[int, str]] = []
     grouped: list[tuple[int, str, str]] = []  # weighted outputs with an aggregation
+    activations: list[tuple[int, str]] = []
     for section, value, n0, items in blocks:
         if section == "Engine":
             name = value or "fis"
@@ -344,9 +362,17 @@ def from_fll(text: str, source: str = "<string>") -> FuzzySystem:
             for n, key, v in items:
                 if key == "enabled" and not boolean(n, key, v):
                     raise fail(n, "a disabled rule block is not supported")
-                if key == "activation" and v != "General":
-                    raise fail(n, f"activation: {quote_line(v)}: fuzzylite's activation "
-                                  "methods other than General are not supported")
+                if key == "activation":
+                    words = v.split()
+                    if not words or words[0] not in _ACTIVATIONS:
+                        raise fail(n, f"activation: {quote_line(v)}: unknown activation method "
+                                      f"(known: {', '.join(_ACTIVATIONS)})")
+                    text_ = " ".join([_ACTIVATIONS[words[0]], *words[1:]])
+                    try:
+                        text_ = _activation_text("activation", text_)
+                    except ConfigError as exc:
+                        raise fail(n, f"activation: {quote_line(v)}: {exc}") from None
+                    activations.append((n, text_))
                 if key in ("conjunction", "disjunction", "implication") and v not in (
                         "none", ""):
                     table = _SNORM_NAMES if key == "disjunction" else _TNORM_NAMES
@@ -462,6 +488,14 @@ def from_fll(text: str, source: str = "<string>") -> FuzzySystem:
         elif members:
             key = "level_defuzzification" if fis_type == "hybrid" else "defuzzification"
             options[key] = members[0][2]
+    methods = {a for _, a in activations}
+    n_blocks = sum(1 for b in blocks if b[0] == "RuleBlock")
+    if methods - {"general"}:
+        if n_blocks > 1:
+            raise fail(activations[-1][0], "an activation method other than General acts on "
+                                           "its own rule block; several blocks with one are "
+                                           "not supported")
+        options["activation"] = activations[-1][1]
     for key, field in (("conjunction", "and_method"), ("disjunction", "or_method"),
                        ("implication", "implication")):
         if key in norms:

@@ -112,7 +112,12 @@ H_MAX_BPTS = 35
 H_MATLAB = 36     # 1: MATLAB's evalfis arithmetic (grid outputs, its no-rule and Sugeno sums)
 H_SAMPLES = 37    # MATLAB's NumSamplePoints of the output grid (MODE_GRID)
 H_LEVEL_DEFUZZ = 38  # DEFUZZ_WTAVER / DEFUZZ_WTSUM of the Sugeno and Tsukamoto outputs
-HEADER_SIZE = 39
+H_ACTIVATION = 39    # ACT_*: fuzzylite's activation method (which rules are triggered)
+H_ACT_RULES = 40     # its number of rules (first, last, highest, lowest)
+H_ACT_CMP = 41       # its comparison (threshold): CMP_*
+H_F_ACT = 42         # fis_f offset of its threshold
+H_OFF_ORDER = 43     # fis_i offset: written rule index of each compiled rule, then the inverse
+HEADER_SIZE = 44
 
 HEADER_FIELDS: dict[str, int] = {
     name[2:].lower(): value for name, value in dict(globals()).items()
@@ -168,6 +173,15 @@ AGG_BOUNDED_SUM, AGG_DRASTIC, AGG_EINSTEIN, AGG_HAMACHER, AGG_NILPOTENT, AGG_NOR
 DEFUZZ_CENTROID, DEFUZZ_BISECTOR, DEFUZZ_MOM, DEFUZZ_SOM, DEFUZZ_LOM = 0, 1, 2, 3, 4
 DEFUZZ_WTAVER, DEFUZZ_WTSUM = 5, 6
 CONN_AND, CONN_OR = 0, 1
+# fuzzylite's activation methods; ACT_GENERAL (every rule) is MATLAB's.
+ACT_GENERAL, ACT_FIRST, ACT_LAST, ACT_HIGHEST, ACT_LOWEST, ACT_PROPORTIONAL, ACT_THRESHOLD = (
+    range(7))
+ACTIVATION_CODES = {"general": ACT_GENERAL, "first": ACT_FIRST, "last": ACT_LAST,
+                    "highest": ACT_HIGHEST, "lowest": ACT_LOWEST,
+                    "proportional": ACT_PROPORTIONAL, "threshold": ACT_THRESHOLD}
+CMP_LT, CMP_LE, CMP_EQ, CMP_NE, CMP_GE, CMP_GT = range(6)
+COMPARISON_CODES = {"<": CMP_LT, "<=": CMP_LE, "==": CMP_EQ, "!=": CMP_NE, ">=": CMP_GE,
+                    ">": CMP_GT}
 
 TYPE_CODES = {"mamdani": TYPE_MAMDANI, "sugeno": TYPE_SUGENO, "tsukamoto": TYPE_TSUKAMOTO,
               "hybrid": TYPE_HYBRID}
@@ -1071,6 +1085,111 @@ def _uniform_centroid(fis_i, fis_f, work, base_o, clip):
     return area2, moment6
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _conclude(fis_i, fis_f, work, base, strength, n_in, n_out, sugeno, sum_merge):
+    """Merge one fired rule (record at ``fis_i[base]``, strength times weight) into the output
+    activations or the Sugeno sums."""
+    off_out = fis_i[H_OFF_OUT]
+    off_tt = fis_i[H_OFF_TERMS]
+    w_x = fis_i[H_W_X]
+    w_sums = fis_i[H_W_SUMS]
+    for o in range(n_out):
+        code = fis_i[base + 1 + n_in + o]
+        if code <= 0:
+            continue
+        out_mode = MODE_EXACT
+        if sugeno:
+            out_mode = fis_i[off_out + OUT_STRIDE * o + OUT_MODE]
+        if out_mode == MODE_TSUKAMOTO:
+            # fuzzylite groups a term's rules (unbounded sum), then inverts it
+            work[code - 1] += strength
+        elif out_mode == MODE_SUGENO:
+            # Level z of the rule: constant, or linear in the clamped inputs.
+            tr = off_tt + TI_STRIDE * (code - 1)
+            p = fis_i[tr + TI_F_PARAMS]
+            if fis_i[tr + TI_TYPE] == TERM_CONSTANT:
+                z = fis_f[p]
+            else:
+                z = fis_f[p + n_in]
+                for v in range(n_in):
+                    z += fis_f[p + v] * work[w_x + v]
+            work[w_sums + 2 * o] += strength * z
+            work[w_sums + 2 * o + 1] += strength
+        elif sum_merge:
+            work[code - 1] += strength  # sum aggregation, product implication
+        else:
+            # max() compiles to a select: no mispredicted branch per rule.
+            work[code - 1] = max(work[code - 1], strength)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _activate(fis_i, fis_f, work):
+    """fuzzylite's activation methods on the per-rule strengths in ``work[w_rules:]``, in
+    place: the rules not triggered get 0 (Proportional: every strength divided by their sum).
+    First / Last / Highest / Lowest count rules in the written order (ties: the earlier rule),
+    as pyfuzzylite does."""
+    act = fis_i[H_ACTIVATION]
+    n_rules = fis_i[H_N_RULES]
+    w = fis_i[H_W_RULES]
+    order = fis_i[H_OFF_ORDER]
+    n_keep = fis_i[H_ACT_RULES]
+    thr = fis_f[fis_i[H_F_ACT]]
+    if act == ACT_FIRST or act == ACT_LAST:
+        kept = 0
+        for k in range(n_rules):
+            i = k if act == ACT_FIRST else n_rules - 1 - k
+            r = fis_i[order + n_rules + i]  # compiled index of written rule i
+            d = work[w + r]
+            if kept < n_keep and d > 0.0 and d >= thr:
+                kept += 1
+            else:
+                work[w + r] = 0.0
+    elif act == ACT_HIGHEST or act == ACT_LOWEST:
+        # Pick n_keep times the extreme positive strength (earlier rule on ties), marking the
+        # picked ones negative; then drop the others and restore the signs.
+        for _ in range(n_keep):
+            best = -1
+            for i in range(n_rules):
+                r = fis_i[order + n_rules + i]
+                d = work[w + r]
+                if d > 0.0 and (best < 0 or (d > work[w + best] if act == ACT_HIGHEST
+                                             else d < work[w + best])):
+                    best = r
+            if best < 0:
+                break
+            work[w + best] = -work[w + best]
+        for r in range(n_rules):
+            d = work[w + r]
+            work[w + r] = -d if d < 0.0 else 0.0
+    elif act == ACT_PROPORTIONAL:
+        total = 0.0
+        for r in range(n_rules):
+            if work[w + r] > 0.0:
+                total += work[w + r]
+        if total > 0.0:
+            for r in range(n_rules):
+                if work[w + r] > 0.0:
+                    work[w + r] /= total
+    elif act == ACT_THRESHOLD:
+        cmp = fis_i[H_ACT_CMP]
+        for r in range(n_rules):
+            d = work[w + r]
+            if cmp == CMP_LT:
+                keep = d < thr
+            elif cmp == CMP_LE:
+                keep = d <= thr
+            elif cmp == CMP_EQ:
+                keep = d == thr
+            elif cmp == CMP_NE:
+                keep = d != thr
+            elif cmp == CMP_GE:
+                keep = d >= thr
+            else:
+                keep = d > thr
+            if not keep:
+                work[w + r] = 0.0
+
+
 # --- the kernel --------------------------------------------------------------------------------
 @njit(cache=True, nogil=True, error_model="numpy")
 def infer(fis_i, fis_f, work, inputs, outputs):
@@ -1115,6 +1234,7 @@ def infer(fis_i, fis_f, work, inputs, outputs):
     sugeno = fis_i[H_FIS_TYPE] != TYPE_MAMDANI  # some outputs take weighted levels
     per_rule = fis_i[H_PER_RULE] == 1
     sum_merge = fis_i[H_AGGREGATION] == AGG_SUM and not per_rule
+    activation = fis_i[H_ACTIVATION] != ACT_GENERAL  # (then per_rule too)
     fast = fis_i[H_FAST_INPUTS] == 1
     stride = 1 + n_in + n_out
     off_r = fis_i[H_OFF_RULES]
@@ -1242,33 +1362,16 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                     continue
                 if per_rule:
                     work[w_rules + r] = strength
-                for o in range(n_out):
-                    code = fis_i[base + 1 + n_in + o]
-                    if code <= 0:
-                        continue
-                    out_mode = MODE_EXACT
-                    if sugeno:
-                        out_mode = fis_i[off_out + OUT_STRIDE * o + OUT_MODE]
-                    if out_mode == MODE_TSUKAMOTO:
-                        # fuzzylite groups a term's rules (unbounded sum), then inverts it
-                        work[code - 1] += strength
-                    elif out_mode == MODE_SUGENO:
-                        # Level z of the rule: constant, or linear in the clamped inputs.
-                        tr = off_tt + TI_STRIDE * (code - 1)
-                        p = fis_i[tr + TI_F_PARAMS]
-                        if fis_i[tr + TI_TYPE] == TERM_CONSTANT:
-                            z = fis_f[p]
-                        else:
-                            z = fis_f[p + n_in]
-                            for v in range(n_in):
-                                z += fis_f[p + v] * work[w_x + v]
-                        work[w_sums + 2 * o] += strength * z
-                        work[w_sums + 2 * o + 1] += strength
-                    elif sum_merge:
-                        work[code - 1] += strength  # sum aggregation, product implication
-                    else:
-                        # max() compiles to a select: no mispredicted branch per rule.
-                        work[code - 1] = max(work[code - 1], strength)
+                    if activation:
+                        continue  # triggered below, after the activation method
+                _conclude(fis_i, fis_f, work, base, strength, n_in, n_out, sugeno, sum_merge)
+    if activation:
+        _activate(fis_i, fis_f, work)
+        for r in range(fis_i[H_N_RULES]):
+            strength = work[w_rules + r]
+            if strength > 0.0:
+                _conclude(fis_i, fis_f, work, off_r + r * stride, strength, n_in, n_out, sugeno,
+                          sum_merge)
     if fast:
         # The input slots the fast path wrote, back to zero (the others were never touched).
         work[first0 + t_lo] = 0.0

@@ -372,6 +372,47 @@ _SUGENO_DEFUZZ = ("wtaver", "wtsum")
 EncodedRule = tuple[tuple[int, ...], tuple[tuple[int, bool] | None, ...], str, float]
 
 
+def _activation_parts(text: str) -> tuple[str, int, str, float]:
+    """(method, number of rules, comparison, threshold) of a normalised activation text."""
+    parts = text.split()
+    method = parts[0]
+    if method in ("first", "last"):
+        return method, int(parts[1]), ">=", float(parts[2]) if len(parts) > 2 else 0.0
+    if method in ("highest", "lowest"):
+        return method, int(parts[1]), ">=", 0.0
+    if method == "threshold":
+        return method, 0, parts[1], float(parts[2])
+    return method, 0, ">=", 0.0
+
+
+def _activation_text(owner: str, value: object) -> str:
+    """Validate an activation method ("general", "highest 2", "threshold >= 0.5", ...) and
+    return it normalised (lower case, single blanks)."""
+    bad = ConfigError(f"{owner}.activation = {value!r}: must be 'general', 'first N [T]', "
+                      "'last N [T]', 'highest N', 'lowest N', 'proportional' or "
+                      "'threshold OP T' (OP one of <, <=, ==, !=, >=, >)")
+    if not isinstance(value, str) or not value.split():
+        raise bad
+    parts = value.lower().split()
+    method, args = parts[0], parts[1:]
+    try:
+        if method in ("general", "proportional") and not args:
+            return method
+        if method in ("first", "last") and 1 <= len(args) <= 2:
+            n = int(args[0])
+            t = float(args[1]) if len(args) == 2 else 0.0
+            if n >= 1 and math.isfinite(t):
+                return f"{method} {n} {t!r}"
+        if method in ("highest", "lowest") and len(args) == 1 and int(args[0]) >= 1:
+            return f"{method} {int(args[0])}"
+        if (method == "threshold" and len(args) == 2 and args[0] in _inf.COMPARISON_CODES
+                and math.isfinite(float(args[1]))):
+            return f"threshold {args[0]} {float(args[1])!r}"
+    except ValueError:
+        pass
+    raise bad
+
+
 def _value_slope(code: int, params: tuple[float, ...], x: float) -> tuple[float, float]:
     """The kernel's membership and slope of a piecewise-linear term at ``x`` (not a vertex)."""
     base = code - _inf.TERM_NOT if code >= _inf.TERM_NOT else code
@@ -474,6 +515,13 @@ class FuzzySystem:
     level_defuzzification : {"wtaver", "wtsum"}, optional
         The weighted defuzzifier of the Sugeno outputs of a hybrid system (default "wtaver");
         for Sugeno and Tsukamoto systems it is ``defuzzification``.
+    activation : str
+        Which rules are triggered, fuzzylite's activation methods: "general" (every rule, the
+        default and MATLAB's), "first N [T]" / "last N [T]" (the first / last N rules in the
+        written order whose strength is > 0 and >= T, default T = 0), "highest N" / "lowest N"
+        (the N strongest / weakest with strength > 0; ties: the earlier rule),
+        "proportional" (strengths divided by their sum), "threshold OP T" (OP one of <, <=,
+        ==, !=, >=, >). Strengths are after the rule weights, as in fuzzylite.
     """
 
     inputs: tuple[InputVariable, ...]
@@ -490,6 +538,7 @@ class FuzzySystem:
     evaluation: str = "exact"
     samples: int = 101
     level_defuzzification: str | None = None
+    activation: str = "general"
     _encoded_rules: tuple[EncodedRule, ...] = field(default=(), init=False, repr=False,
                                                      compare=False)
 
@@ -591,6 +640,10 @@ class FuzzySystem:
         if isinstance(self.samples, bool) or not isinstance(self.samples, int | np.integer) \
                 or self.samples < 2:
             raise ConfigError(f"{owner}.samples = {self.samples!r}: must be an integer >= 2")
+        object.__setattr__(self, "activation", _activation_text(owner, self.activation))
+        if self.evaluation == "matlab" and self.activation != "general":
+            raise ConfigError(f"{owner}.evaluation = 'matlab': MATLAB has no activation "
+                              f"method (activation = {self.activation!r})")
         if self.evaluation == "matlab" and fis_type not in ("mamdani", "sugeno"):
             raise ConfigError(f"{owner}.evaluation = 'matlab': only for Mamdani and Sugeno "
                               f"systems (this one is {fis_type})")
@@ -787,7 +840,8 @@ class FuzzySystem:
             out_peaks.append(peaks)
         # Per-rule strengths: for aggregations that cannot merge rules, and for MATLAB's
         # arithmetic (its sums run over the rules in order; its Sugeno average over all rules).
-        per_rule = per_rule_strengths or matlab or (not sugeno and (
+        act = _activation_parts(self.activation)
+        per_rule = per_rule_strengths or matlab or act[0] != "general" or (not sugeno and (
             self.aggregation not in ("max", "sum")
             or (self.aggregation == "sum" and self.implication != "prod")))
         in_peaks = [_partition_peaks(v, output=False) if v.clamp else None
@@ -815,6 +869,8 @@ class FuzzySystem:
         f_off_out = f_off_in + inf.INF_STRIDE * n_in
         f_off_rules = f_off_out + inf.OUTF_STRIDE * n_out
         floats_l = [0.0] * (f_off_rules + n_rules)
+        f_act = len(floats_l)
+        floats_l.append(act[3])
 
         for g_block, block in enumerate(blocks):
             for j, (code, params, _) in enumerate(block):
@@ -935,6 +991,13 @@ class FuzzySystem:
             floats_l[fo + inf.OUTF_LO] = out_var.lo
             floats_l[fo + inf.OUTF_HI] = out_var.hi
             floats_l[fo + inf.OUTF_DEFAULT] = out_var.default_value
+        # The written order of the rules and its inverse (activation methods count in it).
+        off_order = len(ints_l)
+        ints_l.extend(rule_order)
+        inverse = [0] * n_rules
+        for r, original in enumerate(rule_order):
+            inverse[original] = r
+        ints_l.extend(inverse)
         ints = np.array(ints_l, dtype=np.int64)
         floats = np.array(floats_l, dtype=np.float64)
         # The short kernel path: fast cells, and every output a fast centroid or Sugeno level.
@@ -970,6 +1033,8 @@ class FuzzySystem:
             w_rules=w_rules, w_breaks=w_breaks, w_lines=w_lines, w_pieces=w_pieces,
             w_stack=w_stack, w_leaves=w_leaves, max_leaves=inf.QUAD_MAX_LEAVES, w_bpts=w_bpts,
             max_bpts=max_bpts, matlab=int(matlab), samples=self.samples,
+            activation=inf.ACTIVATION_CODES[act[0]], act_rules=act[1],
+            act_cmp=inf.COMPARISON_CODES[act[2]], f_act=f_act, off_order=off_order,
             level_defuzz=inf.DEFUZZ_CODES[cast(str, self.level_defuzzification)],
             work_size=work_size)
         return CompiledFIS(ints=ints, floats=floats, work_size=int(work_size),
@@ -1049,7 +1114,7 @@ class FuzzySystem:
         kw: dict[str, object] = {k: getattr(self, k) for k in (
             "inputs", "outputs", "rules", "and_method", "or_method", "implication",
             "aggregation", "defuzzification", "name", "resolution", "fis_type", "evaluation",
-            "samples", "level_defuzzification")}
+            "samples", "level_defuzzification", "activation")}
         kw.update(changes)
         return FuzzySystem(**kw)  # type: ignore[arg-type]
 

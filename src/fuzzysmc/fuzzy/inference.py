@@ -109,7 +109,15 @@ H_WORK_SIZE = 32
 H_ALL_FAST = 33
 H_W_BPTS = 34
 H_MAX_BPTS = 35
-HEADER_SIZE = 36
+H_MATLAB = 36     # 1: MATLAB's evalfis arithmetic (grid outputs, its no-rule and Sugeno sums)
+H_SAMPLES = 37    # MATLAB's NumSamplePoints of the output grid (MODE_GRID)
+H_LEVEL_DEFUZZ = 38  # DEFUZZ_WTAVER / DEFUZZ_WTSUM of the Sugeno and Tsukamoto outputs
+H_ACTIVATION = 39    # ACT_*: fuzzylite's activation method (which rules are triggered)
+H_ACT_RULES = 40     # its number of rules (first, last, highest, lowest)
+H_ACT_CMP = 41       # its comparison (threshold): CMP_*
+H_F_ACT = 42         # fis_f offset of its threshold
+H_OFF_ORDER = 43     # fis_i offset: written rule index of each compiled rule, then the inverse
+HEADER_SIZE = 44
 
 HEADER_FIELDS: dict[str, int] = {
     name[2:].lower(): value for name, value in dict(globals()).items()
@@ -141,7 +149,7 @@ OUTF_HI = 1
 OUTF_DEFAULT = 2
 OUTF_STRIDE = 3
 
-MODE_EXACT, MODE_FAST, MODE_QUAD, MODE_SUGENO = 0, 1, 2, 3
+MODE_EXACT, MODE_FAST, MODE_QUAD, MODE_SUGENO, MODE_GRID, MODE_TSUKAMOTO = 0, 1, 2, 3, 4, 5
 
 # --- term record -------------------------------------------------------------------------------
 TI_TYPE = 0
@@ -149,20 +157,46 @@ TI_F_PARAMS = 1
 TI_STRIDE = 2
 
 # --- method codes ----------------------------------------------------------------------------
-TYPE_MAMDANI, TYPE_SUGENO = 0, 1
-AND_MIN, AND_PROD = 0, 1
-OR_MAX, OR_PROBOR = 0, 1
-IMP_MIN, IMP_PROD = 0, 1
+TYPE_MAMDANI, TYPE_SUGENO, TYPE_TSUKAMOTO, TYPE_HYBRID = 0, 1, 2, 3
+# t-norms (conjunction, implication) and s-norms (disjunction; aggregation = AGG_* below):
+# fuzzylite's operators; the first two of each are MATLAB's.
+T_MIN, T_PROD, T_BOUNDED_DIFFERENCE, T_DRASTIC, T_EINSTEIN, T_HAMACHER, T_NILPOTENT = range(7)
+(S_MAX, S_PROBOR, S_BOUNDED_SUM, S_DRASTIC, S_EINSTEIN, S_HAMACHER, S_NILPOTENT, S_NORMALIZED,
+ S_SUM) = range(9)
+AND_MIN, AND_PROD = T_MIN, T_PROD
+OR_MAX, OR_PROBOR = S_MAX, S_PROBOR
+IMP_MIN, IMP_PROD = T_MIN, T_PROD
 AGG_MAX, AGG_SUM, AGG_PROBOR = 0, 1, 2
+# Further aggregations: AGG code = S code + 1 (S_BOUNDED_SUM .. S_NORMALIZED -> 3 .. 8).
+AGG_BOUNDED_SUM, AGG_DRASTIC, AGG_EINSTEIN, AGG_HAMACHER, AGG_NILPOTENT, AGG_NORMALIZED = range(
+    3, 9)
 DEFUZZ_CENTROID, DEFUZZ_BISECTOR, DEFUZZ_MOM, DEFUZZ_SOM, DEFUZZ_LOM = 0, 1, 2, 3, 4
 DEFUZZ_WTAVER, DEFUZZ_WTSUM = 5, 6
 CONN_AND, CONN_OR = 0, 1
+# fuzzylite's activation methods; ACT_GENERAL (every rule) is MATLAB's.
+ACT_GENERAL, ACT_FIRST, ACT_LAST, ACT_HIGHEST, ACT_LOWEST, ACT_PROPORTIONAL, ACT_THRESHOLD = (
+    range(7))
+ACTIVATION_CODES = {"general": ACT_GENERAL, "first": ACT_FIRST, "last": ACT_LAST,
+                    "highest": ACT_HIGHEST, "lowest": ACT_LOWEST,
+                    "proportional": ACT_PROPORTIONAL, "threshold": ACT_THRESHOLD}
+CMP_LT, CMP_LE, CMP_EQ, CMP_NE, CMP_GE, CMP_GT = range(6)
+COMPARISON_CODES = {"<": CMP_LT, "<=": CMP_LE, "==": CMP_EQ, "!=": CMP_NE, ">=": CMP_GE,
+                    ">": CMP_GT}
 
-TYPE_CODES = {"mamdani": TYPE_MAMDANI, "sugeno": TYPE_SUGENO}
-AND_CODES = {"min": AND_MIN, "prod": AND_PROD}
-OR_CODES = {"max": OR_MAX, "probor": OR_PROBOR}
-IMPLICATION_CODES = {"min": IMP_MIN, "prod": IMP_PROD}
-AGGREGATION_CODES = {"max": AGG_MAX, "sum": AGG_SUM, "probor": AGG_PROBOR}
+TYPE_CODES = {"mamdani": TYPE_MAMDANI, "sugeno": TYPE_SUGENO, "tsukamoto": TYPE_TSUKAMOTO,
+              "hybrid": TYPE_HYBRID}
+TNORM_CODES = {"min": T_MIN, "prod": T_PROD, "bounded_difference": T_BOUNDED_DIFFERENCE,
+               "drastic_product": T_DRASTIC, "einstein_product": T_EINSTEIN,
+               "hamacher_product": T_HAMACHER, "nilpotent_minimum": T_NILPOTENT}
+AND_CODES = TNORM_CODES
+OR_CODES = {"max": S_MAX, "probor": S_PROBOR, "bounded_sum": S_BOUNDED_SUM,
+            "drastic_sum": S_DRASTIC, "einstein_sum": S_EINSTEIN, "hamacher_sum": S_HAMACHER,
+            "nilpotent_maximum": S_NILPOTENT, "normalized_sum": S_NORMALIZED, "sum": S_SUM}
+IMPLICATION_CODES = TNORM_CODES
+AGGREGATION_CODES = {"max": AGG_MAX, "sum": AGG_SUM, "probor": AGG_PROBOR,
+                     "bounded_sum": AGG_BOUNDED_SUM, "drastic_sum": AGG_DRASTIC,
+                     "einstein_sum": AGG_EINSTEIN, "hamacher_sum": AGG_HAMACHER,
+                     "nilpotent_maximum": AGG_NILPOTENT, "normalized_sum": AGG_NORMALIZED}
 DEFUZZ_CODES = {"centroid": DEFUZZ_CENTROID, "bisector": DEFUZZ_BISECTOR, "mom": DEFUZZ_MOM,
                 "som": DEFUZZ_SOM, "lom": DEFUZZ_LOM, "wtaver": DEFUZZ_WTAVER,
                 "wtsum": DEFUZZ_WTSUM}
@@ -184,9 +218,21 @@ TERM_LINS = 12      # linsmf (a, b)
 TERM_LINZ = 13      # linzmf (a, b)
 TERM_CONSTANT = 14  # Sugeno constant (c,)
 TERM_LINEAR = 15    # Sugeno linear (p1 .. pn, c)
+# fuzzylite's terms (parameters in fuzzylite's order)
+TERM_BINARY = 16    # (start, direction): 1 from start towards direction, else 0
+TERM_SPIKE = 17     # (center, width): exp(-|10 (x - center) / width|)
+TERM_COSINE = 18    # (center, width): (1 + cos(2 pi (x - center) / width)) / 2 within width
+TERM_CONCAVE = 19   # (inflection, end)
+TERM_SEMIELLIPSE = 20  # (start, end)
+TERM_ARC = 21       # (start, end): a quarter circle from 0 at start to 1 at end
+TERM_DISCRETE = 22  # (n, x1, y1, ..., xn, yn): linear interpolation, constant outside
 TERM_NOT = 32       # added to a type: the complement 1 - mu (negated conclusions)
 
-PIECEWISE_LINEAR_TYPES = (TERM_TRAPEZOID, TERM_LEFT, TERM_RIGHT, TERM_LINS, TERM_LINZ)
+PIECEWISE_LINEAR_TYPES = (TERM_TRAPEZOID, TERM_LEFT, TERM_RIGHT, TERM_LINS, TERM_LINZ,
+                          TERM_BINARY, TERM_DISCRETE)
+#: Monotonic terms with an inverse: the output terms a Tsukamoto system may use.
+TSUKAMOTO_TYPES = (TERM_LEFT, TERM_RIGHT, TERM_LINS, TERM_LINZ, TERM_SIGMOID, TERM_S, TERM_Z,
+                   TERM_CONCAVE, TERM_ARC)
 
 # Relative tolerance used to recognise the maximum plateau in mom / som / lom.
 _MOM_RTOL = 1e-12
@@ -323,7 +369,126 @@ def _base_membership(ttype, a, b, c, d, x):
         if x >= b:
             return 0.0
         return (b - x) / (b - a)
+    if ttype == TERM_BINARY:
+        if (b > a and x >= a) or (b < a and x <= a):
+            return 1.0
+        return 0.0
+    if ttype == TERM_SPIKE:
+        return math.exp(-abs(10.0 / b * (x - a)))
+    if ttype == TERM_COSINE:
+        if x < a - 0.5 * b or x > a + 0.5 * b:
+            return 0.0
+        return 0.5 * (1.0 + math.cos(2.0 / b * math.pi * (x - a)))
+    if ttype == TERM_CONCAVE:
+        if a <= b and x < b:
+            return (b - a) / (2.0 * b - a - x)
+        if a >= b and x > b:
+            return (a - b) / (a - 2.0 * b + x)
+        return 1.0
+    if ttype == TERM_SEMIELLIPSE:
+        if x < a or x > b:
+            return 0.0
+        r = 0.5 * (b - a)
+        z = x - (a + r)
+        return math.sqrt(max(r * r - z * z, 0.0)) / r
+    if ttype == TERM_ARC:
+        r = b - a
+        if (a < b and a <= x <= b) or (a > b and b <= x <= a):
+            z = x - b
+            return math.sqrt(max(r * r - z * z, 0.0)) / abs(r)
+        if (a < b and x > b) or (a > b and x < b):
+            return 1.0
+        return 0.0
     return np.nan
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def tsukamoto_level(ttype, a, b, w):
+    """The crisp value ``z`` where a monotonic term (``TSUKAMOTO_TYPES``, parameters as
+    :func:`membership`) reaches the degree ``w`` (fuzzylite's ``Term.tsukamoto``)."""
+    if ttype == TERM_RIGHT or ttype == TERM_LINS:
+        return a + (b - a) * w
+    if ttype == TERM_LEFT or ttype == TERM_LINZ:
+        return b + (a - b) * w
+    if ttype == TERM_SIGMOID:
+        return b + math.log(1.0 / w - 1.0) / -a
+    if ttype == TERM_S:
+        if w <= 0.5:
+            return a + (b - a) * math.sqrt(w / 2.0)
+        return b - (b - a) * math.sqrt((1.0 - w) / 2.0)
+    if ttype == TERM_Z:
+        if w <= 0.5:
+            return b - (b - a) * math.sqrt(w / 2.0)
+        return a + (b - a) * math.sqrt((1.0 - w) / 2.0)
+    if ttype == TERM_CONCAVE:
+        return (a - b) / w + 2.0 * b - a
+    if ttype == TERM_ARC:
+        r = b - a
+        sign = -1.0 if a < b else 1.0
+        return b + sign * math.sqrt(max(r * r - (w * r) * (w * r), 0.0))
+    return np.nan
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _tnorm(code, a, b):
+    """t-norm ``code`` (``T_*``) of ``a`` and ``b`` (fuzzylite's formulas)."""
+    if code == T_MIN:
+        return min(a, b)
+    if code == T_PROD:
+        return a * b
+    if code == T_BOUNDED_DIFFERENCE:
+        return max(0.0, a + b - 1.0)
+    if code == T_DRASTIC:
+        return min(a, b) if max(a, b) == 1.0 else 0.0
+    if code == T_EINSTEIN:
+        return (a * b) / (2.0 - (a + b - a * b))
+    if code == T_HAMACHER:
+        return (a * b) / (a + b - a * b) if a + b != 0.0 else 0.0
+    return min(a, b) if a + b > 1.0 else 0.0  # T_NILPOTENT
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _snorm(code, a, b):
+    """s-norm ``code`` (``S_*``) of ``a`` and ``b`` (fuzzylite's formulas)."""
+    if code == S_MAX:
+        return max(a, b)
+    if code == S_PROBOR:
+        return a + b - a * b
+    if code == S_BOUNDED_SUM:
+        return min(1.0, a + b)
+    if code == S_DRASTIC:
+        return max(a, b) if min(a, b) == 0.0 else 1.0
+    if code == S_EINSTEIN:
+        return (a + b) / (1.0 + a * b)
+    if code == S_HAMACHER:
+        return (a + b - 2.0 * a * b) / (1.0 - a * b) if a * b != 1.0 else 1.0
+    if code == S_NILPOTENT:
+        return max(a, b) if a + b < 1.0 else 1.0
+    if code == S_NORMALIZED:
+        return (a + b) / max(1.0, a + b)
+    return a + b  # S_SUM
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _aggregate(agg, m, v):
+    """Aggregation ``agg`` (``AGG_*``) of the running value ``m`` and one implied value."""
+    if agg == AGG_MAX:
+        return v if v > m else m
+    if agg == AGG_SUM:
+        return m + v
+    if agg == AGG_PROBOR:
+        return m + v - m * v
+    return _snorm(agg - 1, m, v)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _implication(imp, mu, alpha):
+    """Implication ``imp`` (a ``T_*`` code) of a membership and a firing strength."""
+    if imp == T_MIN:
+        return min(mu, alpha)
+    if imp == T_PROD:
+        return mu * alpha
+    return _tnorm(imp, mu, alpha)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -350,6 +515,8 @@ def membership_slope(ttype, a, b, c, d, x):
         if x <= c:
             return 0.0
         return -sign / (d - c)
+    if ttype == TERM_BINARY:
+        return 0.0
     if x <= a or x >= b:
         return 0.0
     if ttype == TERM_LEFT or ttype == TERM_LINZ:
@@ -369,17 +536,68 @@ def membership_array(ttype, params, xs, out):
 
 
 # --- helpers of the general path (scalar results; the fast path calls none of them) -----------
+@njit(cache=True, nogil=True, error_model="numpy")
+def discrete_membership(fis_f, p, x):
+    """fuzzylite's ``Discrete`` term stored at ``fis_f[p:]`` as ``n, x1, y1, ..., xn, yn``
+    (increasing x): linear interpolation, the end values outside (``numpy.interp``)."""
+    n = int(fis_f[p])
+    if x != x:
+        return np.nan
+    if x <= fis_f[p + 1]:
+        return fis_f[p + 2]
+    if x >= fis_f[p + 2 * n - 1]:
+        return fis_f[p + 2 * n]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:  # bisection: x in [x_lo, x_hi)
+        mid = (lo + hi) // 2
+        if fis_f[p + 1 + 2 * mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    x0 = fis_f[p + 1 + 2 * lo]
+    y0 = fis_f[p + 2 + 2 * lo]
+    x1 = fis_f[p + 1 + 2 * hi]
+    y1 = fis_f[p + 2 + 2 * hi]
+    return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def discrete_slope(fis_f, p, x):
+    """d mu / dx of a ``Discrete`` term (as :func:`discrete_membership`) at a point that is not
+    one of its x values."""
+    n = int(fis_f[p])
+    for i in range(n - 1):
+        x0 = fis_f[p + 1 + 2 * i]
+        x1 = fis_f[p + 3 + 2 * i]
+        if x0 < x < x1:
+            return (fis_f[p + 4 + 2 * i] - fis_f[p + 2 + 2 * i]) / (x1 - x0)
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def discrete_array(params, xs, out):
+    """:func:`discrete_membership` of every ``xs[i]`` into ``out[i]``; ``params`` as stored."""
+    for i in range(xs.shape[0]):
+        out[i] = discrete_membership(params, 0, xs[i])
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _term_mu(fis_i, fis_f, g, y):
     t = fis_i[H_OFF_TERMS] + TI_STRIDE * g
     p = fis_i[t + TI_F_PARAMS]
-    return membership(fis_i[t + TI_TYPE], fis_f[p], fis_f[p + 1], fis_f[p + 2], fis_f[p + 3], y)
+    ttype = fis_i[t + TI_TYPE]
+    if ttype == TERM_DISCRETE:
+        return discrete_membership(fis_f, p, y)
+    if ttype == TERM_DISCRETE + TERM_NOT:
+        return 1.0 - discrete_membership(fis_f, p, y)
+    return membership(ttype, fis_f[p], fis_f[p + 1], fis_f[p + 2], fis_f[p + 3], y)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _aggregated(fis_i, fis_f, work, o, y):
     """The aggregated output set of output ``o`` at ``y`` (general path)."""
-    clip = fis_i[H_IMPLICATION] == IMP_MIN
+    imp = fis_i[H_IMPLICATION]
     agg = fis_i[H_AGGREGATION]
     m = 0.0
     if fis_i[H_PER_RULE] == 1:
@@ -395,13 +613,7 @@ def _aggregated(fis_i, fis_f, work, o, y):
             if code <= 0:
                 continue
             mu = _term_mu(fis_i, fis_f, code - 1, y)
-            v = min(mu, alpha) if clip else mu * alpha
-            if agg == AGG_SUM:
-                m += v
-            elif agg == AGG_PROBOR:
-                m = m + v - m * v
-            elif v > m:
-                m = v
+            m = _aggregate(agg, m, _implication(imp, mu, alpha))
         return m
     base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
     first = fis_i[base_o + OUT_FIRST]
@@ -410,7 +622,7 @@ def _aggregated(fis_i, fis_f, work, o, y):
         if alpha <= 0.0:
             continue
         mu = _term_mu(fis_i, fis_f, g, y)
-        v = min(mu, alpha) if clip else mu * alpha
+        v = _implication(imp, mu, alpha)
         if agg == AGG_SUM:
             m += v  # sum aggregation with product implication: alpha holds the rules' sum
         elif v > m:
@@ -444,8 +656,11 @@ def _gk15(fis_i, fis_f, work, o, a, b, mid):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _implied(fis_i, fis_f, g, alpha, clip, y):
+    # ``clip`` (min implication) is the common case; other t-norms from the header.
     mu = _term_mu(fis_i, fis_f, g, y)
-    return min(mu, alpha) if clip else mu * alpha
+    if clip:
+        return min(mu, alpha)
+    return _implication(fis_i[H_IMPLICATION], mu, alpha)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -870,6 +1085,111 @@ def _uniform_centroid(fis_i, fis_f, work, base_o, clip):
     return area2, moment6
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _conclude(fis_i, fis_f, work, base, strength, n_in, n_out, sugeno, sum_merge):
+    """Merge one fired rule (record at ``fis_i[base]``, strength times weight) into the output
+    activations or the Sugeno sums."""
+    off_out = fis_i[H_OFF_OUT]
+    off_tt = fis_i[H_OFF_TERMS]
+    w_x = fis_i[H_W_X]
+    w_sums = fis_i[H_W_SUMS]
+    for o in range(n_out):
+        code = fis_i[base + 1 + n_in + o]
+        if code <= 0:
+            continue
+        out_mode = MODE_EXACT
+        if sugeno:
+            out_mode = fis_i[off_out + OUT_STRIDE * o + OUT_MODE]
+        if out_mode == MODE_TSUKAMOTO:
+            # fuzzylite groups a term's rules (unbounded sum), then inverts it
+            work[code - 1] += strength
+        elif out_mode == MODE_SUGENO:
+            # Level z of the rule: constant, or linear in the clamped inputs.
+            tr = off_tt + TI_STRIDE * (code - 1)
+            p = fis_i[tr + TI_F_PARAMS]
+            if fis_i[tr + TI_TYPE] == TERM_CONSTANT:
+                z = fis_f[p]
+            else:
+                z = fis_f[p + n_in]
+                for v in range(n_in):
+                    z += fis_f[p + v] * work[w_x + v]
+            work[w_sums + 2 * o] += strength * z
+            work[w_sums + 2 * o + 1] += strength
+        elif sum_merge:
+            work[code - 1] += strength  # sum aggregation, product implication
+        else:
+            # max() compiles to a select: no mispredicted branch per rule.
+            work[code - 1] = max(work[code - 1], strength)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _activate(fis_i, fis_f, work):
+    """fuzzylite's activation methods on the per-rule strengths in ``work[w_rules:]``, in
+    place: the rules not triggered get 0 (Proportional: every strength divided by their sum).
+    First / Last / Highest / Lowest count rules in the written order (ties: the earlier rule),
+    as pyfuzzylite does."""
+    act = fis_i[H_ACTIVATION]
+    n_rules = fis_i[H_N_RULES]
+    w = fis_i[H_W_RULES]
+    order = fis_i[H_OFF_ORDER]
+    n_keep = fis_i[H_ACT_RULES]
+    thr = fis_f[fis_i[H_F_ACT]]
+    if act == ACT_FIRST or act == ACT_LAST:
+        kept = 0
+        for k in range(n_rules):
+            i = k if act == ACT_FIRST else n_rules - 1 - k
+            r = fis_i[order + n_rules + i]  # compiled index of written rule i
+            d = work[w + r]
+            if kept < n_keep and d > 0.0 and d >= thr:
+                kept += 1
+            else:
+                work[w + r] = 0.0
+    elif act == ACT_HIGHEST or act == ACT_LOWEST:
+        # Pick n_keep times the extreme positive strength (earlier rule on ties), marking the
+        # picked ones negative; then drop the others and restore the signs.
+        for _ in range(n_keep):
+            best = -1
+            for i in range(n_rules):
+                r = fis_i[order + n_rules + i]
+                d = work[w + r]
+                if d > 0.0 and (best < 0 or (d > work[w + best] if act == ACT_HIGHEST
+                                             else d < work[w + best])):
+                    best = r
+            if best < 0:
+                break
+            work[w + best] = -work[w + best]
+        for r in range(n_rules):
+            d = work[w + r]
+            work[w + r] = -d if d < 0.0 else 0.0
+    elif act == ACT_PROPORTIONAL:
+        total = 0.0
+        for r in range(n_rules):
+            if work[w + r] > 0.0:
+                total += work[w + r]
+        if total > 0.0:
+            for r in range(n_rules):
+                if work[w + r] > 0.0:
+                    work[w + r] /= total
+    elif act == ACT_THRESHOLD:
+        cmp = fis_i[H_ACT_CMP]
+        for r in range(n_rules):
+            d = work[w + r]
+            if cmp == CMP_LT:
+                keep = d < thr
+            elif cmp == CMP_LE:
+                keep = d <= thr
+            elif cmp == CMP_EQ:
+                keep = d == thr
+            elif cmp == CMP_NE:
+                keep = d != thr
+            elif cmp == CMP_GE:
+                keep = d >= thr
+            else:
+                keep = d > thr
+            if not keep:
+                work[w + r] = 0.0
+
+
 # --- the kernel --------------------------------------------------------------------------------
 @njit(cache=True, nogil=True, error_model="numpy")
 def infer(fis_i, fis_f, work, inputs, outputs):
@@ -911,9 +1231,10 @@ def infer(fis_i, fis_f, work, inputs, outputs):
     off_tt = fis_i[H_OFF_TERMS]
     and_m = fis_i[H_AND_METHOD]
     or_m = fis_i[H_OR_METHOD]
-    sugeno = fis_i[H_FIS_TYPE] == TYPE_SUGENO
+    sugeno = fis_i[H_FIS_TYPE] != TYPE_MAMDANI  # some outputs take weighted levels
     per_rule = fis_i[H_PER_RULE] == 1
     sum_merge = fis_i[H_AGGREGATION] == AGG_SUM and not per_rule
+    activation = fis_i[H_ACTIVATION] != ACT_GENERAL  # (then per_rule too)
     fast = fis_i[H_FAST_INPUTS] == 1
     stride = 1 + n_in + n_out
     off_r = fis_i[H_OFF_RULES]
@@ -980,10 +1301,7 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                 u_hi = k + 2
         else:
             for g in range(first, first + fis_i[ib + IN_N_TERMS]):
-                t = off_tt + TI_STRIDE * g
-                p = fis_i[t + TI_F_PARAMS]
-                work[g] = membership(fis_i[t + TI_TYPE], fis_f[p], fis_f[p + 1], fis_f[p + 2],
-                                     fis_f[p + 3], x)
+                work[g] = _term_mu(fis_i, fis_f, g, x)
 
     # Rule firing. Rules are grouped (compile time) by the terms (t0, t1) they require of
     # inputs 0 and 1, so only the cells of non-zero pairs are visited (with fast cells, only
@@ -999,7 +1317,14 @@ def infer(fis_i, fis_f, work, inputs, outputs):
             a1 = work[first1 + u] if paired else 0.0
             if paired and not a1 > 0.0:
                 continue
-            pair = (min(a0, a1) if and_m == AND_MIN else a0 * a1) if paired else 1.0
+            pair = 1.0
+            if paired:
+                if and_m == AND_MIN:
+                    pair = min(a0, a1)
+                elif and_m == AND_PROD:
+                    pair = a0 * a1
+                else:
+                    pair = _tnorm(and_m, a0, a1)
             v_first = 2 if paired else 0
             cell = off_gr + 2 * (t * (n1 + 1) + u)
             for r in range(fis_i[cell], fis_i[cell + 1]):
@@ -1021,39 +1346,32 @@ def infer(fis_i, fis_f, work, inputs, outputs):
                         if and_m == AND_MIN:
                             if m < strength:
                                 strength = m
-                        else:
+                        elif and_m == AND_PROD:
                             strength *= m
+                        else:
+                            strength = _tnorm(and_m, strength, m)
                     elif or_m == OR_MAX:
                         if m > strength:
                             strength = m
-                    else:
+                    elif or_m == OR_PROBOR:
                         strength = strength + m - strength * m
+                    else:
+                        strength = _snorm(or_m, strength, m)
                 strength *= fis_f[off_w + r]
                 if strength <= 0.0:
                     continue
                 if per_rule:
                     work[w_rules + r] = strength
-                for o in range(n_out):
-                    code = fis_i[base + 1 + n_in + o]
-                    if code <= 0:
-                        continue
-                    if sugeno:
-                        # Level z of the rule: constant, or linear in the clamped inputs.
-                        tr = off_tt + TI_STRIDE * (code - 1)
-                        p = fis_i[tr + TI_F_PARAMS]
-                        if fis_i[tr + TI_TYPE] == TERM_CONSTANT:
-                            z = fis_f[p]
-                        else:
-                            z = fis_f[p + n_in]
-                            for v in range(n_in):
-                                z += fis_f[p + v] * work[w_x + v]
-                        work[w_sums + 2 * o] += strength * z
-                        work[w_sums + 2 * o + 1] += strength
-                    elif sum_merge:
-                        work[code - 1] += strength  # sum aggregation, product implication
-                    else:
-                        # max() compiles to a select: no mispredicted branch per rule.
-                        work[code - 1] = max(work[code - 1], strength)
+                    if activation:
+                        continue  # triggered below, after the activation method
+                _conclude(fis_i, fis_f, work, base, strength, n_in, n_out, sugeno, sum_merge)
+    if activation:
+        _activate(fis_i, fis_f, work)
+        for r in range(fis_i[H_N_RULES]):
+            strength = work[w_rules + r]
+            if strength > 0.0:
+                _conclude(fis_i, fis_f, work, off_r + r * stride, strength, n_in, n_out, sugeno,
+                          sum_merge)
     if fast:
         # The input slots the fast path wrote, back to zero (the others were never touched).
         work[first0 + t_lo] = 0.0
@@ -1069,6 +1387,7 @@ def infer(fis_i, fis_f, work, inputs, outputs):
     wb = fis_i[H_W_BREAKS]
     wl = fis_i[H_W_LINES]
     wp = fis_i[H_W_PIECES]
+    matlab = fis_i[H_MATLAB] == 1
     n_quad = 0
     for o in range(n_out):
         fo = f_off_out + OUTF_STRIDE * o
@@ -1081,14 +1400,36 @@ def infer(fis_i, fis_f, work, inputs, outputs):
         nt = fis_i[base_o + OUT_N_TERMS]
         first = fis_i[base_o + OUT_FIRST]
         y_out = default
-        if mode == MODE_QUAD:
+        if mode == MODE_QUAD or mode == MODE_GRID:
             n_quad += 1
             continue
-        if mode == MODE_SUGENO:
+        if mode == MODE_TSUKAMOTO:
+            num = 0.0
+            den = 0.0
+            for g in range(first, first + nt):
+                w = work[g]
+                if w > 0.0:
+                    t = off_tt + TI_STRIDE * g
+                    p = fis_i[t + TI_F_PARAMS]
+                    num += w * tsukamoto_level(fis_i[t + TI_TYPE], fis_f[p], fis_f[p + 1], w)
+                    den += w
+            if den > 0.0:
+                y_out = num / den if fis_i[H_LEVEL_DEFUZZ] == DEFUZZ_WTAVER else num
+        elif mode == MODE_SUGENO:
             den = work[w_sums + 2 * o + 1]
+            if matlab:
+                # MATLAB's evalfis divides by the strengths of all rules (those without a
+                # conclusion on this output add z = 0), and returns the middle of the range
+                # when no rule fires at all.
+                den = 0.0
+                for r in range(fis_i[H_N_RULES]):
+                    den += work[w_rules + r]
+                if not den > 0.0:
+                    default = 0.5 * (fis_f[fo + OUTF_LO] + fis_f[fo + OUTF_HI])
+                    y_out = default
             if den > 0.0:
                 num = work[w_sums + 2 * o]
-                y_out = num / den if method == DEFUZZ_WTAVER else num
+                y_out = num / den if fis_i[H_LEVEL_DEFUZZ] == DEFUZZ_WTAVER else num
         elif mode == MODE_FAST:
             area2, moment6 = _uniform_centroid(fis_i, fis_f, work, base_o, clip)
             if area2 > 0.0:
@@ -1471,7 +1812,8 @@ def _quad_outputs(fis_i, fis_f, work, outputs):
     method = fis_i[H_DEFUZZ]
     for o in range(fis_i[H_N_OUT]):
         base_o = fis_i[H_OFF_OUT] + OUT_STRIDE * o
-        if fis_i[base_o + OUT_MODE] != MODE_QUAD:
+        mode = fis_i[base_o + OUT_MODE]
+        if mode != MODE_QUAD and mode != MODE_GRID:
             continue
         fo = fis_i[H_F_OFF_OUT] + OUTF_STRIDE * o
         first = fis_i[base_o + OUT_FIRST]
@@ -1480,12 +1822,93 @@ def _quad_outputs(fis_i, fis_f, work, outputs):
             if work[g] > 0.0:
                 fired = True
                 break
-        y = _quad_output(fis_i, fis_f, work, o, method) if fired else fis_f[fo + OUTF_DEFAULT]
+        if fis_i[base_o + OUT_MODE] == MODE_GRID:
+            y = _grid_output(fis_i, fis_f, work, o, method)
+        else:
+            y = (_quad_output(fis_i, fis_f, work, o, method) if fired
+                 else fis_f[fo + OUTF_DEFAULT])
         if fis_i[H_NORMALIZE] == 1:
             lo = fis_f[fo + OUTF_LO]
             y = (y - lo) / (fis_f[fo + OUTF_HI] - lo)
             y = 0.0 if y < 0.0 else (1.0 if y > 1.0 else y)
         outputs[o] = y
+
+
+@njit(cache=True, error_model="numpy")
+def aggregated_array(fis_i, fis_f, work, o, ys, out):
+    """The aggregated set of output ``o`` at every ``ys[i]`` into ``out[i]``, after an
+    :func:`infer` call left its activations (and, for systems compiled with per-rule strengths,
+    each rule's) in ``work``: the set the defuzzifiers integrate (for ``explain``)."""
+    for i in range(ys.shape[0]):
+        out[i] = _aggregated(fis_i, fis_f, work, o, ys[i])
+
+
+@njit(cache=True, error_model="numpy")
+def implied_array(fis_i, fis_f, g, alpha, ys, out):
+    """The implied set of global output term ``g`` at firing strength ``alpha`` (the system's
+    implication: clip or scale) at every ``ys[i]`` into ``out[i]`` (for ``explain``)."""
+    clip = fis_i[H_IMPLICATION] == IMP_MIN
+    for i in range(ys.shape[0]):
+        out[i] = _implied(fis_i, fis_f, g, alpha, clip, ys[i])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _grid_output(fis_i, fis_f, work, o, method):
+    """Defuzzify output ``o`` as MATLAB's evalfis does (``MODE_GRID``): the aggregated set on
+    ``H_SAMPLES`` points ``lo + step i`` (``step = (hi - lo) / (n - 1)``), then MATLAB's sums:
+    centroid ``sum mu y / sum mu``; bisector the first sample where the running sum reaches
+    half; mean of maxima the mean index of the samples equal to the maximum; smallest / largest
+    of maxima the one smallest / largest in magnitude. A zero sum gives the middle of the
+    range."""
+    fo = fis_i[H_F_OFF_OUT] + OUTF_STRIDE * o
+    lo = fis_f[fo + OUTF_LO]
+    hi = fis_f[fo + OUTF_HI]
+    n = fis_i[H_SAMPLES]
+    step = (hi - lo) / (n - 1)
+    total = 0.0
+    moment = 0.0
+    top = 0.0
+    for i in range(n):
+        m = _aggregated(fis_i, fis_f, work, o, lo + step * i)
+        total += m
+        moment += m * (lo + step * i)
+        if m > top:
+            top = m
+    if total == 0.0:
+        return 0.5 * (lo + hi)
+    if method == DEFUZZ_CENTROID:
+        return moment / total
+    if method == DEFUZZ_BISECTOR:
+        acc = 0.0
+        k = n - 1
+        for i in range(n):
+            acc += _aggregated(fis_i, fis_f, work, o, lo + step * i)
+            if acc >= total / 2:
+                k = i
+                break
+        return lo + step * k
+    count = 0
+    index_sum = 0.0
+    best_small = 0
+    best_large = 0
+    d_small = 2.0 ** 31 - 1.0
+    d_large = -(2.0 ** 31 - 1.0)
+    for i in range(n):
+        if _aggregated(fis_i, fis_f, work, o, lo + step * i) == top:
+            count += 1
+            index_sum += i
+            d = abs(lo + step * i)
+            if d_small > d:
+                d_small = d
+                best_small = i
+            if d_large < d:
+                d_large = d
+                best_large = i
+    if method == DEFUZZ_SOM:
+        return lo + step * best_small
+    if method == DEFUZZ_LOM:
+        return lo + step * best_large
+    return lo + step * index_sum / count
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -25,7 +25,7 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -34,22 +34,36 @@ from ..errors import ConfigError
 from . import inference as _inf
 from .terms import LeftShoulder, RightShoulder, Term, Trapezoid, check_name
 
+if TYPE_CHECKING:
+    from .explain import Explanation
 
-def _range(owner: str, value: Any) -> tuple[float, float]:
+
+def _range(owner: str, value: Any, allow_point: bool = False) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in value)
     except (TypeError, ValueError):
         raise ConfigError(f"{owner}.range = {value!r}: must be a pair (lo, hi)") from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise ConfigError(f"{owner}.range = {value!r}: must be finite")
-    if not lo < hi:
-        raise ConfigError(f"{owner}.range = {value!r}: empty or inverted range (need lo < hi)")
+    if not (lo < hi or (allow_point and lo == hi)):
+        raise ConfigError(f"{owner}.range = {value!r}: empty or inverted range (need lo < hi"
+                          f"{'; lo == hi only for a Sugeno output' if lo == hi else ''})")
     return lo, hi
+
+
+_INDEX_REF = re.compile(r"^#([1-9]\d*)$")
 
 
 @dataclass(frozen=True)
 class Variable:
-    """A linguistic variable: a name, a range ``(lo, hi)`` in its units, and its terms."""
+    """A linguistic variable: a name, a range ``(lo, hi)`` in its units, and its terms.
+
+    Term names need not be unique (MATLAB's juggler demo names nine outputs ``out1mf``; its
+    rules address them by index). A rule names a term by its name when that name is unique in
+    the variable, or by its 1-based position ``"#k"`` (always allowed); a repeated name alone
+    is ambiguous and raises :class:`ConfigError`. An input may have no terms at all (MATLAB's
+    ``NumMFs=0``: it then only feeds the linear levels of a Sugeno system).
+    """
 
     name: str
     range: tuple[float, float]
@@ -58,17 +72,15 @@ class Variable:
     def __post_init__(self) -> None:
         owner = f"{type(self).__name__}({self.name!r})"
         check_name(owner, self.name)
-        object.__setattr__(self, "range", _range(owner, self.range))
         terms = tuple(self.terms)
-        if not terms:
+        point = (isinstance(self, OutputVariable) and bool(terms)
+                 and all(isinstance(t, Term) and t.sugeno for t in terms))
+        object.__setattr__(self, "range", _range(owner, self.range, allow_point=point))
+        if not terms and not isinstance(self, InputVariable):
             raise ConfigError(f"{owner}.terms = (): needs at least one term")
-        seen: set[str] = set()
         for t in terms:
             if not isinstance(t, Term):
                 raise ConfigError(f"{owner}.terms: {t!r} is not a fuzzysmc term")
-            if t.name in seen:
-                raise ConfigError(f"{owner}.terms: duplicate term name {t.name!r}")
-            seen.add(t.name)
         object.__setattr__(self, "terms", terms)
 
     @property
@@ -83,21 +95,50 @@ class Variable:
     def term_names(self) -> tuple[str, ...]:
         return tuple(t.name for t in self.terms)
 
-    def term(self, name: str) -> Term:
-        """The term called ``name`` (:class:`ConfigError` naming the variable if unknown)."""
-        for t in self.terms:
-            if t.name == name:
-                return t
-        raise ConfigError(f"variable {self.name!r} has no term {name!r} "
-                          f"(terms: {', '.join(self.term_names)})")
+    def term_ref(self, k: int) -> str:
+        """How a rule names term ``k`` (0-based): its name if unique here, else ``"#k+1"``."""
+        name = self.terms[k].name
+        return name if self.term_names.count(name) == 1 else f"#{k + 1}"
 
     def index(self, name: str) -> int:
-        return self.term_names.index(self.term(name).name)
+        """The 0-based position of the term ``name`` (a unique name or ``"#k"``, 1-based);
+        :class:`ConfigError` naming the variable if unknown or ambiguous."""
+        m = _INDEX_REF.match(name)
+        if m:
+            k = int(m.group(1))
+            if k > len(self.terms):
+                raise ConfigError(f"variable {self.name!r} has no term {name} (it has "
+                                  f"{len(self.terms)})")
+            return k - 1
+        hits = [i for i, t in enumerate(self.terms) if t.name == name]
+        if not hits:
+            raise ConfigError(f"variable {self.name!r} has no term {name!r} "
+                              f"(terms: {', '.join(self.term_names) or 'none'})")
+        if len(hits) > 1:
+            raise ConfigError(f"variable {self.name!r}: term name {name!r} is ambiguous (terms "
+                              f"{', '.join(f'#{i + 1}' for i in hits)} have it); name one by "
+                              "its position, e.g. '#" + str(hits[0] + 1) + "'")
+        return hits[0]
+
+    def term(self, name: str) -> Term:
+        """The term called ``name`` (a unique name or ``"#k"``; :class:`ConfigError` naming the
+        variable if unknown or ambiguous)."""
+        return self.terms[self.index(name)]
 
 
 @dataclass(frozen=True)
 class InputVariable(Variable):
-    """An input variable; crisp inputs outside ``range`` are clamped to it before fuzzification."""
+    """An input variable; crisp inputs outside ``range`` are clamped to it before fuzzification,
+    unless ``clamp=False`` (fuzzylite's ``lock-range: false``: the terms are then evaluated at
+    the value given, and linear Sugeno levels use it)."""
+
+    clamp: bool = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.clamp, bool):
+            raise ConfigError(f"InputVariable({self.name!r}).clamp = {self.clamp!r}: must be "
+                              "True or False")
 
 
 @dataclass(frozen=True)
@@ -116,8 +157,9 @@ class OutputVariable(Variable):
             d = float(d)
         except (TypeError, ValueError):
             raise ConfigError(f"{owner}.default = {self.default!r}: must be a number") from None
-        if not (self.lo <= d <= self.hi):
-            raise ConfigError(f"{owner}.default = {d!r}: must lie in range {self.range}")
+        if not (self.lo <= d <= self.hi or math.isnan(d)):
+            raise ConfigError(f"{owner}.default = {d!r}: must lie in range {self.range} (or "
+                              "be NaN, fuzzylite's default)")
         object.__setattr__(self, "default", d)
 
     @property
@@ -128,7 +170,7 @@ class OutputVariable(Variable):
 
 _RULE_RE = re.compile(r"^\s*if\s+(?P<ante>.+?)\s+then\s+(?P<cons>.+?)"
                       r"(?:\s+with\s+(?P<w>\S+))?\s*$", re.IGNORECASE)
-_CLAUSE_RE = re.compile(r"^\s*(?P<var>\w+)\s+is\s+(?P<neg>not\s+)?(?P<term>\w+)\s*$",
+_CLAUSE_RE = re.compile(r"^\s*(?P<var>\w+)\s+is\s+(?P<neg>not\s+)?(?P<term>\w+|#\d+)\s*$",
                         re.IGNORECASE)
 
 
@@ -284,6 +326,8 @@ class CompiledFIS:
     input_ranges: tuple[tuple[float, float], ...] = ()
     output_ranges: tuple[tuple[float, float], ...] = ()
     normalized: bool = False
+    #: The kernel's rule order: compiled rule ``r`` is ``system.rules[rule_order[r]]``.
+    rule_order: tuple[int, ...] = ()
 
     @property
     def all_fast(self) -> bool:
@@ -326,6 +370,59 @@ _SUGENO_DEFUZZ = ("wtaver", "wtsum")
 # 1-based term index of input v (0 unused, negative "not"); cons[o] is None (output not set) or
 # (0-based term index, negated).
 EncodedRule = tuple[tuple[int, ...], tuple[tuple[int, bool] | None, ...], str, float]
+
+
+def _activation_parts(text: str) -> tuple[str, int, str, float]:
+    """(method, number of rules, comparison, threshold) of a normalised activation text."""
+    parts = text.split()
+    method = parts[0]
+    if method in ("first", "last"):
+        return method, int(parts[1]), ">=", float(parts[2]) if len(parts) > 2 else 0.0
+    if method in ("highest", "lowest"):
+        return method, int(parts[1]), ">=", 0.0
+    if method == "threshold":
+        return method, 0, parts[1], float(parts[2])
+    return method, 0, ">=", 0.0
+
+
+def _activation_text(owner: str, value: object) -> str:
+    """Validate an activation method ("general", "highest 2", "threshold >= 0.5", ...) and
+    return it normalised (lower case, single blanks)."""
+    bad = ConfigError(f"{owner}.activation = {value!r}: must be 'general', 'first N [T]', "
+                      "'last N [T]', 'highest N', 'lowest N', 'proportional' or "
+                      "'threshold OP T' (OP one of <, <=, ==, !=, >=, >)")
+    if not isinstance(value, str) or not value.split():
+        raise bad
+    parts = value.lower().split()
+    method, args = parts[0], parts[1:]
+    try:
+        if method in ("general", "proportional") and not args:
+            return method
+        if method in ("first", "last") and 1 <= len(args) <= 2:
+            n = int(args[0])
+            t = float(args[1]) if len(args) == 2 else 0.0
+            if n >= 1 and math.isfinite(t):
+                return f"{method} {n} {t!r}"
+        if method in ("highest", "lowest") and len(args) == 1 and int(args[0]) >= 1:
+            return f"{method} {int(args[0])}"
+        if (method == "threshold" and len(args) == 2 and args[0] in _inf.COMPARISON_CODES
+                and math.isfinite(float(args[1]))):
+            return f"threshold {args[0]} {float(args[1])!r}"
+    except ValueError:
+        pass
+    raise bad
+
+
+def _value_slope(code: int, params: tuple[float, ...], x: float) -> tuple[float, float]:
+    """The kernel's membership and slope of a piecewise-linear term at ``x`` (not a vertex)."""
+    base = code - _inf.TERM_NOT if code >= _inf.TERM_NOT else code
+    if base == _inf.TERM_DISCRETE:
+        arr = np.asarray(params, dtype=np.float64)
+        mu = float(_inf.discrete_membership(arr, 0, x))
+        slope = float(_inf.discrete_slope(arr, 0, x))
+        return (1.0 - mu, -slope) if code != base else (mu, slope)
+    return (float(_inf.membership(code, *params, x)),  # type: ignore[call-arg]
+            float(_inf.membership_slope(code, *params, x)))  # type: ignore[call-arg]
 
 
 def _partition_peaks(v: Variable, output: bool) -> list[float] | None:
@@ -372,31 +469,59 @@ def _partition_peaks(v: Variable, output: bool) -> list[float] | None:
 
 @dataclass(frozen=True)
 class FuzzySystem:
-    """A Mamdani or Sugeno fuzzy inference system (the MATLAB Fuzzy Logic Toolbox model).
+    """A Mamdani, Sugeno, Tsukamoto or hybrid fuzzy inference system (the MATLAB Fuzzy Logic
+    Toolbox model, with fuzzylite's operators, terms and system types).
 
     Parameters
     ----------
     inputs, outputs : sequences of :class:`InputVariable` / :class:`OutputVariable`
     rules : sequence of :class:`Rule` (or rule strings, parsed with :meth:`Rule.parse`)
-    and_method : {"min", "prod"}
-        t-norm combining "and" premises.
-    or_method : {"max", "probor"}
-        s-norm combining "or" premises.
-    implication : {"min", "prod"}
-        Mamdani: how a rule's firing strength shapes its conclusion (clip or scale).
-    aggregation : {"max", "sum", "probor"}
-        Mamdani: how the rules' conclusions on one output combine.
+    and_method : str
+        t-norm combining "and" premises: "min", "prod" (MATLAB's), or fuzzylite's
+        "bounded_difference", "drastic_product", "einstein_product", "hamacher_product",
+        "nilpotent_minimum".
+    or_method : str
+        s-norm combining "or" premises: "max", "probor" (MATLAB's), or fuzzylite's
+        "bounded_sum", "drastic_sum", "einstein_sum", "hamacher_sum", "nilpotent_maximum",
+        "normalized_sum", "sum" (unbounded).
+    implication : str
+        Mamdani: how a rule's firing strength shapes its conclusion: "min" (clip), "prod"
+        (scale) or any other t-norm of ``and_method``.
+    aggregation : str
+        Mamdani: how the rules' conclusions on one output combine: "max", "sum", "probor" or
+        any other s-norm of ``or_method`` but "sum" (which is "sum" here too).
     defuzzification : {"centroid", "bisector", "mom", "som", "lom"} or {"wtaver", "wtsum"}
         Mamdani: centre of gravity (default), bisector of area, mean / smallest / largest of
-        maxima; exact for piecewise-linear outputs with max aggregation, adaptive quadrature
-        otherwise. Sugeno: weighted average (default) or weighted sum of the rules' levels.
+        maxima; exact for piecewise-linear outputs with max aggregation and min / prod
+        implication, adaptive quadrature otherwise. Sugeno and Tsukamoto: weighted average
+        (default) or weighted sum of the rules' levels.
     name : str
     resolution : int
         Samples over the output range that locate the maxima (mom, som, lom) of outputs that
         are integrated by quadrature; unused otherwise.
-    fis_type : {"mamdani", "sugeno"}, optional
-        Default: "sugeno" when the output terms are Sugeno levels (:class:`Constant`,
-        :class:`Linear`), else "mamdani".
+    fis_type : {"mamdani", "sugeno", "tsukamoto", "hybrid"}, optional
+        Default: "sugeno" when every output has Sugeno levels (:class:`Constant`,
+        :class:`Linear`), "hybrid" when some do (those are Sugeno outputs, the others
+        Mamdani), else "mamdani". "tsukamoto": every output term is monotonic and each term's
+        level is where it reaches its (summed) firing strength, as fuzzylite defines it.
+    evaluation : {"exact", "matlab"}
+        "exact" (default): the exact or adaptive integrals described in docs/fuzzy.md.
+        "matlab": MATLAB's evalfis arithmetic, to reproduce its tables digit for digit:
+        Mamdani outputs are defuzzified on ``samples`` points of the output range (its
+        NumSamplePoints), a Sugeno weighted average divides by the strengths of all rules,
+        and an output is the middle of its range when nothing fires (whatever ``default``).
+    samples : int
+        MATLAB's NumSamplePoints (default 101), used with ``evaluation="matlab"``.
+    level_defuzzification : {"wtaver", "wtsum"}, optional
+        The weighted defuzzifier of the Sugeno outputs of a hybrid system (default "wtaver");
+        for Sugeno and Tsukamoto systems it is ``defuzzification``.
+    activation : str
+        Which rules are triggered, fuzzylite's activation methods: "general" (every rule, the
+        default and MATLAB's), "first N [T]" / "last N [T]" (the first / last N rules in the
+        written order whose strength is > 0 and >= T, default T = 0), "highest N" / "lowest N"
+        (the N strongest / weakest with strength > 0; ties: the earlier rule),
+        "proportional" (strengths divided by their sum), "threshold OP T" (OP one of <, <=,
+        ==, !=, >=, >). Strengths are after the rule weights, as in fuzzylite.
     """
 
     inputs: tuple[InputVariable, ...]
@@ -410,6 +535,10 @@ class FuzzySystem:
     name: str = "fis"
     resolution: int = 1001
     fis_type: str | None = None
+    evaluation: str = "exact"
+    samples: int = 101
+    level_defuzzification: str | None = None
+    activation: str = "general"
     _encoded_rules: tuple[EncodedRule, ...] = field(default=(), init=False, repr=False,
                                                      compare=False)
 
@@ -441,47 +570,84 @@ class FuzzySystem:
         if not rules:
             raise ConfigError(f"{owner}.rules: needs at least one rule")
         sugeno_terms = [t for v in outputs for t in v.terms if t.sugeno]
+        level_outputs = [v for v in outputs if v.terms and all(t.sugeno for t in v.terms)]
+        for out_var in outputs:
+            kinds = {t.sugeno for t in out_var.terms}
+            if len(kinds) > 1:
+                raise ConfigError(f"{owner}: output {out_var.name!r} mixes Sugeno levels and "
+                                  "membership functions")
         fis_type = self.fis_type
         if fis_type is None:
-            fis_type = "sugeno" if sugeno_terms else "mamdani"
+            fis_type = ("sugeno" if len(level_outputs) == len(outputs)
+                        else "hybrid" if level_outputs else "mamdani")
         if fis_type not in _inf.TYPE_CODES:
-            raise ConfigError(f"{owner}.fis_type = {fis_type!r}: must be 'mamdani' or 'sugeno'")
+            raise ConfigError(f"{owner}.fis_type = {fis_type!r}: must be one of "
+                              f"{', '.join(map(repr, _inf.TYPE_CODES))}")
         object.__setattr__(self, "fis_type", fis_type)
+        weighted = fis_type in ("sugeno", "tsukamoto")
         if self.defuzzification is None:
-            object.__setattr__(self, "defuzzification",
-                               "wtaver" if fis_type == "sugeno" else "centroid")
+            object.__setattr__(self, "defuzzification", "wtaver" if weighted else "centroid")
         for key, codes in _METHODS.items():
             val = getattr(self, key)
             if val not in codes:
                 raise ConfigError(f"{owner}.{key} = {val!r}: must be one of "
                                   f"{', '.join(map(repr, codes))}")
-        if fis_type == "sugeno":
+        for out_var in level_outputs:
+            for t in out_var.terms:
+                if t.kind == "linear" and len(t.params()) != len(inputs) + 1:
+                    raise ConfigError(f"{owner}: output {out_var.name!r} term {t.name!r} has "
+                                      f"{len(t.params())} coefficients; a linear term "
+                                      f"needs {len(inputs) + 1} (one per input, then the "
+                                      "constant)")
+        if weighted:
             if self.defuzzification not in _SUGENO_DEFUZZ:
                 raise ConfigError(f"{owner}.defuzzification = {self.defuzzification!r}: a "
-                                  "Sugeno system needs 'wtaver' or 'wtsum'")
+                                  f"{fis_type.capitalize()} system needs 'wtaver' or 'wtsum'")
             for out_var in outputs:
                 for t in out_var.terms:
-                    if not t.sugeno:
+                    if fis_type == "sugeno" and not t.sugeno:
                         raise ConfigError(f"{owner}: Sugeno output {out_var.name!r} term "
                                           f"{t.name!r} is a membership function ({t.kind}); Sugeno "
                                           "outputs need constant or linear terms")
-                    if t.kind == "linear" and len(t.params()) != len(inputs) + 1:
-                        raise ConfigError(f"{owner}: output {out_var.name!r} term {t.name!r} has "
-                                          f"{len(t.params())} coefficients; a linear term "
-                                          f"needs {len(inputs) + 1} (one per input, then the "
-                                          "constant)")
+                    if fis_type == "tsukamoto" and t.code not in _inf.TSUKAMOTO_TYPES:
+                        raise ConfigError(f"{owner}: Tsukamoto output {out_var.name!r} term "
+                                          f"{t.name!r} ({t.kind}) is not monotonic; Tsukamoto "
+                                          "outputs need ramps, sigmoids, S / Z shapes, concave "
+                                          "or arc terms")
         else:
             if self.defuzzification in _SUGENO_DEFUZZ:
                 raise ConfigError(f"{owner}.defuzzification = {self.defuzzification!r}: only "
-                                  "for Sugeno systems (a Mamdani system takes centroid, "
-                                  "bisector, mom, som or lom)")
-            if sugeno_terms:
+                                  "for Sugeno and Tsukamoto systems (a Mamdani system takes "
+                                  "centroid, bisector, mom, som or lom)")
+            if sugeno_terms and fis_type == "mamdani":
                 t = sugeno_terms[0]
                 raise ConfigError(f"{owner}: output term {t.name!r} is a Sugeno level "
-                                  f"({t.kind}); use fis_type='sugeno' or membership functions")
+                                  f"({t.kind}); use fis_type='sugeno' (or 'hybrid') or "
+                                  "membership functions")
+        level = self.level_defuzzification
+        if level is None:
+            level = self.defuzzification if weighted else "wtaver"
+        if level not in _SUGENO_DEFUZZ:
+            raise ConfigError(f"{owner}.level_defuzzification = {level!r}: must be 'wtaver' or "
+                              "'wtsum'")
+        object.__setattr__(self, "level_defuzzification", level)
         if isinstance(self.resolution, bool) or not isinstance(self.resolution, int | np.integer) \
                 or self.resolution < 3:
             raise ConfigError(f"{owner}.resolution = {self.resolution!r}: must be an integer >= 3")
+        if self.evaluation not in ("exact", "matlab"):
+            raise ConfigError(f"{owner}.evaluation = {self.evaluation!r}: must be 'exact' or "
+                              "'matlab'")
+        if isinstance(self.samples, bool) or not isinstance(self.samples, int | np.integer) \
+                or self.samples < 2:
+            raise ConfigError(f"{owner}.samples = {self.samples!r}: must be an integer >= 2")
+        object.__setattr__(self, "activation", _activation_text(owner, self.activation))
+        if self.evaluation == "matlab" and self.activation != "general":
+            raise ConfigError(f"{owner}.evaluation = 'matlab': MATLAB has no activation "
+                              f"method (activation = {self.activation!r})")
+        if self.evaluation == "matlab" and fis_type not in ("mamdani", "sugeno"):
+            raise ConfigError(f"{owner}.evaluation = 'matlab': only for Mamdani and Sugeno "
+                              f"systems (this one is {fis_type})")
+        object.__setattr__(self, "samples", int(self.samples))
         object.__setattr__(self, "inputs", inputs)
         object.__setattr__(self, "outputs", outputs)
         object.__setattr__(self, "rules", rules)
@@ -511,7 +677,7 @@ class FuzzySystem:
                     raise ConfigError(f"{owner}: rule '{r}' names unknown output variable "
                                       f"{var!r} (outputs: {', '.join(out_index)})")
                 neg, tname = _split_not(term)
-                if neg and fis_type == "sugeno":
+                if neg and (weighted or outputs[out_index[var]] in level_outputs):
                     raise ConfigError(f"{owner}: rule '{r}': a Sugeno conclusion cannot be "
                                       "negated")
                 oi = out_index[var]
@@ -556,7 +722,13 @@ class FuzzySystem:
             ``[lo, hi]`` onto [0, 1], ``(y - lo) / (hi - lo)``, clipped to [0, 1] (how the
             controllers read a supervisor's outputs).
         """
-        return self._compiled_normalized if normalized else self._compiled
+        if normalized:
+            point = [v.name for v in self.outputs if v.lo == v.hi]
+            if point:
+                raise ConfigError(f"FuzzySystem({self.name!r}): output {point[0]!r} has an "
+                                  "empty range, which cannot be normalised onto [0, 1]")
+            return self._compiled_normalized
+        return self._compiled
 
     @cached_property
     def _compiled(self) -> CompiledFIS:
@@ -566,6 +738,31 @@ class FuzzySystem:
     def _compiled_normalized(self) -> CompiledFIS:
         return self._compile(True)
 
+    @cached_property
+    def _compiled_explain(self) -> CompiledFIS:
+        # General paths with per-rule strengths kept in the scratch array (for explain).
+        return self._compile(False, fast=False, per_rule_strengths=True)
+
+    def explain(self, **crisp: float) -> Explanation:
+        """Which rules fired at one input point, and how the output was formed.
+
+        Parameters
+        ----------
+        **crisp : float
+            One value per input variable, by name (clamped to its range, as in evaluation).
+
+        Returns
+        -------
+        fuzzysmc.fuzzy.explain.Explanation
+            The inputs' memberships, each rule's firing strength (times its weight), the
+            implied and aggregated output sets sampled on the output range (Mamdani) or each
+            rule's level (Sugeno), and the crisp outputs, which are those of :meth:`evaluate`
+            bit for bit. See docs/fuzzy.md, "Which rules fired".
+        """
+        from .explain import explain
+
+        return explain(self, crisp)
+
     @property
     def uses_fast_cells(self) -> bool:
         """True if :func:`infer` finds the input cell by arithmetic (two uniform triangular
@@ -574,19 +771,27 @@ class FuzzySystem:
 
     def output_modes(self) -> dict[str, str]:
         """How each output is defuzzified: "fast" (closed-form centroid of a uniform
-        partition), "exact" (piecewise-linear envelope), "quadrature" or "sugeno"."""
+        partition), "exact" (piecewise-linear envelope), "quadrature", "sugeno" or
+        "matlab-grid" (MATLAB's sampled output universe, ``evaluation="matlab"``)."""
         names = {_inf.MODE_FAST: "fast", _inf.MODE_EXACT: "exact", _inf.MODE_QUAD: "quadrature",
-                 _inf.MODE_SUGENO: "sugeno"}
+                 _inf.MODE_SUGENO: "sugeno", _inf.MODE_GRID: "matlab-grid",
+                 _inf.MODE_TSUKAMOTO: "tsukamoto"}
         ints = self._compiled.ints
         off = int(ints[_inf.H_OFF_OUT])
         return {v.name: names[int(ints[off + _inf.OUT_STRIDE * o + _inf.OUT_MODE])]
                 for o, v in enumerate(self.outputs)}
 
-    def _compile(self, normalized: bool, fast: bool = True) -> CompiledFIS:
+    def _compile(self, normalized: bool, fast: bool = True,
+                 per_rule_strengths: bool = False) -> CompiledFIS:
         # fast=False: the general paths only (the tests compare the fast paths with them).
         inf = _inf
+        matlab = self.evaluation == "matlab"
+        fast = fast and not matlab  # MATLAB's arithmetic on the general path only
         n_in, n_out, n_rules = len(self.inputs), len(self.outputs), len(self.rules)
         sugeno = self.fis_type == "sugeno"
+        # MATLAB's operators have exact paths; fuzzylite's others go through quadrature.
+        standard = (self.implication in ("min", "prod") and self.and_method in ("min", "prod")
+                    and self.or_method in ("max", "probor"))
         # Term blocks: each variable's terms, then (outputs) the complements of the terms that
         # negated conclusions use, as extra terms of type TERM_NOT + type.
         blocks: list[list[tuple[int, tuple[float, ...], Term]]] = []
@@ -617,21 +822,32 @@ class FuzzySystem:
         out_peaks: list[list[float] | None] = []
         for o, out_var in enumerate(self.outputs):
             peaks = None
-            if sugeno:
+            if self.fis_type == "tsukamoto":
+                mode = inf.MODE_TSUKAMOTO
+            elif out_var.terms[0].sugeno:
                 mode = inf.MODE_SUGENO
-            elif self.aggregation == "max" and all(t.piecewise_linear for t in out_var.terms):
+            elif matlab:
+                mode = inf.MODE_GRID
+            elif (self.aggregation == "max" and self.implication in ("min", "prod")
+                  and all(t.piecewise_linear for t in out_var.terms)):
                 peaks = (_partition_peaks(out_var, output=True)
-                         if fast and self.defuzzification == "centroid"
+                         if fast and standard and self.defuzzification == "centroid"
                          and not complement_index[o] else None)
                 mode = inf.MODE_FAST if peaks is not None else inf.MODE_EXACT
             else:
                 mode = inf.MODE_QUAD
             modes.append(mode)
             out_peaks.append(peaks)
-        per_rule = (not sugeno and (self.aggregation == "probor"
-                                    or (self.aggregation == "sum" and self.implication == "min")))
-        in_peaks = [_partition_peaks(v, output=False) for v in self.inputs]
-        fast_inputs = (fast and n_in == 2 and all(p is not None for p in in_peaks)
+        # Per-rule strengths: for aggregations that cannot merge rules, and for MATLAB's
+        # arithmetic (its sums run over the rules in order; its Sugeno average over all rules).
+        act = _activation_parts(self.activation)
+        per_rule = per_rule_strengths or matlab or act[0] != "general" or (not sugeno and (
+            self.aggregation not in ("max", "sum")
+            or (self.aggregation == "sum" and self.implication != "prod")))
+        in_peaks = [_partition_peaks(v, output=False) if v.clamp else None
+                    for v in self.inputs]
+        fast_inputs = (fast and n_in == 2 and self.and_method in ("min", "prod")
+                       and all(p is not None for p in in_peaks)
                        and all(conn == "and" and ante[0] > 0 and ante[1] > 0
                                for ante, _, conn, _ in self._encoded_rules))
 
@@ -653,6 +869,8 @@ class FuzzySystem:
         f_off_out = f_off_in + inf.INF_STRIDE * n_in
         f_off_rules = f_off_out + inf.OUTF_STRIDE * n_out
         floats_l = [0.0] * (f_off_rules + n_rules)
+        f_act = len(floats_l)
+        floats_l.append(act[3])
 
         for g_block, block in enumerate(blocks):
             for j, (code, params, _) in enumerate(block):
@@ -667,8 +885,9 @@ class FuzzySystem:
             fb = f_off_in + inf.INF_STRIDE * i
             ints_l[ib + inf.IN_N_TERMS] = len(v.terms)
             ints_l[ib + inf.IN_FIRST] = term_first[i]
-            floats_l[fb + inf.INF_LO] = v.lo
-            floats_l[fb + inf.INF_HI] = v.hi
+            # An input that is not clamped (fuzzylite's lock-range: false) has an open range.
+            floats_l[fb + inf.INF_LO] = v.lo if v.clamp else -math.inf
+            floats_l[fb + inf.INF_HI] = v.hi if v.clamp else math.inf
             peaks = in_peaks[i]
             if fast_inputs and peaks is not None:
                 ints_l[ib + inf.IN_F_PEAKS] = len(floats_l)
@@ -683,7 +902,9 @@ class FuzzySystem:
             t1 = ante[1] - 1 if n_in >= 2 and ante[1] > 0 else n1
             return (ante[0] - 1) * (n1 + 1) + t1
 
-        ordered = sorted(self._encoded_rules, key=group)
+        # Stable: equal groups keep the file order, so rule_order maps compiled -> written.
+        rule_order = tuple(sorted(range(n_rules), key=lambda i: group(self._encoded_rules[i])))
+        ordered = [self._encoded_rules[i] for i in rule_order]
         for cell in range(n_cells):
             members = [i for i, rule in enumerate(ordered) if group(rule) == cell]
             ints_l[off_groups + 2 * cell: off_groups + 2 * cell + 2] = (
@@ -735,12 +956,10 @@ class FuzzySystem:
                     xm = 0.5 * (x0 + x1)
                     n_cover = 0
                     for j, (code, params, _) in enumerate(block):
-                        mu = inf.membership(code, *params, xm)  # type: ignore[call-arg]
+                        mu, slope = _value_slope(code, params, xm)
                         if mu > 0.0:
                             # The term is linear on (x0, x1): store its value at x0, its slope
                             # and the slope's inverse (for the clip points).
-                            slope = inf.membership_slope(  # type: ignore[call-arg]
-                                code, *params, xm)
                             ints_l.append(first + j)
                             lines.extend((mu - slope * (xm - x0), slope,
                                           1.0 / slope if slope != 0.0 else 0.0))
@@ -772,11 +991,18 @@ class FuzzySystem:
             floats_l[fo + inf.OUTF_LO] = out_var.lo
             floats_l[fo + inf.OUTF_HI] = out_var.hi
             floats_l[fo + inf.OUTF_DEFAULT] = out_var.default_value
+        # The written order of the rules and its inverse (activation methods count in it).
+        off_order = len(ints_l)
+        ints_l.extend(rule_order)
+        inverse = [0] * n_rules
+        for r, original in enumerate(rule_order):
+            inverse[original] = r
+        ints_l.extend(inverse)
         ints = np.array(ints_l, dtype=np.int64)
         floats = np.array(floats_l, dtype=np.float64)
         # The short kernel path: fast cells, and every output a fast centroid or Sugeno level.
-        all_fast = fast_inputs and not per_rule and all(
-            m in (inf.MODE_FAST, inf.MODE_SUGENO) for m in modes)
+        all_fast = (fast_inputs and not per_rule and self.fis_type in ("mamdani", "sugeno")
+                    and all(m in (inf.MODE_FAST, inf.MODE_SUGENO) for m in modes))
 
         # Scratch layout, in the order of the inference module's docstring.
         w_x = n_terms
@@ -806,13 +1032,16 @@ class FuzzySystem:
             f_off_out=f_off_out, f_off_rules=f_off_rules, w_x=w_x, w_sums=w_sums,
             w_rules=w_rules, w_breaks=w_breaks, w_lines=w_lines, w_pieces=w_pieces,
             w_stack=w_stack, w_leaves=w_leaves, max_leaves=inf.QUAD_MAX_LEAVES, w_bpts=w_bpts,
-            max_bpts=max_bpts,
+            max_bpts=max_bpts, matlab=int(matlab), samples=self.samples,
+            activation=inf.ACTIVATION_CODES[act[0]], act_rules=act[1],
+            act_cmp=inf.COMPARISON_CODES[act[2]], f_act=f_act, off_order=off_order,
+            level_defuzz=inf.DEFUZZ_CODES[cast(str, self.level_defuzzification)],
             work_size=work_size)
         return CompiledFIS(ints=ints, floats=floats, work_size=int(work_size),
                            input_names=self.input_names, output_names=self.output_names,
                            input_ranges=tuple(v.range for v in self.inputs),
                            output_ranges=tuple(v.range for v in self.outputs),
-                           normalized=normalized)
+                           normalized=normalized, rule_order=rule_order)
 
     # --- evaluation -----------------------------------------------------------------------
     def evaluate(self, inputs: ArrayLike | Mapping[str, ArrayLike]) -> np.ndarray:
@@ -884,7 +1113,8 @@ class FuzzySystem:
         """A copy with some constructor arguments changed (e.g. ``defuzzification="mom"``)."""
         kw: dict[str, object] = {k: getattr(self, k) for k in (
             "inputs", "outputs", "rules", "and_method", "or_method", "implication",
-            "aggregation", "defuzzification", "name", "resolution", "fis_type")}
+            "aggregation", "defuzzification", "name", "resolution", "fis_type", "evaluation",
+            "samples", "level_defuzzification", "activation")}
         kw.update(changes)
         return FuzzySystem(**kw)  # type: ignore[arg-type]
 

@@ -90,13 +90,19 @@ def test_resume_flies_only_the_missing_chunks(tmp_path):
         flights = store.chunk_flights(chunk)
         store.write_part(chunk, _to_table(fly_chunk(c, flights.start,
                                                     chunk_values(c, plan, flights)), sch))
+    store.close()
     (out / PARTS / ".part-000001.parquet.123.fuzzysmc-tmp").write_bytes(b"PAR1 half")
     (out / PARTS / "part-000003.parquet").write_bytes(b"not parquet")  # a corrupt part
-    r = run_campaign(c, out, workers=2, progress=False)
+    # A part the manifest does not list is refused, naming it; --repair drops it and flies it.
+    with pytest.raises(fs.ConfigError, match="part-000003.parquet: not in the manifest"):
+        run_campaign(c, out, workers=2, progress=False)
+    r = run_campaign(c, out, workers=2, progress=False, repair=True)
+    assert len(r.repaired) == 1 and "part-000003" in r.repaired[0]
     assert r.flown == 10 - 6  # chunks 1 and 3 (3 + 1 flights)
     same_tables(read_flights(out), full)
     assert sorted(p.name for p in out.iterdir()) == ["campaign-complete.json", "campaign.toml",
-                                                     "flights.parquet"]
+                                                     "flights.parquet", "fuzzysmc.lock",
+                                                     "manifest.json"]
     again = run_campaign(c, out, workers=1, progress=False)
     assert again.flown == 0
 

@@ -369,6 +369,14 @@ def _add_progress_flags(p: argparse.ArgumentParser) -> None:
                    help="draw the progress bar even when stderr is not a terminal")
 
 
+def _add_scheduler_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    p.add_argument("--scheduler-timeout", metavar="SECONDS", type=float, default=60.0,
+                   help="with --scheduler: how long to wait for the scheduler to answer, and "
+                        "then for a worker, before giving up (default: %(default)g)")
+
+
 def _progress(args: argparse.Namespace) -> bool | None:
     return False if args.no_progress else (True if args.progress else None)
 
@@ -395,8 +403,7 @@ def _add_envelope(sub: argparse._SubParsersAction) -> None:
                                          f"{', '.join(CONTROLLER_CHOICES)} (default: %(default)s)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="threads for the flights (default: all cores)")
-    p.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_scheduler_flags(p)
     _add_progress_flags(p)
     p.set_defaults(func=_cmd_envelope)
 
@@ -409,7 +416,7 @@ def _cmd_envelope(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     names = tuple(n.strip() for n in args.controllers.split(",") if n.strip())
     study = EnvelopeStudy(n_cases=args.cases, seed=args.seed, controllers=names)
-    with _dask_client(args.scheduler) as client:
+    with _dask_client(args.scheduler, args.scheduler_timeout) as client:
         rep = run_envelope(study, args.out, workers=args.workers, progress=_progress(args),
                            client=client)
     for s in rep.summaries:
@@ -488,8 +495,11 @@ def _add_campaign(sub: argparse._SubParsersAction) -> None:
                           "all cores)")
     run.add_argument("--executor", choices=("threads", "processes"), default="threads",
                      help="local execution (default: %(default)s)")
-    run.add_argument("--scheduler", metavar="ADDR", default=None,
-                     help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_scheduler_flags(run)
+    run.add_argument("--repair", action="store_true",
+                     help="for a folder that does not verify against its manifest: drop what "
+                          "does not verify (edited description, foreign or damaged parts) and "
+                          "fly it again, instead of refusing the folder")
     _add_progress_flags(run)
     run.set_defaults(func=_cmd_campaign_run)
     rep = csub.add_parser("report", help="write report.md and report.html of a campaign folder",
@@ -534,13 +544,14 @@ class _NoClient:
         return None
 
 
-def _dask_client(address: str | None) -> Any:
-    """A context manager: a Dask client for ``--scheduler``, or nothing."""
+def _dask_client(address: str | None, timeout: float) -> Any:
+    """A context manager: a Dask client for ``--scheduler`` (waiting at most ``timeout`` s
+    for the scheduler, then for a worker), or nothing."""
     if address is None:
         return _NoClient()
     from .campaign.dask_runner import client_for
 
-    return client_for(address)
+    return client_for(address, timeout)
 
 
 def _cmd_campaign_preset(args: argparse.Namespace) -> int:
@@ -574,9 +585,12 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     campaign = Campaign.from_toml(args.description)
     t0 = time.perf_counter()
-    with _dask_client(args.scheduler) as client:
+    with _dask_client(args.scheduler, args.scheduler_timeout) as client:
         result = run_campaign(campaign, args.out, workers=args.workers, client=client,
-                              progress=_progress(args), executor=args.executor)
+                              progress=_progress(args), executor=args.executor,
+                              repair=args.repair)
+    for line in result.repaired:
+        _say(f"fuzzysmc campaign run: repaired: dropped {line}")
     dt = time.perf_counter() - t0
     total = result.campaign.n_flights
     rate = f", {result.flown / dt:.1f} flights/s" if result.flown and dt > 0 else ""
@@ -699,8 +713,11 @@ def _add_tune(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--out", metavar="DIR", required=True, help="tuning folder")
     run.add_argument("--workers", type=int, default=None, metavar="N",
                      help="local threads that fly each generation (default: all cores)")
-    run.add_argument("--scheduler", metavar="ADDR", default=None,
-                     help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_scheduler_flags(run)
+    run.add_argument("--repair", action="store_true",
+                     help="for a folder that does not verify against its manifest: drop the "
+                          "files that do not verify (checkpoints, results) and redo them, "
+                          "instead of refusing the folder")
     _add_progress_flags(run)
     run.set_defaults(func=_cmd_tune_run)
     rep = tsub.add_parser("report", help="write report.md and report.html of a tuning folder",
@@ -752,9 +769,11 @@ def _cmd_tune_run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     tuning = Tuning.from_toml(args.description)
     t0 = time.perf_counter()
-    with _dask_client(args.scheduler) as client:
+    with _dask_client(args.scheduler, args.scheduler_timeout) as client:
         result = tune(tuning, args.out, workers=args.workers, client=client,
-                      progress=_progress(args))
+                      progress=_progress(args), repair=args.repair)
+    for line in result.repaired:
+        _say(f"fuzzysmc tune run: repaired: dropped {line}")
     for label, ct in result.controllers.items():
         print(f"  {label:12s} training objective {ct.start.objective:.4g} -> "
               f"{ct.best_objective:.4g} ({len(ct.evaluations)} evaluations, best "

@@ -434,7 +434,7 @@ def run_envelope(study: EnvelopeStudy, out_dir: str | Path, *,
 
     out = Path(out_dir)
     campaign = study.campaign(params)
-    CampaignStore.open(out, campaign)  # refuses another campaign before anything flies
+    CampaignStore.open(out, campaign).close()  # refuses another campaign before anything flies
     (out / COMPLETE_MARKER).unlink(missing_ok=True)
     result = run_campaign(campaign, out, workers=workers, client=client, progress=progress)
     outcomes = outcomes_from_columns(result.to_numpy())

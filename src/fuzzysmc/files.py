@@ -38,6 +38,7 @@ import os
 import secrets
 import shutil
 import signal
+import stat
 import threading
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -53,6 +54,8 @@ __all__ = [
     "INCOMPLETE_MARKER",
     "AtomicFile",
     "FolderCheck",
+    "FolderLock",
+    "Manifest",
     "OutputFolder",
     "atomic_write",
     "check_output_file",
@@ -60,6 +63,7 @@ __all__ = [
     "commit_together",
     "file_sha256",
     "output_error_from",
+    "require_regular_file",
     "write_bytes",
     "write_text",
 ]
@@ -667,3 +671,293 @@ def output_error_from(exc: OSError, path: str | os.PathLike[str]) -> OutputError
     """An :class:`OutputError` for an ``OSError`` met while writing ``path``."""
     return OutputError(f"{os.fspath(path)}: cannot write ({_reason(exc)})")
 
+
+
+# ======================================================================== input files
+def require_regular_file(path: str | os.PathLike[str], what: str) -> None:
+    """Refuse an input path that exists but is not a regular file (a FIFO, a device such as
+    ``/dev/zero``, a socket): reading one could block forever or never end. A missing path or
+    a folder is left to the caller, whose own message says so.
+
+    Raises
+    ------
+    FileFormatError
+        Naming the path, what it is and what was expected.
+    """
+    from .errors import FileFormatError
+
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return
+    if stat.S_ISREG(mode) or stat.S_ISDIR(mode):
+        return
+    kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a character device"
+            if stat.S_ISCHR(mode) else "a block device" if stat.S_ISBLK(mode)
+            else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+    raise FileFormatError(f"{os.fspath(path)}: {kind}, not {what} (only regular files are "
+                          "read)")
+
+
+# ======================================================================== folder locks
+LOCK_FILE = "fuzzysmc.lock"
+
+
+class FolderLock:
+    """An exclusive lock on a folder that one command holds while it writes there.
+
+    ``fcntl.flock`` on ``FOLDER/fuzzysmc.lock``: the operating system releases it when the
+    process ends in any way (SIGKILL included), so a killed run never leaves it stuck; the file
+    itself stays and means nothing without the lock. Where ``fcntl`` does not exist (Windows)
+    the lock does nothing.
+
+    Parameters
+    ----------
+    folder : path
+        An existing folder.
+    label : str
+        How the message names the folder (``"--out 'study'"``).
+    command : str
+        What holds the lock, written into the file for the message of the next one.
+
+    Raises
+    ------
+    OutputError
+        The folder is held by another process (the message names it and that process), or the
+        lock file cannot be created.
+    """
+
+    def __init__(self, folder: str | os.PathLike[str], label: str, command: str) -> None:
+        self.path = Path(folder) / LOCK_FILE
+        self._fd: int | None = None
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - Windows
+            return
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise OutputError(f"{label}: cannot create its lock file {self.path} "
+                              f"({_reason(exc)})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            try:
+                holder = os.read(fd, 200).decode("utf-8", "replace").strip()
+            except OSError:  # pragma: no cover
+                holder = ""
+            os.close(fd)
+            by = f" ({holder})" if holder else ""
+            raise OutputError(f"{label}: in use by another fuzzysmc run{by}; wait for it to "
+                              "end or stop it (a killed run releases the folder)") from None
+        with contextlib.suppress(OSError):
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{command}, pid {os.getpid()}\n".encode(), 0)
+        self._fd = fd
+
+    def release(self) -> None:
+        """Release the lock (closing the file releases it)."""
+        if self._fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self._fd)
+            self._fd = None
+
+    def __enter__(self) -> FolderLock:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+# ======================================================================== manifests
+MANIFEST = "manifest.json"
+MANIFEST_FORMAT = "fuzzysmc-manifest"
+
+
+class Manifest:
+    """The SHA-256, size and row count of every file of a resumable folder (a campaign, a
+    tuning), so that the folder is verified like a result file is.
+
+    :meth:`write` writes a file through a temporary file, hashes the temporary file, writes
+    the manifest (atomically) with the new entry, and only then renames the file into place.
+    The manifest is therefore always written before the file it describes appears: a process
+    killed between the two leaves the file as it was before (its old content, or absent), and
+    the entry keeps that state as ``previous``, which :meth:`check` accepts. Any other content
+    -- an edited, truncated, copied-in, renamed or duplicated file -- does not verify.
+
+    Parameters
+    ----------
+    folder : path
+        The folder (the manifest is ``FOLDER/manifest.json``).
+    kind : str
+        What the folder is (``"campaign"``, ``"tuning"``); a manifest of another kind is
+        refused.
+    identity : str
+        The identity of the description the folder holds; a manifest of another identity is
+        refused.
+    """
+
+    def __init__(self, folder: str | os.PathLike[str], kind: str, identity: str,
+                 info: dict[str, Any] | None = None) -> None:
+        self.folder = Path(folder)
+        self.kind = kind
+        self.identity = identity
+        self.info: dict[str, Any] = dict(info or {})
+        self.entries: dict[str, dict[str, Any]] = {}
+
+    @property
+    def path(self) -> Path:
+        return self.folder / MANIFEST
+
+    # ------------------------------------------------------------------ reading
+    @classmethod
+    def load(cls, folder: str | os.PathLike[str], kind: str) -> Manifest:
+        """Read ``FOLDER/manifest.json``.
+
+        Raises
+        ------
+        FileFormatError
+            It is missing, not a manifest, or of another kind of folder.
+        """
+        from .errors import FileFormatError
+
+        path = Path(folder) / MANIFEST
+        if not path.is_file():
+            raise FileFormatError(f"{path}: missing (the folder cannot be verified: written by "
+                                  "an older fuzzysmc, or damaged)")
+        require_regular_file(path, "a manifest")
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise FileFormatError(f"{path}: not a readable manifest ({exc})") from None
+        if not isinstance(data, dict) or data.get("format") != MANIFEST_FORMAT \
+                or not isinstance(data.get("files"), dict) \
+                or not isinstance(data.get("identity"), str):
+            raise FileFormatError(f"{path}: not a fuzzysmc manifest")
+        if data.get("kind") != kind:
+            raise FileFormatError(f"{path}: the manifest of a {data.get('kind')} folder, not "
+                                  f"of a {kind}")
+        m = cls(folder, kind, data["identity"], data.get("info") or {})
+        for name, entry in data["files"].items():
+            if _safe_relative(name) is None or not isinstance(entry, dict) \
+                    or not isinstance(entry.get("sha256"), str):
+                raise FileFormatError(f"{path}: bad entry {name!r}")
+            m.entries[name] = entry
+        return m
+
+    # ------------------------------------------------------------------ writing
+    def save(self) -> None:
+        """Write the manifest atomically."""
+        data = {"format": MANIFEST_FORMAT, "version": 1, "kind": self.kind,
+                "identity": self.identity, "fuzzysmc_version": __version__,
+                "info": self.info, "files": dict(sorted(self.entries.items()))}
+        write_text(self.path, json.dumps(data, indent=1, allow_nan=False) + "\n")
+
+    def write(self, name: str, write: Any, rows: int | None = None) -> Path:
+        """Write ``FOLDER/name`` with ``write(fh)`` (a binary file), recorded in the manifest
+        before it appears (class docstring). Returns its path."""
+        target = self.folder / name
+        af = AtomicFile(target, "wb")
+        try:
+            write(af.file)
+            af.sync()
+            entry: dict[str, Any] = {"sha256": file_sha256(af.temp_path),
+                                     "bytes": af.temp_path.stat().st_size}
+            if rows is not None:
+                entry["rows"] = int(rows)
+            old = self.entries.get(name)
+            entry["previous"] = None if old is None else \
+                {k: v for k, v in old.items() if k != "previous"}
+            self.entries[name] = entry
+            self.save()
+            af.commit()
+        except OSError as exc:
+            af.discard()
+            raise output_error_from(exc, target) from None
+        except BaseException:
+            af.discard()
+            raise
+        return target
+
+    def write_text(self, name: str, text: str, rows: int | None = None) -> Path:
+        """:meth:`write` for text (UTF-8, newlines as given)."""
+        data = text.encode("utf-8")
+        return self.write(name, lambda fh: fh.write(data), rows)
+
+    def forget(self, names: Iterable[str]) -> None:
+        """Drop entries (files removed on purpose) and save."""
+        for name in names:
+            self.entries.pop(name, None)
+        self.save()
+
+    # ------------------------------------------------------------------ checking
+    def check(self, name: str) -> str:
+        """How ``FOLDER/name`` stands against its entry.
+
+        Returns
+        -------
+        {"current", "previous", "absent"}
+            ``current``: the file is the one recorded; ``previous``: it is the one before the
+            last write (a run was killed between the manifest and the rename); ``absent``: no
+            file and none expected (never written, or killed before its first rename).
+
+        Raises
+        ------
+        FileFormatError
+            One line naming the file and what is wrong: not in the manifest, missing,
+            content that differs from its SHA-256.
+        """
+        from .errors import FileFormatError
+
+        entry = self.entries.get(name)
+        f = self.folder / name
+        where = f"{f}"
+        if not f.exists() and not f.is_symlink():
+            if entry is None or entry.get("previous") is None:
+                return "absent"
+            raise FileFormatError(f"{where}: missing (the manifest lists it with "
+                                  f"{_rows_text(entry)})")
+        if entry is None:
+            raise FileFormatError(f"{where}: not in the manifest {self.path.name} (not written "
+                                  f"by this {self.kind}: copied in, duplicated or renamed)")
+        if not f.is_file() or f.is_symlink():
+            raise FileFormatError(f"{where}: not a regular file (the manifest lists a file)")
+        digest = file_sha256(f)
+        if digest == entry["sha256"]:
+            return "current"
+        prev = entry.get("previous")
+        if isinstance(prev, dict) and digest == prev.get("sha256"):
+            return "previous"
+        raise FileFormatError(f"{where}: its content differs from the SHA-256 in the manifest "
+                              f"({f.stat().st_size} bytes, the manifest says "
+                              f"{entry.get('bytes')}, {_rows_text(entry)}): edited, "
+                              "truncated, or another file put in its place")
+
+    def rows(self, name: str) -> int | None:
+        """The recorded row count of a file, or None."""
+        entry = self.entries.get(name)
+        return None if entry is None else entry.get("rows")
+
+    def settle(self, names: Iterable[str]) -> None:
+        """After :meth:`check` of every file: make the manifest describe the folder exactly
+        (an entry whose file is its ``previous`` version takes that version; an absent file's
+        entry is dropped) and save it."""
+        changed = False
+        for name in list(names):
+            entry = self.entries.get(name)
+            if entry is None:
+                continue
+            state = self.check(name)
+            if state == "previous":
+                self.entries[name] = {**entry["previous"], "previous": None}
+                changed = True
+            elif state == "absent":
+                del self.entries[name]
+                changed = True
+        if changed:
+            self.save()
+
+
+def _rows_text(entry: dict[str, Any]) -> str:
+    rows = entry.get("rows")
+    return f"{rows} rows" if rows is not None else "no row count"

@@ -223,6 +223,9 @@ def scenario_from_dict(data: Mapping[str, Any], where: str = "scenario") -> Scen
 
 
 def _read_text(path: Path, what: str) -> str:
+    from .files import require_regular_file
+
+    require_regular_file(path, what)
     try:
         size = path.stat().st_size
         if size > MAX_CONFIG_BYTES:

@@ -16,14 +16,33 @@ Start a cluster by hand (docs/campaigns.md)::
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Iterator
 from typing import Any
 
 from ..errors import ConfigError
 
+#: Seconds to wait for a scheduler's answer and for its first worker, by default.
+DEFAULT_TIMEOUT = 60.0
 
-def client_for(address: str) -> Any:
-    """A ``distributed.Client`` connected to the scheduler at ``address`` (``tcp://HOST:PORT``)."""
+
+def client_for(address: str, timeout: float = DEFAULT_TIMEOUT) -> Any:
+    """A ``distributed.Client`` connected to the scheduler at ``address`` (``tcp://HOST:PORT``)
+    that has at least one worker.
+
+    Parameters
+    ----------
+    address : str
+        The scheduler's address.
+    timeout : float
+        Seconds to wait for the scheduler to answer, and then again for a worker.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the address: not an address, nothing listening, something that does
+        not answer as a Dask scheduler within ``timeout``, or no worker within ``timeout``.
+    """
     try:
         from distributed import Client
     except ImportError:
@@ -32,10 +51,69 @@ def client_for(address: str) -> Any:
     if not isinstance(address, str) or "://" not in address:
         raise ConfigError(f"--scheduler {address!r}: expected an address like "
                           "tcp://HOST:8786")
-    try:
-        return Client(address, timeout="10s")
-    except (OSError, TimeoutError) as exc:
+    timeout = _timeout(timeout)
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            box["client"] = Client(address, timeout=f"{timeout}s")
+        except BaseException as exc:  # noqa: BLE001 - reported by the caller's thread
+            box["error"] = exc
+
+    # The handshake with a server that accepts the connection and never answers as a Dask
+    # scheduler would wait forever inside distributed: it runs in a thread given `timeout`.
+    thread = threading.Thread(target=connect, name="fuzzysmc-dask-connect", daemon=True)
+    thread.start()
+    thread.join(timeout + 5.0)
+    if thread.is_alive():
+        raise ConfigError(f"--scheduler {address}: no answer as a Dask scheduler within "
+                          f"{timeout:g} s (is it the address `dask scheduler` printed?)")
+    exc = box.get("error")
+    if isinstance(exc, ValueError):
+        raise ConfigError(f"--scheduler {address!r}: {exc}") from None
+    if isinstance(exc, (OSError, TimeoutError)):
         raise ConfigError(f"--scheduler {address}: cannot connect ({exc})") from None
+    if isinstance(exc, (Exception, MemoryError)):
+        raise ConfigError(f"--scheduler {address}: does not answer as a Dask scheduler (its "
+                          f"reply cannot be read: {type(exc).__name__})") from None
+    if exc is not None:
+        raise exc
+    client = box["client"]
+    try:
+        wait_for_workers(client, timeout, f"--scheduler {address}")
+    except BaseException:
+        client.close()
+        raise
+    return client
+
+
+def _timeout(value: Any) -> float:
+    import math
+
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or value <= 0:
+        raise ConfigError(f"--scheduler-timeout {value!r}: expected a number of seconds > 0")
+    return float(value)
+
+
+def check_client(client: Any, timeout: float = DEFAULT_TIMEOUT) -> None:
+    """``client`` is a ``distributed.Client`` with at least one worker (waiting up to
+    ``timeout`` seconds for one)."""
+    if not (callable(getattr(client, "submit", None))
+            and callable(getattr(client, "nthreads", None))):
+        raise ConfigError(f"client = {client!r}: expected a distributed.Client (or None)")
+    wait_for_workers(client, timeout, "client")
+
+
+def wait_for_workers(client: Any, timeout: float, where: str) -> None:
+    """Return when the cluster has a worker; a ConfigError after ``timeout`` seconds."""
+    try:
+        if client.nthreads():
+            return
+        client.wait_for_workers(1, timeout=timeout)
+    except (TimeoutError, OSError) as exc:
+        raise ConfigError(f"{where}: no worker joined the scheduler within {timeout:g} s "
+                          "(start one: dask worker ADDRESS)") from exc
 
 
 def _threads(client: Any) -> int:

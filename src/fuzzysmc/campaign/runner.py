@@ -19,7 +19,7 @@ import os
 import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -125,12 +125,16 @@ class CampaignResult:
         folder).
     columns : dict or None
         For ``out=None``: every row as ``{column: numpy array}``, in flight order.
+    repaired : list of str
+        With ``repair=True``: the files that did not verify and were dropped (their flights
+        flew again), one line each.
     """
 
     campaign: Campaign
     out_dir: Path | None
     flown: int
     columns: dict[str, np.ndarray] | None = None
+    repaired: list[str] = field(default_factory=list)
 
     def table(self) -> Any:
         """Every row as a pyarrow Table (read from ``flights.parquet`` for a folder)."""
@@ -193,7 +197,7 @@ def _run_local(tasks: Iterator[tuple[int, Any, int, list[dict[str, Any]]]], kind
 
 def run_campaign(campaign: Campaign, out: str | Path | None = None, *,
                  workers: int | None = None, client: Any = None, progress: bool | None = None,
-                 executor: str = "threads") -> CampaignResult:
+                 executor: str = "threads", repair: bool = False) -> CampaignResult:
     """Fly every flight of a campaign.
 
     Parameters
@@ -214,6 +218,10 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, *,
         terminal.
     executor : {"threads", "processes"}
         Local execution.
+    repair : bool
+        For a folder that does not verify against its manifest (docs/campaigns.md): drop the
+        parts (or ``flights.parquet``) that do not verify, rewrite an edited description from
+        ``campaign`` and fly the dropped chunks again, instead of refusing the folder.
 
     Returns
     -------
@@ -238,7 +246,26 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, *,
         workers = os.cpu_count() or 1
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers = {workers!r}: must be an integer >= 1")
-    store = CampaignStore.open(out, campaign) if out is not None else None
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise ConfigError(f"out = {out!r}: expected a folder name (str or Path) or None")
+    if progress is not None and not isinstance(progress, bool):
+        raise ConfigError(f"progress = {progress!r}: expected True, False or None")
+    if not isinstance(repair, bool):
+        raise ConfigError(f"repair = {repair!r}: expected True or False")
+    if client is not None:
+        from .dask_runner import check_client
+
+        check_client(client)
+    store = CampaignStore.open(os.fspath(out), campaign, repair=repair) if out is not None else None
+    try:
+        return _run(campaign, store, workers, client, progress, executor)
+    finally:
+        if store is not None:
+            store.close()
+
+
+def _run(campaign: Campaign, store: CampaignStore | None, workers: int, client: Any,
+         progress: bool | None, executor: str) -> CampaignResult:
     if store is not None:
         campaign = store.campaign
     plan = design(campaign)
@@ -287,7 +314,7 @@ def run_campaign(campaign: Campaign, out: str | Path | None = None, *,
         bar.close()
     if store is not None:
         store.finish()
-        return CampaignResult(campaign, store.folder, flown)
+        return CampaignResult(campaign, store.folder, flown, repaired=list(store.repaired))
     names = row_columns(campaign)
     merged = {n: [v for c in range(n_chunks) for v in memory[c][n]] for n in names}
     return CampaignResult(campaign, None, flown, _as_numpy(merged, plan))

@@ -31,7 +31,8 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
-from ..errors import ConfigError
+from ..errors import ConfigError, FileFormatError
+from ..files import LOCK_FILE, MANIFEST, Manifest
 from ..sim.measure import metric_columns
 from .description import ID_COLUMNS, Campaign
 from .outcome import OUTCOME_COLUMNS
@@ -44,6 +45,56 @@ _PART = re.compile(r"^part-(\d{6,})\.parquet$")
 _TMP = ".fuzzysmc-tmp"  # fuzzysmc.files.TEMP_SUFFIX: temporary files of atomic writes
 #: Rows per row group of flights.parquet.
 ROW_GROUP = 65_536
+KIND = "campaign"
+#: Files of a folder that hold no campaign yet and may be there.
+_OWN = frozenset({PARTS, MANIFEST, LOCK_FILE})
+_REPAIR = ("the folder does not verify against its manifest: `fuzzysmc campaign run FILE.toml "
+           "--out DIR --repair` drops what does not verify and flies it again")
+
+
+def _stored_name(path: Path) -> str:
+    """How a message names the campaign stored in a folder."""
+    try:
+        stored, _ = read_description(path)
+    except ConfigError:
+        return "its description cannot be read"
+    return f"{stored.name or 'unnamed'}, {stored.n_flights} flights"
+
+
+def _refuse_other(path: Path, campaign: Campaign, label: str) -> None:
+    """Repairing a folder without a manifest: its description, when it can be read, must be of
+    this campaign (a repair never turns one campaign's folder into another's)."""
+    try:
+        stored, _ = read_description(path)
+    except ConfigError:
+        return
+    if stored.identity() != campaign.identity():
+        raise ConfigError(f"{label} holds another campaign ({stored.name or 'unnamed'}, "
+                          f"{stored.n_flights} flights): a repair does not turn it into this "
+                          "one; choose another folder or remove this one")
+
+
+def _stored_chunk(path: Path) -> int | None:
+    """The chunk size of the stored description, when it can be read."""
+    try:
+        stored, _ = read_description(path)
+    except ConfigError:
+        return None
+    return int(stored.chunk)
+
+
+def _check_meta(desc: Path, stored: Campaign, meta: Mapping[str, Any]) -> None:
+    """The ``[fuzzysmc]`` table names the campaign its description describes."""
+    if meta.get("identity") != stored.identity():
+        raise FileFormatError(f"{desc}: [fuzzysmc].identity = {meta.get('identity')!r} is not "
+                              f"the identity of the description ({stored.identity()}): edited")
+
+
+def _check_flight_rows(folder: Path, manifest: Manifest, campaign: Campaign) -> None:
+    rows = manifest.rows(FLIGHTS)
+    if rows != campaign.n_flights:
+        raise FileFormatError(f"{folder / FLIGHTS}: {rows} rows in the manifest, the campaign "
+                              f"has {campaign.n_flights} flights")
 
 
 def pyarrow_modules() -> tuple[Any, Any]:
@@ -135,60 +186,186 @@ class CampaignStore:
     def __init__(self, folder: Path, campaign: Campaign) -> None:
         self.folder = folder
         self.campaign = campaign
+        self.manifest = Manifest(folder, KIND, campaign.identity())
+        self.lock: Any = None
+        #: What :meth:`open` with ``repair=True`` dropped, one line each.
+        self.repaired: list[str] = []
         self.parts = folder / PARTS
         self.chunk = int(campaign.chunk)
         self.n_chunks = -(-campaign.n_flights // self.chunk)
 
     # ---------------------------------------------------------------------------------- opening
     @classmethod
-    def open(cls, folder: str | Path, campaign: Campaign) -> CampaignStore:
-        """Create the folder for ``campaign``, or reopen it to continue the same campaign.
+    def open(cls, folder: str | Path, campaign: Campaign, *, repair: bool = False
+             ) -> CampaignStore:
+        """Create the folder for ``campaign``, or reopen it to continue the same campaign, and
+        hold its lock (:meth:`close` releases it).
+
+        Parameters
+        ----------
+        folder : str or Path
+            The campaign folder.
+        campaign : Campaign
+            What it must hold.
+        repair : bool
+            Drop the files that do not verify against the manifest (module docstring) and
+            rewrite the description from ``campaign`` instead of refusing the folder; the
+            dropped chunks fly again. What was dropped is in :attr:`repaired`.
 
         Raises
         ------
         ConfigError
             The folder holds another campaign, a campaign of another fuzzysmc version, or files
-            that are not a campaign; or it cannot be written.
+            that are not a campaign; a file does not verify against the manifest (one line
+            naming it and what is wrong); or it cannot be written.
+        OutputError
+            Another run holds the folder.
         """
+        from ..files import FolderLock
+
         pyarrow_modules()
-        if str(folder) in ("", "-"):
+        if not isinstance(folder, (str, Path)):
+            raise ConfigError(f"out = {folder!r}: expected a folder name (str or Path)")
+        if str(folder).strip() in ("", "-"):
             raise ConfigError(f"--out {str(folder)!r}: expected a folder name")
         path = Path(folder)
+        label = f"--out {str(path)!r}"
         if path.exists() and not path.is_dir():
-            raise ConfigError(f"--out {str(path)!r}: exists and is not a folder")
+            raise ConfigError(f"{label}: exists and is not a folder")
         desc = path / DESCRIPTION
-        if desc.exists():
-            stored, meta = read_description(path)
-            if stored.identity() != campaign.identity():
-                raise ConfigError(
-                    f"--out {str(path)!r} holds another campaign ({stored.name or 'unnamed'}, "
-                    f"{stored.n_flights} flights, {desc}): a different description cannot "
-                    "continue it; choose another folder or remove this one")
-            version = meta.get("version")
-            if version != __version__:
-                raise ConfigError(f"--out {str(path)!r}: its campaign was started with "
-                                  f"fuzzysmc {version}, this is {__version__}; the flights "
-                                  "would not be comparable: start it in another folder")
-            campaign = stored  # its chunk size is the one the parts were written with
-        elif path.exists() and any(p.name != PARTS for p in path.iterdir()):
-            raise ConfigError(f"--out {str(path)!r}: exists and holds files but no "
-                              f"{DESCRIPTION}: not a campaign folder; choose a new or empty "
-                              "folder")
+        if not desc.exists() and path.exists() \
+                and any(p.name not in _OWN for p in path.iterdir()):
+            raise ConfigError(f"{label}: exists and holds files but no {DESCRIPTION}: not a "
+                              "campaign folder; choose a new or empty folder")
         try:
             path.mkdir(parents=True, exist_ok=True)
-            (path / PARTS).mkdir(exist_ok=True)
-            if not desc.exists():
-                write_text_atomic(desc, description_text(campaign))
         except OSError as exc:
-            raise ConfigError(f"--out {str(path)!r}: cannot write there "
-                              f"({exc.strerror or exc})") from None
-        store = cls(path, campaign)
-        for leftover in store.folder.glob(f".*{_TMP}"):
-            leftover.unlink(missing_ok=True)
-        for leftover in store.parts.glob(f".*{_TMP}"):
-            leftover.unlink(missing_ok=True)
+            raise ConfigError(f"{label}: cannot write there ({exc.strerror or exc})") from None
+        lock = FolderLock(path, label, "fuzzysmc campaign run")
+        try:
+            store = cls._open_locked(path, campaign, repair, label)
+        except BaseException:
+            lock.release()
+            raise
+        store.lock = lock
         return store
 
+    @classmethod
+    def _open_locked(cls, path: Path, campaign: Campaign, repair: bool, label: str
+                     ) -> CampaignStore:
+        desc = path / DESCRIPTION
+        repaired: list[str] = []
+        manifest: Manifest | None = None
+        if desc.exists() or (path / MANIFEST).exists():
+            try:
+                manifest = Manifest.load(path, KIND)
+            except FileFormatError as exc:
+                if not repair:
+                    raise FileFormatError(f"{exc}; {_REPAIR}") from None
+                repaired.append(f"{MANIFEST}: {exc}")
+            if manifest is not None and manifest.identity != campaign.identity():
+                stored = _stored_name(path)
+                raise ConfigError(
+                    f"{label} holds another campaign ({stored}, {desc}): a different "
+                    "description cannot continue it; choose another folder or remove this one")
+            if manifest is not None:
+                try:
+                    manifest.check(DESCRIPTION)
+                    stored, meta = read_description(path)
+                    _check_meta(desc, stored, meta)
+                except FileFormatError as exc:
+                    if not repair:
+                        raise FileFormatError(f"{exc}; {_REPAIR}") from None
+                    repaired.append(str(exc))
+                else:
+                    version = meta.get("version")
+                    if version != __version__:
+                        raise ConfigError(f"{label}: its campaign was started with fuzzysmc "
+                                          f"{version}, this is {__version__}; the flights "
+                                          "would not be comparable: start it in another folder")
+                    campaign = stored  # its chunk size is the one the parts were written with
+            elif not repair:  # pragma: no cover - Manifest.load raised above
+                raise FileFormatError(f"{path / MANIFEST}: missing; {_REPAIR}")
+        if manifest is None:
+            if repaired:
+                _refuse_other(path, campaign, label)
+                chunk = _stored_chunk(path)
+                if chunk is not None:
+                    campaign = campaign.replace(chunk=chunk)
+            manifest = Manifest(path, KIND, campaign.identity(), {"chunk": int(campaign.chunk)})
+        elif repaired and isinstance(manifest.info.get("chunk"), int) \
+                and manifest.info["chunk"] != campaign.chunk:
+            campaign = campaign.replace(chunk=manifest.info["chunk"])
+        try:
+            (path / PARTS).mkdir(exist_ok=True)
+            for sub in (path, path / PARTS):
+                for leftover in sub.glob(f".*{_TMP}"):
+                    leftover.unlink(missing_ok=True)
+            if repaired or manifest.entries.get(DESCRIPTION) is None:
+                manifest.info["chunk"] = int(campaign.chunk)
+                manifest.write_text(DESCRIPTION, description_text(campaign))
+        except OSError as exc:
+            raise ConfigError(f"{label}: cannot write there ({exc.strerror or exc})") from None
+        store = cls(path, campaign)
+        store.manifest = manifest
+        store.repaired = repaired
+        store._verify(repair)
+        return store
+
+    def close(self) -> None:
+        """Release the folder's lock."""
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
+
+    def _verify(self, repair: bool) -> None:
+        """Check every file of the folder against the manifest; refuse (or, repairing, drop)
+        what does not verify, then make the manifest describe the folder exactly."""
+        m = self.manifest
+        names = [f"{PARTS}/{p.name}" for p in sorted(self.parts.iterdir())] \
+            if self.parts.is_dir() else []
+        names += [n for n in m.entries if n.startswith(f"{PARTS}/") and n not in names]
+        flights_ok = True
+        for name in [FLIGHTS, *names]:
+            try:
+                state = m.check(name)
+                if state == "current" and name == FLIGHTS:
+                    _check_flight_rows(self.folder, m, self.campaign)
+                elif state != "absent" and name != FLIGHTS:
+                    self._check_part(name, state)
+            except FileFormatError as exc:
+                if not repair:
+                    raise FileFormatError(f"{exc}; {_REPAIR}") from None
+                self.repaired.append(str(exc))
+                target = self.folder / name
+                if target.is_dir() and not target.is_symlink():
+                    shutil.rmtree(target, ignore_errors=True)
+                else:
+                    target.unlink(missing_ok=True)
+                m.entries.pop(name, None)
+                if name == FLIGHTS:
+                    flights_ok = False
+        if not flights_ok:
+            (self.folder / MARKER).unlink(missing_ok=True)
+        if self.repaired:
+            m.save()
+        m.settle([FLIGHTS, *names])
+
+    def _check_part(self, name: str, state: str) -> None:
+        """A part that verifies must also be a part of this campaign, in its slot."""
+        match = _PART.match(Path(name).name)
+        rows = self.manifest.rows(name)
+        if match is None or Path(name).parent.name != PARTS:
+            raise FileFormatError(f"{self.folder / name}: not a part of this campaign")
+        chunk = int(match.group(1))
+        if chunk >= self.n_chunks or name != f"{PARTS}/{self.part_path(chunk).name}":
+            raise FileFormatError(f"{self.folder / name}: the campaign has chunks 0.."
+                                  f"{self.n_chunks - 1} (part-NNNNNN.parquet)")
+        if state == "current" and rows != len(self.chunk_flights(chunk)):
+            raise FileFormatError(f"{self.folder / name}: {rows} rows in the manifest, chunk "
+                                  f"{chunk} has {len(self.chunk_flights(chunk))} flights")
+
+    # ------------------------------------------------------------------------------------ state
     # ------------------------------------------------------------------------------------ state
     @property
     def complete(self) -> bool:
@@ -203,32 +380,24 @@ class CampaignStore:
         return self.parts / f"part-{chunk:06d}.parquet"
 
     def done_chunks(self) -> set[int]:
-        """Chunks whose part is on disk and whole (a part that cannot be read is removed)."""
+        """Chunks whose part is on disk and verified (:meth:`open` checked every part against
+        the manifest)."""
         if self.complete:
             return set(range(self.n_chunks))
-        _, pq = pyarrow_modules()
         done = set()
-        for p in self.parts.glob("part-*.parquet"):
-            m = _PART.match(p.name)
-            if not m:
-                continue
-            chunk = int(m.group(1))
-            try:
-                ok = (chunk < self.n_chunks
-                      and pq.read_metadata(p).num_rows == len(self.chunk_flights(chunk)))
-            except Exception:  # noqa: BLE001 - any unreadable part is redone
-                ok = False
-            if ok:
-                done.add(chunk)
-            else:
-                p.unlink(missing_ok=True)
+        for name in self.manifest.entries:
+            m = _PART.match(Path(name).name)
+            if m and name.startswith(f"{PARTS}/") and (self.folder / name).is_file():
+                done.add(int(m.group(1)))
         return done
 
     # ---------------------------------------------------------------------------------- writing
     def write_part(self, chunk: int, table: Any) -> None:
-        """Write one chunk's rows (a pyarrow Table) atomically."""
+        """Write one chunk's rows (a pyarrow Table) atomically, recorded in the manifest
+        first."""
         _, pq = pyarrow_modules()
-        _atomic_bytes(self.part_path(chunk), lambda fh: pq.write_table(table, fh))
+        self.manifest.write(f"{PARTS}/{self.part_path(chunk).name}",
+                            lambda fh: pq.write_table(table, fh), table.num_rows)
 
     def finish(self) -> Path:
         """Stream the parts into ``flights.parquet`` in flight order, write the marker, remove
@@ -255,34 +424,89 @@ class CampaignStore:
                     if pending:
                         writer.write_table(pa.concat_tables(pending), ROW_GROUP)
 
-            _atomic_bytes(out, write)
+            self.manifest.write(FLIGHTS, write, self.campaign.n_flights)
+            entry = self.manifest.entries[FLIGHTS]
             marker = {"kind": "fuzzysmc-campaign", "fuzzysmc_version": __version__,
                       "identity": self.campaign.identity(), "flights": self.campaign.n_flights,
-                      "files": [DESCRIPTION, FLIGHTS],
-                      "bytes": {FLIGHTS: out.stat().st_size}}
+                      "files": [DESCRIPTION, FLIGHTS, MANIFEST],
+                      "bytes": {FLIGHTS: out.stat().st_size},
+                      "sha256": {FLIGHTS: entry["sha256"]}}
             write_text_atomic(self.folder / MARKER, json.dumps(marker, indent=2) + "\n")
         shutil.rmtree(self.parts, ignore_errors=True)
+        self.manifest.forget([n for n in self.manifest.entries if n.startswith(f"{PARTS}/")])
         return out
 
 
 # ====================================================================================== reading
-def _sources(folder: Path) -> list[Path]:
-    if (folder / MARKER).is_file() and (folder / FLIGHTS).is_file():
-        return [folder / FLIGHTS]
-    parts = sorted(p for p in (folder / PARTS).glob("part-*.parquet") if _PART.match(p.name))
-    return parts
+def verified_sources(folder: str | Path) -> tuple[Campaign, dict[str, Any], list[Path]]:
+    """The stored campaign, its ``[fuzzysmc]`` table and the Parquet files that hold its rows
+    (``flights.parquet``, or the parts while it runs), each verified against the manifest.
+
+    Raises
+    ------
+    ConfigError
+        The folder is no campaign, or one line naming the file that does not verify and what
+        is wrong (an edited description, a part that is not this campaign's, missing,
+        duplicated or misplaced, tampered rows).
+    """
+    path = Path(folder)
+    campaign, meta = read_description(path)  # a clear error for a folder that is no campaign
+    complete = (path / MARKER).is_file() and (path / FLIGHTS).is_file()
+    # The parts are listed before the manifest is read: a part appears only after the manifest
+    # that lists it was written.
+    parts = [] if complete or not (path / PARTS).is_dir() else sorted((path / PARTS).iterdir())
+    try:
+        manifest = Manifest.load(path, KIND)
+        if manifest.identity != campaign.identity():
+            raise FileFormatError(f"{path / DESCRIPTION}: describes campaign "
+                                  f"{campaign.identity()[:12]}..., the manifest "
+                                  f"{manifest.identity[:12]}...: edited or copied in")
+        if manifest.check(DESCRIPTION) != "current":
+            raise FileFormatError(f"{path / DESCRIPTION}: not the description the manifest "
+                                  "records")
+        _check_meta(path / DESCRIPTION, campaign, meta)
+        if complete:
+            if manifest.check(FLIGHTS) != "current":
+                raise FileFormatError(f"{path / FLIGHTS}: not in the manifest")
+            _check_flight_rows(path, manifest, campaign)
+            return campaign, meta, [path / FLIGHTS]
+        chunk = int(campaign.chunk)
+        n_chunks = -(-campaign.n_flights // chunk)
+        sources = []
+        for p in parts:
+            if p.name.endswith(_TMP):
+                continue
+            name = f"{PARTS}/{p.name}"
+            if manifest.check(name) == "absent":
+                continue
+            m = _PART.match(p.name)
+            if m is None or int(m.group(1)) >= n_chunks:
+                raise FileFormatError(f"{p}: not a part of this campaign (chunks 0.."
+                                      f"{n_chunks - 1})")
+            sources.append(p)
+    except FileFormatError as exc:
+        raise FileFormatError(f"{exc}; {_REPAIR}") from None
+    return campaign, meta, sources
+
+
+def _read_table(source: Path, **kwargs: Any) -> Any:
+    _, pq = pyarrow_modules()
+    try:
+        return pq.read_table(source, **kwargs)
+    except (OSError, ValueError) as exc:  # pyarrow.ArrowInvalid is a ValueError
+        raise FileFormatError(f"{source}: cannot be read as Parquet ({exc})") from None
 
 
 def read_flights(folder: str | Path, columns: Sequence[str] | None = None) -> Any:
     """All stored rows of a campaign folder as a pyarrow Table (``flights.parquet``, or the
-    parts finished so far while it runs), in flight order."""
-    pa, pq = pyarrow_modules()
+    parts finished so far while it runs), in flight order, verified against the manifest
+    (:func:`verified_sources`)."""
+    pa, _ = pyarrow_modules()
     path = Path(folder)
-    read_description(path)  # a clear error for a folder that is no campaign
-    sources = _sources(path)
+    _, _, sources = verified_sources(path)
     if not sources:
         raise ConfigError(f"{path}: no flight has finished yet")
-    tables = [pq.read_table(s, columns=list(columns) if columns else None) for s in sources]
+    tables = [_read_table(s, columns=list(columns) if columns else None) for s in sources]
     table = pa.concat_tables(tables)
     if len(sources) > 1 and "flight_id" in table.column_names:
         table = table.sort_by("flight_id")
@@ -290,15 +514,15 @@ def read_flights(folder: str | Path, columns: Sequence[str] | None = None) -> An
 
 
 def read_flight(folder: str | Path, flight_id: int) -> dict[str, Any]:
-    """The stored row of one flight, as Python values."""
-    _, pq = pyarrow_modules()
+    """The stored row of one flight, as Python values (the folder verified first)."""
     path = Path(folder)
-    campaign, _ = read_description(path)
-    if not 0 <= flight_id < campaign.n_flights:
-        raise ConfigError(f"FLIGHT_ID = {flight_id}: the campaign has flights 0.."
+    campaign, _, sources = verified_sources(path)
+    if isinstance(flight_id, bool) or not isinstance(flight_id, (int, np.integer)) \
+            or not 0 <= flight_id < campaign.n_flights:
+        raise ConfigError(f"FLIGHT_ID = {flight_id!r}: the campaign has flights 0.."
                           f"{campaign.n_flights - 1}")
-    for s in _sources(path):
-        t = pq.read_table(s, filters=[("flight_id", "=", int(flight_id))])
+    for s in sources:
+        t = _read_table(s, filters=[("flight_id", "=", int(flight_id))])
         if t.num_rows:
             return {k: v[0] for k, v in t.to_pydict().items()}
     raise ConfigError(f"FLIGHT_ID = {flight_id}: this flight has not flown yet in {path}")
@@ -306,9 +530,10 @@ def read_flight(folder: str | Path, flight_id: int) -> dict[str, Any]:
 
 def iter_batches(folder: str | Path, columns: Sequence[str] | None = None,
                  batch_size: int = ROW_GROUP) -> Iterator[Any]:
-    """Stream the rows of a campaign folder in record batches (memory flat)."""
+    """Stream the rows of a campaign folder in record batches (memory flat), the folder
+    verified first."""
     _, pq = pyarrow_modules()
-    for s in _sources(Path(folder)):
+    for s in verified_sources(Path(folder))[2]:
         yield from pq.ParquetFile(s).iter_batches(batch_size=batch_size,
                                                   columns=list(columns) if columns else None)
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import FileFormatError
-from ..files import check_output_file, write_text
+from ..files import check_output_file, require_regular_file, write_text
 
 #: Longest piece of an offending line quoted in an error message.
 QUOTE_LIMIT = 60
@@ -34,6 +34,7 @@ def read_text(path: str | Path) -> str:
     """The UTF-8 text of ``path`` without a leading byte-order mark; unreadable or binary
     files are a :class:`FileFormatError` naming the file."""
     p = Path(path)
+    require_regular_file(p, "a text file")
     try:
         data = p.read_bytes()
     except FileNotFoundError:

@@ -366,6 +366,9 @@ def _resolve_pair(path: str | Path) -> tuple[Path, Path]:
 
 
 def _read_bytes(path: Path, *, what: str, limit: int | None = None) -> bytes:
+    from ..files import require_regular_file
+
+    require_regular_file(path, what)
     try:
         if limit is not None and path.stat().st_size > limit:
             raise FileFormatError(f"{path}: {path.stat().st_size} bytes, more than "

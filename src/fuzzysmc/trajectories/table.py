@@ -18,6 +18,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import ConfigError, FileFormatError
+from ..files import require_regular_file
 from .base import Trajectory, matrix, vector
 from .polynomial import evaluate_pieces, minimum_snap_pieces
 
@@ -121,6 +122,7 @@ def read_trajectory_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.nd
     See :meth:`Table.from_csv` for the format and the errors.
     """
     p = Path(path)
+    require_regular_file(p, "a trajectory CSV")
     try:
         text = p.read_bytes().decode("utf-8-sig")  # Excel writes a BOM
     except FileNotFoundError:

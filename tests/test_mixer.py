@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
@@ -123,6 +123,25 @@ def test_kernel_writes_outputs_in_place():
 
 
 # --- priority allocation (the default): roll/pitch, then thrust, then yaw --------------------
+#: HiGHS's primal and dual feasibility tolerances (its defaults, passed explicitly so that the
+#: oracles' tolerances below are the solver's). They are absolute, in the units of the rows: N
+#: for the thrust rows, N m for the torque rows.
+HIGHS_TOL = 1e-7
+_HIGHS = {"primal_feasibility_tolerance": HIGHS_TOL, "dual_feasibility_tolerance": HIGHS_TOL}
+
+
+def _thrust_tol() -> float:
+    """How far the thrust oracle may be from the exact optimum, N: the thrust rows' primal
+    tolerance plus the optimality (dual) tolerance on the slack, both in N."""
+    return 2 * HIGHS_TOL
+
+
+def _yaw_tol(params) -> float:
+    """How far the yaw oracle's interval ends may be, N m: a thrust row violated by the
+    tolerance (N) moves the yaw torque by d / b times as much; the torque rows' tolerance is
+    already in N m. Never tighter than 1e-10 N m."""
+    return max(1e-10, 2 * HIGHS_TOL * max(1.0, params.d / params.b))
+
 
 def _lp_oracle_thrust(params, u):
     """Independent oracle of step 1: with roll and pitch exact and no yaw torque, the realisable
@@ -138,7 +157,7 @@ def _lp_oracle_thrust(params, u):
     b_ub = np.array([u[0], -u[0]])
     a_eq = np.array([list(a[1]) + [0.0], list(a[2]) + [0.0], list(a[3]) + [0.0]])
     res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=np.array([u[1], u[2], 0.0]),
-                  bounds=bounds, method="highs")
+                  bounds=bounds, method="highs", options=_HIGHS)
     return None if res.status != 0 else a[0] @ res.x[:4]
 
 
@@ -149,7 +168,7 @@ def _lp_oracle_yaw_range(params, u123):
     out = []
     for sign in (1.0, -1.0):
         res = linprog(sign * a[3], A_eq=a[:3], b_eq=np.array(u123), bounds=bounds,
-                      method="highs")
+                      method="highs", options=_HIGHS)
         assert res.status == 0
         out.append(a[3] @ res.x)
     return out[0], out[1]
@@ -159,6 +178,9 @@ def _lp_oracle_yaw_range(params, u123):
 @given(u=st.tuples(st.floats(-5.0, 60.0), st.floats(-8.0, 8.0), st.floats(-8.0, 8.0),
                    st.floats(-0.5, 0.5)),
        w_min=st.sampled_from([0.0, 50.0]))
+# Found with random seeds (issue 27): the allocator applies 5.96e-08 N, HiGHS answers 0 within
+# its feasibility tolerance.
+@example(u=(5.96e-08, 0.0, 0.0, 0.0), w_min=0.0)
 def test_priority_allocation_against_lp_oracles(u, w_min):
     params = QuadrotorParams(w_min=w_min)
     w, applied, omega_r = mix_inputs(params, u)
@@ -172,8 +194,8 @@ def test_priority_allocation_against_lp_oracles(u, w_min):
     if thrust is not None:
         # Roll and pitch exact, thrust the closest realisable one.
         np.testing.assert_allclose(applied[1:3], u[1:3], rtol=0, atol=scale_rp)
-        # HiGHS solves to its feasibility tolerance (~1e-7 relative), not to rounding.
-        assert applied[0] == pytest.approx(thrust, rel=1e-7, abs=1e-9)
+        # HiGHS solves to its feasibility tolerances (absolute, in N here), not to rounding.
+        assert applied[0] == pytest.approx(thrust, rel=1e-7, abs=_thrust_tol())
     else:
         # Roll/pitch beyond the rotors at any thrust: same direction, scaled down.
         assert abs(applied[1]) < abs(u[1]) + scale_rp and abs(applied[2]) < abs(u[2]) + scale_rp
@@ -187,11 +209,12 @@ def test_priority_allocation_against_lp_oracles(u, w_min):
     # Yaw gets what is left with thrust, roll and pitch as applied: the command clipped to the
     # realisable interval (it never changes the other three).
     y_lo, y_hi = _lp_oracle_yaw_range(params, applied[:3])
-    assert y_lo <= 1e-12 and y_hi >= -1e-12
-    assert applied[3] == pytest.approx(min(max(u[3], y_lo), y_hi), rel=1e-7, abs=1e-10)
+    yaw_tol = _yaw_tol(params)
+    assert y_lo <= yaw_tol and y_hi >= -yaw_tol
+    assert applied[3] == pytest.approx(min(max(u[3], y_lo), y_hi), rel=1e-7, abs=yaw_tol)
     # The kernel's own yaw limits are the same interval.
     lo, hi = yaw_limits(mixer_coefficients(params), *u[:3])
-    assert (lo, hi) == pytest.approx((y_lo, y_hi), rel=1e-7, abs=1e-10)
+    assert (lo, hi) == pytest.approx((y_lo, y_hi), rel=1e-7, abs=yaw_tol)
 
 
 def test_priority_gives_up_yaw_first():

@@ -265,6 +265,54 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
         raise FileFormatError(f"{p}: invalid TOML: {exc}") from None
 
 
+def stored_table(data: dict[str, Any], path: Path) -> dict[str, Any]:
+    """Remove and check the ``[fuzzysmc]`` table that fuzzysmc writes into the descriptions it
+    stores (a campaign folder's ``campaign.toml``, a tuning folder's ``tune.toml``), so that
+    such a file can be given back as a description, as its header says.
+
+    Returns
+    -------
+    dict
+        The table (``version``, ``identity``), empty when there is none. The caller checks
+        ``identity`` against the description it builds (:func:`check_stored_identity`).
+
+    Raises
+    ------
+    ConfigError
+        The table is not one, has other fields, or names another fuzzysmc version.
+    """
+    from ._version import __version__
+
+    if "fuzzysmc" not in data:
+        return {}
+    meta = data.pop("fuzzysmc")
+    if not isinstance(meta, Mapping):
+        raise ConfigError(f"{path}: fuzzysmc = {_short(meta)}: expected the table fuzzysmc "
+                          "writes ([fuzzysmc] version, identity)")
+    for key in meta:
+        if key not in ("version", "identity"):
+            raise ConfigError(f"{path}: fuzzysmc.{key}: unknown field (known: identity, "
+                              "version)")
+    version = meta.get("version")
+    if version != __version__:
+        raise ConfigError(f"{path}: fuzzysmc.version = {_short(version)}: stored by another "
+                          f"fuzzysmc than this one ({__version__}); remove the [fuzzysmc] "
+                          "table to use it as a new description")
+    if "identity" in meta and not isinstance(meta["identity"], str):
+        raise ConfigError(f"{path}: fuzzysmc.identity = {_short(meta['identity'])}: expected "
+                          "the SHA-256 fuzzysmc wrote")
+    return dict(meta)
+
+
+def check_stored_identity(path: Path, meta: Mapping[str, Any], identity: str) -> None:
+    """A stored description's ``[fuzzysmc].identity`` is the identity of what it describes."""
+    stored = meta.get("identity")
+    if stored is not None and stored != identity:
+        raise ConfigError(f"{path}: fuzzysmc.identity = {stored[:16]!r}...: the description "
+                          f"was edited after fuzzysmc stored it (it is now {identity[:16]}...); "
+                          "remove the [fuzzysmc] table to use it as a new description")
+
+
 def run_config_from_dict(data: Mapping[str, Any], where: str = "flight"
                          ) -> tuple[QuadrotorParams, Controller, Scenario]:
     """(plant, controller, scenario) from a mapping with the tables ``vehicle``,

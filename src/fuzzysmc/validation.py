@@ -72,3 +72,88 @@ def check_keys(owner: str, data: Any, known: Iterable[str]) -> None:
     for key in data:
         if key not in names:
             raise ConfigError(f"{owner}.{key}: unknown field (known: {sorted(names)})")
+
+
+def update_inputs(controller: Any, t: Any, x: Any, ref: Any
+                  ) -> tuple[float, np.ndarray, np.ndarray]:
+    """Check and convert the arguments of :meth:`fuzzysmc.Controller.update` before the
+    controller's memory is touched, so that a refused sample never poisons it.
+
+    ``t`` must be a finite real number not earlier than the previous sample's (time may start
+    again only after ``reset()``); ``x`` twelve finite real numbers; ``ref`` what the
+    controller's ``_as_reference`` takes, all finite. The time is recorded for the next call.
+
+    Returns
+    -------
+    (t, x, ref)
+        As the kernel takes them: a float, a contiguous (12,) and the reference array.
+
+    Raises
+    ------
+    ConfigError
+        Naming the argument and the value (``update(t = nan)``, ``update(x[10] = inf)``).
+
+    Examples
+    --------
+    >>> import fuzzysmc as fs
+    >>> c = fs.OpenLoop.hover(fs.QuadrotorParams()); c.reset()
+    >>> update_inputs(c, 0.5, [0.0] * 12, (0, 0, 0, 1))[0]
+    0.5
+    >>> update_inputs(c, 0.25, [0.0] * 12, (0, 0, 0, 1))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    fuzzysmc.errors.ConfigError: update(t = 0.25): earlier than the previous sample's t = 0.5 ...
+    """
+    owner = "update("
+    tt = _finite_arg("t", t)
+    xs = _array_arg("x", x)
+    if xs.shape != (12,):
+        raise ConfigError(f"{owner}x) has shape {xs.shape}: expected the 12-state in paper "
+                          "order")
+    _all_finite("x", xs)
+    try:
+        r = controller._as_reference(ref)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{owner}ref = {shown(ref)}): not a reference ({exc})") from None
+    _all_finite("ref", np.asarray(r, dtype=np.float64))
+    state = getattr(controller, "_state", None)
+    last = getattr(controller, "_last_update", None)
+    # The time is kept with the memory it belongs to: reset() makes new memory.
+    if last is not None and last[0] is state and tt < last[1]:
+        raise ConfigError(f"update(t = {shown(t)}): earlier than the previous sample's t = "
+                          f"{last[1]!r} (call reset() to start again)")
+    controller._last_update = (state, tt)
+    return tt, np.ascontiguousarray(xs), r
+
+
+def _finite_arg(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ConfigError(f"update({name} = {shown(value)}): must be a real number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(f"update({name} = {shown(value)}): must be finite")
+    return v
+
+
+def _array_arg(name: str, value: Any) -> np.ndarray:
+    if isinstance(value, (str, bytes, Mapping)):
+        raise ConfigError(f"update({name} = {shown(value)}): expected an array of numbers")
+    try:
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "iuf":
+            raise TypeError(f"{arr.dtype} elements")
+        return arr.astype(np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"update({name} = {shown(value)}): expected an array of numbers "
+                          f"({exc})") from None
+
+
+def _all_finite(name: str, arr: np.ndarray) -> None:
+    bad = np.flatnonzero(~np.isfinite(arr.ravel()))
+    if bad.size:
+        i = np.unravel_index(int(bad[0]), arr.shape)
+        where = ", ".join(str(int(k)) for k in i)
+        raise ConfigError(f"update({name}[{where}] = {arr[i]!r}): must be finite (NaN and "
+                          "infinity are refused before the controller's memory changes)")

@@ -152,7 +152,13 @@ class Factor:
     applies_to: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
-        targets = (self.target,) if isinstance(self.target, str) else tuple(self.target)
+        if isinstance(self.target, str):
+            targets: tuple[Any, ...] = (self.target,)
+        elif isinstance(self.target, (list, tuple)):
+            targets = tuple(self.target)
+        else:
+            raise ConfigError(f"factor {self.name or self.target!r}: target = "
+                              f"{self.target!r}: expected a target string or a list of them")
         where = f"factor {targets[0] if targets else self.target!r}"
         if not targets or not all(isinstance(t, str) and t for t in targets):
             raise ConfigError(f"{where}: target = {self.target!r}: expected a target string or "
@@ -190,6 +196,10 @@ class Factor:
                 raise ConfigError(f"{where}: values = {list(vals)!r}: must be finite")
             object.__setattr__(self, "values", vals)
         if self.weights is not None:
+            if isinstance(self.weights, (str, bytes, Mapping)) \
+                    or not isinstance(self.weights, Sequence):
+                raise ConfigError(f"{where}: weights = {self.weights!r}: expected a list of "
+                                  "numbers, one per value")
             w = tuple(_real(where, "weights", v) for v in self.weights)
             require(self.values is not None and len(w) == len(self.values), where, "weights",
                     list(w), "needs one weight per value")
@@ -201,6 +211,9 @@ class Factor:
                     "must be an integer >= 1")
         require(isinstance(self.scale, bool), where, "scale", self.scale, "must be true or false")
         if self.applies_to is not None:
+            if not isinstance(self.applies_to, (str, list, tuple)):
+                raise ConfigError(f"{where}: applies_to = {self.applies_to!r}: expected a list "
+                                  "of controller labels")
             at = (self.applies_to,) if isinstance(self.applies_to, str) else tuple(self.applies_to)
             require(len(at) > 0 and all(isinstance(a, str) for a in at), where, "applies_to",
                     self.applies_to, "expected a list of controller labels")
@@ -301,6 +314,9 @@ class ControllerSpec:
     options: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.type, str):
+            raise ConfigError(f"controllers[{self.label or '?'}].type = {self.type!r}: expected "
+                              "a controller name (a string)")
         kind = controller_type(self.type)
         label = self.type if self.label is None else self.label
         require(isinstance(label, str) and label != "", "controllers", "label", label,
@@ -335,6 +351,9 @@ class ControllerSpec:
             data = dict(item)
             if "type" not in data:
                 raise ConfigError(f"controllers[{i}]: needs a type (e.g. type = \"AFGS-ISMC\")")
+            if not isinstance(data["type"], str):
+                raise ConfigError(f"controllers[{i}].type = {data['type']!r}: expected a "
+                                  "controller name (a string)")
             kind = controller_type(data["type"], f"controllers[{i}].type")
             known = ("type", "label", "config", *kind.options)
             _check_keys(f"controllers[{i}]", data, known)
@@ -354,7 +373,10 @@ class ControllerSpec:
             raise ConfigError(f"controllers[{i}].file = {path!r}: expected a file name")
         from ..runconfig import load_run_config
 
-        _, controller, _ = load_run_config(path)
+        try:
+            _, controller, _ = load_run_config(path)
+        except ConfigError as exc:
+            raise ConfigError(f"controllers[{i}].file = {str(path)!r}: {exc}") from None
         name = registered_type(controller)
         if name is None:
             raise ConfigError(f"controllers[{i}].file = {str(path)!r}: its controller "
@@ -529,6 +551,52 @@ def _parse_target(text: str, params: QuadrotorParams, scenario: Scenario,
         return _Target(text, "config", tok[1], value_type=_type_of(getattr(config, str(tok[1]))))
     raise ConfigError(f"factor target {text!r}: must start with vehicle., nominal., scenario. "
                       "or config.")
+
+
+def _fields_set(t: _Target, f: Factor, scenario: Scenario, specs: Sequence[ControllerSpec],
+                configs: Sequence[ControllerConfig | None]) -> list[tuple[Any, ...]]:
+    """The fields a target sets, spelled one way: a state by index, a set-point as the field of
+    its reference, every disturbance a channel or "all" selects, both ends of a pair that
+    ``scale = true`` sets, a ``config.*`` field once per controller it applies to. Two factors
+    that set one field differ only in how they spell it."""
+    if t.kind in ("vehicle", "nominal", "scenario"):
+        return [(t.kind, t.key)]
+    if t.kind == "x0":
+        return [("x0", t.key)]
+    if t.kind in ("setpoint", "reference"):
+        ref = scenario.reference(str(t.key))
+        if t.kind == "setpoint":
+            names = {g.name for g in dataclasses.fields(ref)}  # type: ignore[arg-type]
+            return [("reference", t.key, "value" if "value" in names else "final")]
+        return [("reference", t.key, t.sub)]
+    if t.kind == "disturbance":
+        dist = scenario.disturbances
+        idx = range(len(dist)) if t.key is None else [t.key] if isinstance(t.key, int) \
+            else [i for i, d in enumerate(dist) if d.channel == t.key]
+        return [("disturbance", i, t.sub) for i in idx]
+    labels = [str(s.label) for s, c in zip(specs, configs, strict=True) if c is not None
+              and (f.applies_to is None or s.label in f.applies_to)]
+    if t.kind == "config":
+        return [("config", label, t.key) for label in labels]
+    ends = [t.index] if t.index is not None else [0, 1] if t.value_type == "pair" else [None]
+    return [("channel", label, t.key, t.sub, e) for label in labels for e in ends]
+
+
+def _field_name(key: tuple[Any, ...]) -> str:
+    """A field of :func:`_fields_set` as a message names it."""
+    kind = key[0]
+    if kind in ("vehicle", "nominal", "scenario"):
+        return f"{kind}.{key[1]}"
+    if kind == "x0":
+        return f"scenario.x0[{key[1]}] ({STATE_NAMES[key[1]]})"
+    if kind == "reference":
+        return f"scenario.references.{key[1]}.{key[2]}"
+    if kind == "disturbance":
+        return f"scenario.disturbances[{key[1]}].{key[2]}"
+    if kind == "config":
+        return f"config.{key[2]} of {key[1]}"
+    end = "" if key[4] is None else f"[{key[4]}]"
+    return f"config.{key[2]}.{key[3]}{end} of {key[1]}"
 
 
 # ================================================================================== the flights
@@ -768,7 +836,7 @@ class Campaign:
         seen: dict[str, str] = {}
         any_config = next((c for c in configs if c is not None), None)
         targets: list[tuple[_Target, ...]] = []
-        claimed: dict[str, str] = {}
+        claimed: dict[tuple[Any, ...], tuple[str, str]] = {}
         for f in factors:
             if f.name in reserved:
                 raise ConfigError(f"factor {f.name}: name is a column of every row; choose "
@@ -778,10 +846,14 @@ class Campaign:
             seen[str(f.name)] = str(f.name)
             parsed = tuple(_parse_target(t, params, scenario, any_config) for t in f.targets)
             for t in parsed:
-                if t.text in claimed:
-                    raise ConfigError(f"factor {f.name}: target {t.text} is already set by "
-                                      f"factor {claimed[t.text]}")
-                claimed[t.text] = str(f.name)
+                for key in _fields_set(t, f, scenario, specs, configs):
+                    if key in claimed:
+                        other, text = claimed[key]
+                        same = "the same factor" if other == f.name else f"factor {other}"
+                        raise ConfigError(
+                            f"factor {f.name}: target {t.text} sets {_field_name(key)}, which "
+                            f"{same} already sets (target {text}): one field, one factor")
+                    claimed[key] = (str(f.name), t.text)
                 if f.scale and t.value_type in ("bool", "str"):
                     raise ConfigError(f"factor {f.name}: scale = true needs a numeric target, "
                                       f"{t.text} is {t.value_type}")
@@ -996,6 +1068,12 @@ class Campaign:
         controllers = data["controllers"]
         if isinstance(controllers, (str, Mapping)):
             controllers = [controllers]
+        if not isinstance(controllers, (list, tuple)):
+            raise ConfigError(f"{where}.controllers = {controllers!r}: expected a list of "
+                              "controller names or [[controllers]] tables")
+        factors = data.get("factors", ())
+        if not isinstance(factors, (list, tuple)):
+            raise ConfigError(f"{where}.factors = {factors!r}: expected [[factors]] tables")
         return cls(controllers=tuple(controllers), factors=tuple(data.get("factors", ())),
                    vehicle=data.get("vehicle", {}), nominal=data.get("nominal"),
                    scenario=data.get("scenario", {"preset": "paper"}),
@@ -1004,20 +1082,23 @@ class Campaign:
     @classmethod
     def from_toml(cls, path: str | Path) -> Campaign:
         """Read a campaign description (docs/campaigns.md) from a TOML file."""
-        from ..runconfig import read_toml
+        from ..runconfig import check_stored_identity, read_toml, stored_table
 
         p = Path(path)
         data = read_toml(p, "a campaign description")
+        meta = stored_table(data, p)  # a folder's campaign.toml continues it, as its header says
         ctrl = data.get("controllers")
         for item in ctrl if isinstance(ctrl, list) else ():
             # A controller file is found beside the description.
             if isinstance(item, dict) and isinstance(item.get("file"), str) \
-                    and not Path(item["file"]).is_absolute():
+                    and item["file"].strip() and not Path(item["file"]).is_absolute():
                 item["file"] = str(p.parent / item["file"])
         try:
-            return cls.from_dict(data)
+            campaign = cls.from_dict(data)
         except ConfigError as exc:
             raise ConfigError(f"{p}: {exc}") from None
+        check_stored_identity(p, meta, campaign.identity())
+        return campaign
 
     def to_toml(self, header: str = "") -> str:
         """The resolved description as TOML text."""

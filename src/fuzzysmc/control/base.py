@@ -10,6 +10,7 @@ import numpy.typing as npt
 
 from ..channels import CHANNELS, N_SIGNALS, SIGNAL_NAMES
 from ..errors import ConfigError
+from ..validation import update_inputs
 from .laws import ControllerKernel, ControllerState, controller_update, new_state
 
 
@@ -90,7 +91,9 @@ class Controller:
         Parameters
         ----------
         t : float
-            Time, s. Samples must come in increasing time.
+            Time, s. Samples must come in increasing time (an earlier one is refused until
+            :meth:`reset`). NaN or infinite ``t``, ``x`` or ``ref`` is refused with a
+            ConfigError naming the argument, before the controller's memory changes.
         x : array_like, shape (12,)
             State in the paper's order (phi, dphi, theta, dtheta, psi, dpsi, x, dx, y, dy, z,
             dz), rad, rad/s, m, m/s.
@@ -108,12 +111,9 @@ class Controller:
         if self._state is None or self._kernel is None:
             self.reset()
         assert self._kernel is not None and self._state is not None
-        xs = np.asarray(x, dtype=np.float64)
-        if xs.shape != (12,):
-            raise ConfigError(f"x has shape {xs.shape}: expected the 12-state in paper order")
+        tt, xs, r = update_inputs(self, t, x, ref)  # refused before the memory changes
         u = np.zeros(4)
-        controller_update(self._kernel, self._state, float(t), np.ascontiguousarray(xs),
-                          self._as_reference(ref), u, self._signals)
+        controller_update(self._kernel, self._state, tt, xs, r, u, self._signals)
         return u
 
     @property

@@ -40,7 +40,7 @@ from typing import Any
 
 from .._version import __version__
 from ..errors import ConfigError, FileFormatError
-from ..files import TEMP_SUFFIX, write_text
+from ..files import LOCK_FILE, MANIFEST, TEMP_SUFFIX, Manifest
 from .description import Tuning
 from .optimise import Evaluation
 
@@ -56,6 +56,24 @@ PAPER = "paper"
 EVALUATION = "evaluation.json"
 MARKER = "tune-complete.json"
 _FORMAT = "fuzzysmc-tune-state"
+KIND = "tuning"
+_OWN = frozenset({MANIFEST, LOCK_FILE, STATE, HISTORY})
+_REPAIR = ("the folder does not verify against its manifest: `fuzzysmc tune run FILE.toml --out "
+           "DIR --repair` drops what does not verify and computes it again")
+
+
+def description_text(tuning: Tuning) -> str:
+    """``tune.toml``: the resolved description and a ``[fuzzysmc]`` table (version,
+    identity)."""
+    from ..campaign.tomlwrite import dumps
+
+    data = {"fuzzysmc": {"version": __version__, "identity": tuning.identity()},
+            **tuning.to_dict()}
+    header = (f"fuzzysmc tune {tuning.name!r}: {len(tuning.controllers)} "
+              f"controllers, {tuning.budget} evaluations each\nThe resolved "
+              "description this folder was started with; continue it with\n"
+              "  fuzzysmc tune run tune.toml --out DIR")
+    return dumps(data, header)
 
 
 def _versions() -> dict[str, str]:
@@ -98,6 +116,10 @@ class TuneFolder:
     def __init__(self, folder: Path, tuning: Tuning) -> None:
         self.folder = folder
         self.tuning = tuning
+        self.manifest = Manifest(folder, KIND, tuning.identity())
+        self.lock: Any = None
+        #: What :meth:`open` with ``repair=True`` dropped, one line each.
+        self.repaired: list[str] = []
 
     @staticmethod
     def read_description(folder: str | Path) -> tuple[Tuning, dict[str, Any]]:
@@ -116,59 +138,196 @@ class TuneFolder:
         return tuning, meta
 
     @classmethod
-    def open(cls, folder: str | Path, tuning: Tuning) -> TuneFolder:
-        """Create the folder for ``tuning``, or reopen it to continue the same tuning.
+    def open(cls, folder: str | Path, tuning: Tuning, *, repair: bool = False) -> TuneFolder:
+        """Create the folder for ``tuning``, or reopen it to continue the same tuning, and hold
+        its lock (:meth:`close` releases it).
+
+        Parameters
+        ----------
+        folder : str or Path
+        tuning : Tuning
+        repair : bool
+            Drop the files that do not verify against the manifest (and rewrite an edited
+            description from ``tuning``) instead of refusing the folder; what they held is
+            computed again. What was dropped is in :attr:`repaired`.
 
         Raises
         ------
         ConfigError
             The folder holds another tuning, one of another fuzzysmc version, or files that are
-            no tuning; or it cannot be written.
+            no tuning; a file does not verify against the manifest (one line naming it and what
+            is wrong); or it cannot be written.
+        OutputError
+            Another run holds the folder.
         """
+        from ..files import FolderLock
+
+        if not isinstance(folder, (str, Path)):
+            raise ConfigError(f"out = {folder!r}: expected a folder name (str or Path)")
         if str(folder).strip() in ("", "-"):
             raise ConfigError(f"--out {str(folder)!r}: expected a folder name")
         path = Path(folder)
+        label = f"--out {str(path)!r}"
         if path.exists() and not path.is_dir():
-            raise ConfigError(f"--out {str(path)!r}: exists and is not a folder")
+            raise ConfigError(f"{label}: exists and is not a folder")
         desc = path / DESCRIPTION
-        if desc.exists():
-            stored, meta = cls.read_description(path)
-            if stored.identity() != tuning.identity():
-                raise ConfigError(f"--out {str(path)!r} holds another tuning "
-                                  f"({stored.name or 'unnamed'}, {desc}): a different "
-                                  "description cannot continue it; choose another folder or "
-                                  "remove this one")
-            if meta.get("version") != __version__:
-                raise ConfigError(f"--out {str(path)!r}: its tuning was started with fuzzysmc "
-                                  f"{meta.get('version')}, this is {__version__}; the "
-                                  "evaluations would not be comparable: start it in another "
-                                  "folder")
-            tuning = stored
-        elif path.exists() and any(not p.name.endswith(TEMP_SUFFIX) for p in path.iterdir()):
-            raise ConfigError(f"--out {str(path)!r}: exists and holds files but no "
-                              f"{DESCRIPTION}: not a tuning folder; choose a new or empty "
-                              "folder")
+        if not desc.exists() and path.exists() and any(
+                not p.name.endswith(TEMP_SUFFIX) and p.name not in _OWN for p in path.iterdir()):
+            raise ConfigError(f"{label}: exists and holds files but no {DESCRIPTION}: not a "
+                              "tuning folder; choose a new or empty folder")
         try:
             path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"{label}: cannot write there ({exc.strerror or exc})") from None
+        lock = FolderLock(path, label, "fuzzysmc tune run")
+        try:
+            self = cls._open_locked(path, tuning, repair, label)
+        except BaseException:
+            lock.release()
+            raise
+        self.lock = lock
+        return self
+
+    @classmethod
+    def _open_locked(cls, path: Path, tuning: Tuning, repair: bool, label: str) -> TuneFolder:
+        desc = path / DESCRIPTION
+        repaired: list[str] = []
+        manifest: Manifest | None = None
+        if desc.exists() or (path / MANIFEST).exists():
+            try:
+                manifest = Manifest.load(path, KIND)
+            except FileFormatError as exc:
+                if not repair:
+                    raise FileFormatError(f"{exc}; {_REPAIR}") from None
+                repaired.append(str(exc))
+            if manifest is not None and manifest.identity != tuning.identity():
+                raise ConfigError(f"{label} holds another tuning ({desc}): a different "
+                                  "description cannot continue it; choose another folder or "
+                                  "remove this one")
+            if manifest is None:
+                try:
+                    stored, _ = cls.read_description(path)
+                except ConfigError:
+                    pass
+                else:
+                    if stored.identity() != tuning.identity():
+                        raise ConfigError(f"{label} holds another tuning ({desc}): a repair "
+                                          "does not turn it into this one; choose another "
+                                          "folder or remove this one")
+            else:
+                try:
+                    manifest.check(DESCRIPTION)
+                    stored, meta = cls.read_description(path)
+                    if meta.get("identity") != stored.identity():
+                        raise FileFormatError(f"{desc}: [fuzzysmc].identity is not the identity "
+                                              "of the description: edited")
+                except FileFormatError as exc:
+                    if not repair:
+                        raise FileFormatError(f"{exc}; {_REPAIR}") from None
+                    repaired.append(str(exc))
+                else:
+                    if meta.get("version") != __version__:
+                        raise ConfigError(f"{label}: its tuning was started with fuzzysmc "
+                                          f"{meta.get('version')}, this is {__version__}; the "
+                                          "evaluations would not be comparable: start it in "
+                                          "another folder")
+                    tuning = stored
+        if manifest is None:
+            manifest = Manifest(path, KIND, tuning.identity())
+        self = cls(path, tuning)
+        self.manifest = manifest
+        self.repaired = repaired
+        try:
             for name in (STATE, HISTORY):
                 (path / name).mkdir(exist_ok=True)
-            if not desc.exists():
-                from ..campaign.tomlwrite import dumps
-
-                data = {"fuzzysmc": {"version": __version__, "identity": tuning.identity()},
-                        **tuning.to_dict()}
-                header = (f"fuzzysmc tune {tuning.name!r}: {len(tuning.controllers)} "
-                          f"controllers, {tuning.budget} evaluations each\nThe resolved "
-                          "description this folder was started with; continue it with\n"
-                          "  fuzzysmc tune run tune.toml --out DIR")
-                write_text(desc, dumps(data, header))
+            for sub in (path, path / STATE, path / HISTORY, path / BEST):
+                for leftover in sub.glob(f".*{TEMP_SUFFIX}"):
+                    leftover.unlink(missing_ok=True)
+            if repaired or manifest.entries.get(DESCRIPTION) is None:
+                manifest.write_text(DESCRIPTION, description_text(tuning))
         except OSError as exc:
-            raise ConfigError(f"--out {str(path)!r}: cannot write there "
-                              f"({exc.strerror or exc})") from None
-        for sub in (path, path / STATE, path / HISTORY):
-            for leftover in sub.glob(f".*{TEMP_SUFFIX}"):
-                leftover.unlink(missing_ok=True)
-        return cls(path, tuning)
+            raise ConfigError(f"{label}: cannot write there ({exc.strerror or exc})") from None
+        self._verify(repair)
+        return self
+
+    def _names(self) -> list[str]:
+        """Every file of the folder the manifest must account for."""
+        names = [REFERENCE, EVALUATION, MARKER]
+        for sub in (STATE, HISTORY, BEST):
+            d = self.folder / sub
+            if d.is_dir():
+                names += [f"{sub}/{p.name}" for p in sorted(d.iterdir())]
+        names += [n for n in self.manifest.entries if n not in names and n != DESCRIPTION]
+        return names
+
+    def _verify(self, repair: bool) -> None:
+        """Check every file against the manifest (and the checkpoints' row counts); refuse
+        or, repairing, drop what does not verify (with the files derived from it)."""
+        m = self.manifest
+        names = self._names()
+        dropped: set[str] = set()
+        for name in names:
+            try:
+                state = m.check(name)
+                if state == "current" and name.startswith(f"{STATE}/"):
+                    evals, _ = self._load_state_file(self.folder / name, name)
+                    if m.rows(name) != len(evals):
+                        raise FileFormatError(f"{self.folder / name}: {len(evals)} evaluations, "
+                                              f"the manifest says {m.rows(name)}")
+            except FileFormatError as exc:
+                if not repair:
+                    raise FileFormatError(f"{exc}; {_REPAIR}") from None
+                self.repaired.append(str(exc))
+                dropped.add(name)
+        if dropped:
+            # A checkpoint and its history go together; the results derive from everything.
+            for name in list(dropped):
+                stem = Path(name).stem
+                if name.startswith((f"{STATE}/", f"{HISTORY}/")):
+                    dropped |= {f"{STATE}/{stem}.json", f"{HISTORY}/{stem}.csv"}
+                if name == REFERENCE:
+                    dropped |= {n for n in names if n.startswith((f"{STATE}/", f"{HISTORY}/"))}
+            dropped |= {n for n in names if n.startswith(f"{BEST}/")} | {EVALUATION, MARKER}
+            for name in dropped:
+                target = self.folder / name
+                if target.is_dir() and not target.is_symlink():
+                    import shutil
+
+                    shutil.rmtree(target, ignore_errors=True)
+                else:
+                    target.unlink(missing_ok=True)
+                m.entries.pop(name, None)
+            m.save()
+        m.settle(self._names())
+
+    @classmethod
+    def verified(cls, folder: str | Path) -> TuneFolder:
+        """A tuning folder to read (``fuzzysmc tune report``), every file verified against
+        the manifest; nothing is written and no lock is taken."""
+        path = Path(folder)
+        tuning, meta = cls.read_description(path)
+        self = cls(path, tuning)
+        try:
+            self.manifest = Manifest.load(path, KIND)
+            if self.manifest.identity != tuning.identity() \
+                    or meta.get("identity") != tuning.identity():
+                raise FileFormatError(f"{path / DESCRIPTION}: not the description the manifest "
+                                      "records (edited or copied in)")
+            if self.manifest.check(DESCRIPTION) != "current":
+                raise FileFormatError(f"{path / DESCRIPTION}: not the description the manifest "
+                                      "records")
+            for name in self._names():
+                if self.manifest.check(name) == "previous":
+                    continue  # a run stopped between the manifest and the rename
+        except FileFormatError as exc:
+            raise FileFormatError(f"{exc}; {_REPAIR}") from None
+        return self
+
+    def close(self) -> None:
+        """Release the folder's lock."""
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
 
     # ------------------------------------------------------------------------------ state
     @property
@@ -188,8 +347,8 @@ class TuneFolder:
         return data
 
     def save_reference(self, data: Mapping[str, Any]) -> None:
-        write_text(self.folder / REFERENCE,
-                   json.dumps({**data, "identity": self.tuning.identity()}, indent=1) + "\n")
+        self.manifest.write_text(REFERENCE, json.dumps({**data, "identity":
+                                                        self.tuning.identity()}, indent=1) + "\n")
 
     def load_state(self, label: str) -> tuple[list[Evaluation], dict[str, Any]]:
         """The stored evaluations of a controller (generation 1 onwards) and the rest of its
@@ -197,13 +356,17 @@ class TuneFolder:
         p = self.state_path(label)
         if not p.is_file():
             return [], {}
+        return self._load_state_file(p, label)
+
+    def _load_state_file(self, p: Path, label: str) -> tuple[list[Evaluation], dict[str, Any]]:
+        label = Path(label).stem
         data = self._json(p)
         if data.get("format") != _FORMAT or data.get("identity") != self.tuning.identity() \
                 or data.get("label") != label:
-            raise ConfigError(f"{p}: not this tuning's checkpoint of {label}; remove the folder")
+            raise FileFormatError(f"{p}: not this tuning's checkpoint of {label}")
         try:
             evals = [Evaluation.from_dict(e) for e in data["evaluations"]]
-        except (KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise FileFormatError(f"{p}: damaged checkpoint ({exc})") from None
         return evals, data
 
@@ -213,8 +376,9 @@ class TuneFolder:
         data = {"format": _FORMAT, "identity": self.tuning.identity(), "label": label,
                 "complete": complete, "wall_time": wall_time, "versions": _versions(),
                 "evaluations": [e.to_dict() for e in evaluations]}
-        write_text(self.state_path(label), json.dumps(data) + "\n")
-        write_text(self.folder / HISTORY / f"{label}.csv", history)
+        self.manifest.write_text(f"{STATE}/{label}.json", json.dumps(data) + "\n",
+                                 len(evaluations))
+        self.manifest.write_text(f"{HISTORY}/{label}.csv", history, len(evaluations))
 
     def _json(self, p: Path) -> dict[str, Any]:
         try:
@@ -228,19 +392,18 @@ class TuneFolder:
     # ----------------------------------------------------------------------------- results
     def write_best(self, label: str, text: str) -> Path:
         (self.folder / BEST).mkdir(exist_ok=True)
-        return write_text(self.folder / BEST / f"{label}.toml", text)
+        return self.manifest.write_text(f"{BEST}/{label}.toml", text)
 
     def load_evaluation(self) -> dict[str, Any] | None:
         p = self.folder / EVALUATION
         return self._json(p) if p.is_file() else None
 
     def save_evaluation(self, data: Mapping[str, Any]) -> Path:
-        return write_text(self.folder / EVALUATION,
-                          json.dumps({**data, "identity": self.tuning.identity()}, indent=1)
-                          + "\n")
+        return self.manifest.write_text(EVALUATION, json.dumps(
+            {**data, "identity": self.tuning.identity()}, indent=1) + "\n")
 
     def finish(self, files: Sequence[str]) -> Path:
         """Write the completion marker, last."""
         marker = {"kind": "fuzzysmc-tune", "fuzzysmc_version": __version__,
                   "identity": self.tuning.identity(), "files": list(files)}
-        return write_text(self.folder / MARKER, json.dumps(marker, indent=1) + "\n")
+        return self.manifest.write_text(MARKER, json.dumps(marker, indent=1) + "\n")

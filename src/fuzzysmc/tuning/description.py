@@ -125,6 +125,9 @@ class TunedController:
     options: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.type, str):
+            raise ConfigError(f"controllers.type = {self.type!r}: expected a controller name "
+                              "(a string)")
         kind = controller_type(self.type, "controllers.type")
         label = self.type if self.label is None else self.label
         if not isinstance(label, str) or not _LABEL.match(label):
@@ -192,6 +195,9 @@ class TunedController:
         d = dict(data)
         if "type" not in d:
             raise ConfigError(f"controllers[{i}]: needs a type (e.g. type = \"ISMC-sat\")")
+        if not isinstance(d["type"], str):
+            raise ConfigError(f"controllers[{i}].type = {d['type']!r}: expected a controller "
+                              "name (a string)")
         kind = controller_type(d["type"], f"controllers[{i}].type")
         _check_keys(f"controllers[{i}]", d, ("type", "label", "config", "parameters",
                                              *kind.options))
@@ -337,6 +343,10 @@ class Tuning:
                   **changes: Any) -> Campaign:
         t = dict(training)
         t.update(changes)
+        factors = t.get("factors", ())
+        if not isinstance(factors, (list, tuple)):
+            raise ConfigError(f"{what}.factors = {factors!r}: expected a list of factors "
+                              f"([[{what}.factors]] tables)")
         try:
             return Campaign(controllers=tuple(specs), factors=tuple(t.get("factors", ())),
                             cases=t["cases"], sampling=t.get("sampling", "random"),
@@ -412,6 +422,9 @@ class Tuning:
             raise ConfigError(f"{where}: needs a [training] table (the training cases)")
         if "controllers" not in data:
             raise ConfigError(f"{where}: needs [[controllers]] (each with its parameters)")
+        if not isinstance(data["controllers"], (list, tuple, Mapping)):
+            raise ConfigError(f"{where}.controllers = {data['controllers']!r}: expected "
+                              "[[controllers]] tables")
         return cls(controllers=tuple(data["controllers"]) if not isinstance(
             data["controllers"], Mapping) else (data["controllers"],),
             training=data["training"], objective=data.get("objective", {}),
@@ -420,14 +433,17 @@ class Tuning:
     @classmethod
     def from_toml(cls, path: str | Path) -> Tuning:
         """Read a tuning description from a TOML file."""
-        from ..runconfig import read_toml
+        from ..runconfig import check_stored_identity, read_toml, stored_table
 
         p = Path(path)
         data = read_toml(p, "a tuning description")
+        meta = stored_table(data, p)  # a folder's tune.toml continues it, as its header says
         try:
-            return cls.from_dict(data)
+            tuning = cls.from_dict(data)
         except ConfigError as exc:
             raise ConfigError(f"{p}: {exc}") from None
+        check_stored_identity(p, meta, tuning.identity())
+        return tuning
 
     def to_toml(self, header: str = "") -> str:
         from ..campaign.tomlwrite import dumps

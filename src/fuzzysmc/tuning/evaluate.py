@@ -163,10 +163,9 @@ def paper_flight(result: TuneResult, *, workers: int | None = None) -> dict[str,
 def evaluate_tuning(result: TuneResult, *, workers: int | None = None, client: Any = None,
                     progress: bool | None = None) -> dict[str, Any]:
     """The test set and (``test.paper_flight``) the paper's flight; with a folder, also written
-    to ``DIR/test``, ``DIR/paper`` and ``DIR/evaluation.json``. Returns the plain numbers
-    (what ``evaluation.json`` holds)."""
+    to ``DIR/test`` and ``DIR/paper``. Returns the plain numbers (what ``evaluation.json``
+    holds: :func:`fuzzysmc.tune` writes it through the folder's manifest)."""
     from ..analysis.report import write_claims_csv, write_metrics_csv
-    from .checkpoint import TuneFolder
 
     tuning = result.tuning
     assert tuning.test is not None
@@ -182,10 +181,7 @@ def evaluate_tuning(result: TuneResult, *, workers: int | None = None, client: A
             write_metrics_csv(folder / "metrics.csv", pf["table"])
             for which, found in pf["claims"].items():
                 write_claims_csv(folder / f"claims-{which}.csv", found)
-    data = _plain(data)
-    if result.out_dir is not None:
-        TuneFolder(result.out_dir, tuning).save_evaluation(data)
-    return data
+    return _plain(data)
 
 
 def _train(result: TuneResult) -> dict[str, Any]:

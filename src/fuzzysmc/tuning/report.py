@@ -63,8 +63,8 @@ def _pct(v: Any) -> str:
 def load_result(folder: str | Path) -> TuneResult:
     """The tuning of a folder as far as it has run (the evaluations checkpointed so far)."""
     path = Path(folder)
-    tuning, _ = TuneFolder.read_description(path)
-    store = TuneFolder(path, tuning)
+    store = TuneFolder.verified(path)
+    tuning = store.tuning
     ref = store.load_reference()
     if ref is None:
         raise ConfigError(f"{path}: no evaluation has finished yet (no reference.json)")

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -127,6 +128,8 @@ class TuneResult:
     scales: dict[str, float]
     evaluation: dict[str, Any] | None = None
     files: list[Path] = field(default_factory=list)
+    #: With ``repair=True``: the files that did not verify and were dropped, one line each.
+    repaired: list[str] = field(default_factory=list)
 
     def _only(self) -> ControllerTuning:
         if len(self.controllers) != 1:
@@ -310,7 +313,7 @@ class _Run:
 
 def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None = None, *,
          workers: int | None = None, client: Any = None, progress: bool | None = None,
-         evaluate: bool = True, report: bool = True) -> TuneResult:
+         evaluate: bool = True, report: bool = True, repair: bool = False) -> TuneResult:
     """Tune the controllers of a tuning description (docs/tuning.md).
 
     Parameters
@@ -333,6 +336,9 @@ def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None
         Run the ``[test]`` evaluation, if the tuning has one.
     report : bool
         Write ``report.md`` and ``report.html`` (with ``out``).
+    repair : bool
+        For a folder that does not verify against its manifest (docs/tuning.md): drop the
+        files that do not verify and compute them again, instead of refusing the folder.
 
     Returns
     -------
@@ -354,7 +360,27 @@ def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ConfigError(f"workers = {workers!r}: must be an integer >= 1")
-    folder = TuneFolder.open(out, tuning) if out is not None else None
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise ConfigError(f"out = {out!r}: expected a folder name (str or Path) or None")
+    for name, flag in (("progress", progress), ("evaluate", evaluate), ("report", report),
+                       ("repair", repair)):
+        if not (isinstance(flag, bool) or (flag is None and name == "progress")):
+            raise ConfigError(f"{name} = {flag!r}: expected True or False")
+    if client is not None:
+        from ..campaign.dask_runner import check_client
+
+        check_client(client)
+    folder = TuneFolder.open(os.fspath(out), tuning, repair=repair) if out is not None \
+        else None
+    try:
+        return _tune(tuning, folder, workers, client, progress, evaluate, report)
+    finally:
+        if folder is not None:
+            folder.close()
+
+
+def _tune(tuning: Tuning, folder: TuneFolder | None, workers: int | None, client: Any,
+          progress: bool | None, evaluate: bool, report: bool) -> TuneResult:
     if folder is not None:
         tuning = folder.tuning
     run = _Run(tuning, folder, workers, client)
@@ -369,7 +395,8 @@ def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None
     finally:
         bar.close()
     scales = {k: float.fromhex(v) for k, v in reference["scales"].items()}
-    res = TuneResult(tuning, folder.folder if folder else None, results, scales)
+    res = TuneResult(tuning, folder.folder if folder else None, results, scales,
+                     repaired=list(folder.repaired) if folder else [])
     if folder is not None:
         from .best import best_toml
 
@@ -381,6 +408,8 @@ def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None
 
         res.evaluation = evaluate_tuning(res, workers=workers, client=client,
                                          progress=progress)
+        if folder is not None:
+            folder.save_evaluation(res.evaluation)
     if folder is not None and report:
         from .report import write_report
 

@@ -141,6 +141,9 @@ class Parameter:
     start: float | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.target, (str, list, tuple)):
+            raise ConfigError(f"parameter {self.name or self.target!r}: target = "
+                              f"{self.target!r}: expected a target string or a list of them")
         targets = (self.target,) if isinstance(self.target, str) else tuple(self.target)
         where = f"parameter {targets[0] if targets else self.target!r}"
         if not targets:

@@ -16,7 +16,6 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
@@ -453,8 +452,143 @@ def test_factors_on_one_field_of_different_controllers_are_accepted():
         F("config.z.boundary_layer", low=0.1, high=0.5, name="b", applies_to=["AFGS-ISMC"])])
 
 
+# --- tuning folders ------------------------------------------------------------------------
+TUNE = """\
+[tune]
+name = "integrity"
+budget = 6
+population = 5
+seed = 3
+[objective]
+scales = {z_iae = 1.0}
+[objective.weights]
+z_iae = 1.0
+[training]
+cases = 2
+seed = 1
+[training.scenario]
+preset = "empty"
+duration = 1.0
+[training.scenario.references]
+z = 1.0
+[[controllers]]
+type = "ISMC-sat"
+[[controllers.parameters]]
+target = "config.z.K"
+low = 0.5
+high = 40.0
+log = true
+"""
+
+
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tune")
+    toml = root / "t.toml"
+    toml.write_text(TUNE)
+    out = root / "t"
+    assert main(["tune", "run", str(toml), "--out", str(out), "--workers", "1",
+                 "--no-progress"]) == 0
+    other = root / "o"
+    (root / "o.toml").write_text(TUNE.replace("seed = 3", "seed = 4"))
+    assert main(["tune", "run", str(root / "o.toml"), "--out", str(other), "--workers", "1",
+                 "--no-progress"]) == 0
+    return {"toml": toml, "out": out, "other": other,
+            "best": (out / "best" / "ISMC-sat.toml").read_text(),
+            "history": (out / "history" / "ISMC-sat.csv").read_text()}
+
+
+def _edit_checkpoint(folder, tuned):
+    import json
+
+    p = folder / "state" / "ISMC-sat.json"
+    data = json.loads(p.read_text())
+    data["evaluations"][-1]["objective"] = (-1.0).hex()
+    p.write_text(json.dumps(data) + "\n")
+    return "state/ISMC-sat.json"
+
+
+def _edit_reference(folder, tuned):
+    p = folder / "reference.json"
+    p.write_text(p.read_text().replace('"wall_time"', '"wall_time" ', 1))
+    return "reference.json"
+
+
+def _edit_tune_toml(folder, tuned):
+    p = folder / "tune.toml"
+    p.write_text(p.read_text().replace("budget = 6", "budget = 7", 1))
+    return "tune.toml"
+
+
+def _foreign_checkpoint(folder, tuned):
+    shutil.copy(tuned["other"] / "state" / "ISMC-sat.json", folder / "state" / "ISMC-sat.json")
+    return "state/ISMC-sat.json"
+
+
+def _extra_checkpoint(folder, tuned):
+    shutil.copy(folder / "state" / "ISMC-sat.json", folder / "state" / "SMC.json")
+    return "state/SMC.json"
+
+
+def _edited_best(folder, tuned):
+    p = folder / "best" / "ISMC-sat.toml"
+    p.write_text(p.read_text() + "\n# edited\n")
+    return "best/ISMC-sat.toml"
+
+
+def _no_tune_manifest(folder, tuned):
+    (folder / MANIFEST).unlink()
+    return MANIFEST
+
+
+TUNE_ABUSES = {"edited checkpoint": _edit_checkpoint, "edited reference": _edit_reference,
+               "edited tune.toml": _edit_tune_toml, "checkpoint of another tuning":
+               _foreign_checkpoint, "checkpoint that is no controller's": _extra_checkpoint,
+               "edited best configuration": _edited_best, "manifest removed": _no_tune_manifest}
+
+
+@pytest.mark.parametrize("abuse", sorted(TUNE_ABUSES))
+def test_a_tuning_folder_that_does_not_verify_is_refused_then_repaired(tmp_path, capsys, tuned,
+                                                                       abuse):
+    folder = tmp_path / "t"
+    shutil.copytree(tuned["out"], folder)
+    name = TUNE_ABUSES[abuse](folder, tuned)
+    for argv in (["tune", "report", str(folder)],
+                 ["tune", "run", str(tuned["toml"]), "--out", str(folder), "--no-progress"]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and name in err[0] and "--repair" in err[0], (argv, err)
+    assert main(["tune", "run", str(tuned["toml"]), "--out", str(folder), "--workers", "1",
+                 "--no-progress", "--repair"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err and name in err[0] and "repaired: dropped" in err[0], err
+    # Repaired: the same best configuration and history as the run that was never touched.
+    assert (folder / "best" / "ISMC-sat.toml").read_text() == tuned["best"]
+    assert (folder / "history" / "ISMC-sat.csv").read_text() == tuned["history"]
+    assert main(["tune", "report", str(folder)]) == 0
+
+
+def test_the_stored_tune_toml_continues_its_folder_and_a_held_folder_is_in_use(tmp_path,
+                                                                               capsys, tuned):
+    folder = tmp_path / "t"
+    shutil.copytree(tuned["out"], folder)
+    stored = folder / "tune.toml"
+    assert "fuzzysmc tune run tune.toml --out DIR" in stored.read_text()
+    assert main(["tune", "run", str(stored), "--out", str(folder), "--workers", "1",
+                 "--no-progress"]) == 0
+    assert (folder / "best" / "ISMC-sat.toml").read_text() == tuned["best"]
+    from fuzzysmc.files import FolderLock
+
+    capsys.readouterr()
+    with FolderLock(folder, "x", "test"):
+        assert main(["tune", "run", str(stored), "--out", str(folder), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "in use by another fuzzysmc run" in err[0], err
+
+
 if __name__ == "__main__":  # pragma: no cover
     print(f"folder abuses: {len(FOLDER_ABUSES)} x {len(READERS)} readers refused, "
           f"{len(FOLDER_ABUSES)} repaired")
     print(f"two factors on one field: {len(SAME_FIELD)} spellings")
+    print(f"tuning folder abuses: {len(TUNE_ABUSES)} (refused by report and run, repaired)")
     sys.exit(0)

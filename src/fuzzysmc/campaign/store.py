@@ -262,18 +262,17 @@ class CampaignStore:
             except FileFormatError as exc:
                 if not repair:
                     raise FileFormatError(f"{exc}; {_REPAIR}") from None
-                repaired.append(f"{MANIFEST}: {exc}")
+                repaired.append(str(exc))
             if manifest is not None and manifest.identity != campaign.identity():
-                stored = _stored_name(path)
                 raise ConfigError(
-                    f"{label} holds another campaign ({stored}, {desc}): a different "
+                    f"{label} holds another campaign ({_stored_name(path)}, {desc}): a different "
                     "description cannot continue it; choose another folder or remove this one")
             if manifest is not None:
                 try:
                     manifest.check(DESCRIPTION)
                     stored, meta = read_description(path)
                     _check_meta(desc, stored, meta)
-                except FileFormatError as exc:
+                except ConfigError as exc:
                     if not repair:
                         raise FileFormatError(f"{exc}; {_REPAIR}") from None
                     repaired.append(str(exc))

@@ -455,7 +455,12 @@ writes into DIR: campaign.toml (the resolved description, fuzzysmc version, iden
 parts/part-NNNNNN.parquet while running, flights.parquet at the end (one row per flight:
 flight_id, case_id, controller, each factor, status, settled, disturbed, settling_time,
 recovery_time, samples, t_diverged, saturation_fraction, <channel>_<metric>) and
-campaign-complete.json last. Exit status 0 when every flight has flown, whatever the flights'
+campaign-complete.json, with manifest.json (SHA-256 and rows of every file, written before
+each file appears). A folder that does not verify against its manifest (an edited
+campaign.toml, a foreign, duplicated, misplaced or damaged part) is refused naming the file;
+--repair drops what does not verify and flies it again. A folder another run holds is refused
+(DIR/fuzzysmc.lock). The stored DIR/campaign.toml continues its folder: fuzzysmc campaign run
+DIR/campaign.toml --out DIR. Exit status 0 when every flight has flown, whatever the flights'
 status; 2 for bad input (before anything flies); 130 when interrupted (run it again to
 continue).
 """
@@ -662,9 +667,13 @@ candidate, parameters, objective, terms), best/<label>.toml (the tuned configura
 with `fuzzysmc simulate`, use it in a campaign as [[controllers]] file = "...", or in
 `fuzzysmc reproduce --controllers DIR/best`), with a [test] set test/ (a campaign folder),
 paper/ (metrics and claim verdicts) and evaluation.json, then report.md, report.html,
-report-figures/ and tune-complete.json last. Killed at any moment (Ctrl-C, SIGKILL), the same
-command continues; the result is the same as an uninterrupted run's. Exit status 0 when done, 2
-for bad input (before anything flies), 130 when interrupted (run it again to continue).
+report-figures/ and tune-complete.json last, with manifest.json (SHA-256 and rows of the
+description, checkpoints and results). Killed at any moment (Ctrl-C, SIGKILL), the same
+command continues (also as fuzzysmc tune run DIR/tune.toml --out DIR); the result is the same
+as an uninterrupted run's. A folder that does not verify against its manifest is refused naming
+the file (--repair drops what does not verify and computes it again); a folder another run
+holds is refused. Exit status 0 when done, 2 for bad input (before anything flies), 130 when
+interrupted (run it again to continue).
 """
 
 

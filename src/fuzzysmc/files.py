@@ -26,6 +26,14 @@ old marker or the old journal list (and fuzzysmc's own leftover temporary files)
 fuzzysmc decides which files are its own. Nothing else in the folder is touched, so a user's
 notes beside the outputs survive; a file that fuzzysmc did not record (written by a version
 without markers) is left alone, or replaced if the new run writes a file of the same name.
+
+Resumable folders
+-----------------
+A campaign or tuning folder is continued rather than rewritten. :class:`Manifest` records the
+SHA-256, size and row count of each of its files, written before the file appears, so that the
+folder is verified like a result file; :class:`FolderLock` keeps a second command out of it
+while one runs (released by the system when the process ends, SIGKILL included).
+:func:`require_regular_file` refuses FIFOs and devices as inputs, which would block or never end.
 """
 
 from __future__ import annotations

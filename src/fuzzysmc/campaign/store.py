@@ -17,6 +17,15 @@ grow with the number of flights), the completion marker is written and the parts
 
 A folder that holds a different campaign, or files that are not a campaign, is refused before
 anything flies.
+
+``manifest.json`` (:class:`fuzzysmc.files.Manifest`) records the SHA-256, size and row count of
+``campaign.toml``, every part and ``flights.parquet``, each written into it before the file is
+renamed into place. Opening (to run or continue), reading (:func:`read_flights`,
+:func:`read_flight`, :func:`iter_batches`: report and replay) verify the folder against it and
+refuse, naming the file, an edited description and a foreign, duplicated, misplaced or damaged
+part; ``CampaignStore.open(..., repair=True)`` drops what does not verify instead, so that it
+flies again. A running ``campaign run`` holds the folder's lock
+(:class:`fuzzysmc.files.FolderLock`).
 """
 
 from __future__ import annotations

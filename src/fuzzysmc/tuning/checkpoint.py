@@ -26,6 +26,12 @@ which puts it in exactly the state it had, without flying anything again. A gene
 being flown when the run stopped is flown again. A folder of another description (another
 identity), of another fuzzysmc version, or with files that are not a tuning is refused before
 anything flies.
+
+``manifest.json`` (:class:`fuzzysmc.files.Manifest`) records the SHA-256 and row count of the
+description, the reference, every checkpoint and history, the best configurations, the
+evaluation and the marker; :meth:`TuneFolder.open` and :meth:`TuneFolder.verified` (the report)
+refuse a folder whose files do not match, naming the file (``repair=True`` drops them so they
+are computed again). A running ``tune run`` holds the folder's lock.
 """
 
 from __future__ import annotations

@@ -305,7 +305,8 @@ class CampaignStore:
                 and manifest.info["chunk"] != campaign.chunk:
             campaign = campaign.replace(chunk=manifest.info["chunk"])
         try:
-            (path / PARTS).mkdir(exist_ok=True)
+            if not ((path / MARKER).is_file() and (path / FLIGHTS).is_file()):
+                (path / PARTS).mkdir(exist_ok=True)
             for sub in (path, path / PARTS):
                 for leftover in sub.glob(f".*{_TMP}"):
                     leftover.unlink(missing_ok=True)
@@ -404,6 +405,7 @@ class CampaignStore:
         """Write one chunk's rows (a pyarrow Table) atomically, recorded in the manifest
         first."""
         _, pq = pyarrow_modules()
+        self.parts.mkdir(exist_ok=True)
         self.manifest.write(f"{PARTS}/{self.part_path(chunk).name}",
                             lambda fh: pq.write_table(table, fh), table.num_rows)
 

@@ -586,6 +586,27 @@ def test_the_stored_tune_toml_continues_its_folder_and_a_held_folder_is_in_use(t
     assert len(err) == 1 and "in use by another fuzzysmc run" in err[0], err
 
 
+def test_tune_repair_also_repairs_the_test_campaign_folder(tmp_path, capsys):
+    toml = tmp_path / "t.toml"
+    toml.write_text(TUNE + "[test]\ncases = 2\nseed = 2\npaper_flight = false\n")
+    out = tmp_path / "t"
+    argv = ["tune", "run", str(toml), "--out", str(out), "--workers", "1", "--no-progress"]
+    assert main(argv) == 0
+    import json
+
+    evaluation = json.loads((out / "evaluation.json").read_text())["test"]
+    flights = out / "test" / FLIGHTS
+    pq.write_table(pq.read_table(flights).slice(0, 3), flights)
+    capsys.readouterr()
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "test/flights.parquet" in err[0], err
+    assert main([*argv, "--repair"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert any("test/flights.parquet" in e and "repaired: dropped" in e for e in err), err
+    assert json.loads((out / "evaluation.json").read_text())["test"] == evaluation
+
+
 if __name__ == "__main__":  # pragma: no cover
     print(f"folder abuses: {len(FOLDER_ABUSES)} x {len(READERS)} readers refused, "
           f"{len(FOLDER_ABUSES)} repaired")

@@ -63,8 +63,10 @@ def _afgs(types: Mapping[str, str]) -> list[str]:
 
 
 def test_set(result: TuneResult, *, workers: int | None = None, client: Any = None,
-             progress: bool | None = None) -> dict[str, Any]:
-    """Fly and score the test set (module docstring); the numbers as plain values."""
+             progress: bool | None = None, repair: bool = False) -> dict[str, Any]:
+    """Fly and score the test set (module docstring); the numbers as plain values. ``repair``
+    repairs the test campaign's folder (:func:`fuzzysmc.run_campaign`); what it dropped is
+    added to ``result.repaired``."""
     tuning = result.tuning
     specs = []
     for t in tuning.controllers:
@@ -73,8 +75,10 @@ def test_set(result: TuneResult, *, workers: int | None = None, client: Any = No
         specs.append(t.spec(label=tuned_label(str(t.label)), config=ct.config))
     campaign = tuning.test_campaign(specs)
     out = result.out_dir / TEST if result.out_dir is not None else None
-    cols = dict(run_campaign(campaign, out, workers=workers, client=client,
-                             progress=progress).to_numpy())
+    flown = run_campaign(campaign, out, workers=workers, client=client, progress=progress,
+                         repair=repair)
+    result.repaired.extend(flown.repaired)
+    cols = dict(flown.to_numpy())
     labels = list(campaign.controller_labels)
     obj = np.full(len(cols["controller"]), np.nan)
     per: dict[str, Any] = {}
@@ -161,7 +165,7 @@ def paper_flight(result: TuneResult, *, workers: int | None = None) -> dict[str,
 
 
 def evaluate_tuning(result: TuneResult, *, workers: int | None = None, client: Any = None,
-                    progress: bool | None = None) -> dict[str, Any]:
+                    progress: bool | None = None, repair: bool = False) -> dict[str, Any]:
     """The test set and (``test.paper_flight``) the paper's flight; with a folder, also written
     to ``DIR/test`` and ``DIR/paper``. Returns the plain numbers (what ``evaluation.json``
     holds: :func:`fuzzysmc.tune` writes it through the folder's manifest)."""
@@ -170,7 +174,8 @@ def evaluate_tuning(result: TuneResult, *, workers: int | None = None, client: A
     tuning = result.tuning
     assert tuning.test is not None
     data: dict[str, Any] = {"train": _train(result)}
-    data["test"] = test_set(result, workers=workers, client=client, progress=progress)
+    data["test"] = test_set(result, workers=workers, client=client, progress=progress,
+                            repair=repair)
     if tuning.test.paper_flight:
         pf = paper_flight(result, workers=workers)
         data["paper"] = {"objective": pf["objective"], "status": pf["status"],

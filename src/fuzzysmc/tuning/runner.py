@@ -373,14 +373,14 @@ def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None
     folder = TuneFolder.open(os.fspath(out), tuning, repair=repair) if out is not None \
         else None
     try:
-        return _tune(tuning, folder, workers, client, progress, evaluate, report)
+        return _tune(tuning, folder, workers, client, progress, evaluate, report, repair)
     finally:
         if folder is not None:
             folder.close()
 
 
 def _tune(tuning: Tuning, folder: TuneFolder | None, workers: int | None, client: Any,
-          progress: bool | None, evaluate: bool, report: bool) -> TuneResult:
+          progress: bool | None, evaluate: bool, report: bool, repair: bool) -> TuneResult:
     if folder is not None:
         tuning = folder.tuning
     run = _Run(tuning, folder, workers, client)
@@ -407,7 +407,7 @@ def _tune(tuning: Tuning, folder: TuneFolder | None, workers: int | None, client
         from .evaluate import evaluate_tuning
 
         res.evaluation = evaluate_tuning(res, workers=workers, client=client,
-                                         progress=progress)
+                                         progress=progress, repair=repair)
         if folder is not None:
             folder.save_evaluation(res.evaluation)
     if folder is not None and report:

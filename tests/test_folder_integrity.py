@@ -398,7 +398,7 @@ def test_a_bad_scheduler_address_is_exit_2(tmp_path, capsys, address, needle):
 
 def test_a_scheduler_without_workers_gives_up_after_the_timeout(tmp_path, capsys):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as lc:
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as lc:
         t0 = time.monotonic()
         assert main(["campaign", "run", str(_toml(tmp_path, campaign())), "--out",
                      str(tmp_path / "o"), "--scheduler", lc.scheduler_address,

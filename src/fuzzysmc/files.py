@@ -859,7 +859,9 @@ class Manifest:
         data = {"format": MANIFEST_FORMAT, "version": 1, "kind": self.kind,
                 "identity": self.identity, "fuzzysmc_version": __version__,
                 "info": self.info, "files": dict(sorted(self.entries.items()))}
-        write_text(self.path, json.dumps(data, indent=1, allow_nan=False) + "\n")
+        # Compact: the C encoder (an indented dump is the pure-Python one, ~10x slower, and the
+        # manifest is rewritten after every part).
+        write_text(self.path, json.dumps(data, separators=(",", ":"), allow_nan=False) + "\n")
 
     def write(self, name: str, write: Any, rows: int | None = None) -> Path:
         """Write ``FOLDER/name`` with ``write(fh)`` (a binary file), recorded in the manifest

@@ -375,7 +375,6 @@ class CampaignStore:
                                   f"{chunk} has {len(self.chunk_flights(chunk))} flights")
 
     # ------------------------------------------------------------------------------------ state
-    # ------------------------------------------------------------------------------------ state
     @property
     def complete(self) -> bool:
         """The marker is there: every flight is in ``flights.parquet``."""

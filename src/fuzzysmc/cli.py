@@ -371,6 +371,14 @@ def _add_progress_flags(p: argparse.ArgumentParser) -> None:
                    help="draw the progress bar even when stderr is not a terminal")
 
 
+def _add_scheduler_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    p.add_argument("--scheduler-timeout", metavar="SECONDS", type=float, default=60.0,
+                   help="with --scheduler: how long to wait for the scheduler to answer, and "
+                        "then for a worker, before giving up (default: %(default)g)")
+
+
 def _progress(args: argparse.Namespace) -> bool | None:
     return False if args.no_progress else (True if args.progress else None)
 
@@ -409,8 +417,7 @@ def _add_envelope(sub: argparse._SubParsersAction) -> None:
                                          "package.module:Class (default: %(default)s)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="threads for the flights (default: all cores)")
-    p.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_scheduler_flags(p)
     _add_progress_flags(p)
     p.set_defaults(func=_cmd_envelope)
 
@@ -423,7 +430,7 @@ def _cmd_envelope(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     names = tuple(n.strip() for n in args.controllers.split(",") if n.strip())
     study = EnvelopeStudy(n_cases=args.cases, seed=args.seed, controllers=names)
-    with _dask_client(args.scheduler) as client:
+    with _dask_client(args.scheduler, args.scheduler_timeout) as client:
         rep = run_envelope(study, args.out, workers=args.workers, progress=_progress(args),
                            client=client)
     for s in rep.summaries:
@@ -462,7 +469,12 @@ writes into DIR: campaign.toml (the resolved description, fuzzysmc version, iden
 parts/part-NNNNNN.parquet while running, flights.parquet at the end (one row per flight:
 flight_id, case_id, controller, each factor, status, settled, disturbed, settling_time,
 recovery_time, samples, t_diverged, saturation_fraction, <channel>_<metric>) and
-campaign-complete.json last. Exit status 0 when every flight has flown, whatever the flights'
+campaign-complete.json, with manifest.json (SHA-256 and rows of every file, written before
+each file appears). A folder that does not verify against its manifest (an edited
+campaign.toml, a foreign, duplicated, misplaced or damaged part) is refused naming the file;
+--repair drops what does not verify and flies it again. A folder another run holds is refused
+(DIR/fuzzysmc.lock). The stored DIR/campaign.toml continues its folder: fuzzysmc campaign run
+DIR/campaign.toml --out DIR. Exit status 0 when every flight has flown, whatever the flights'
 status; 2 for bad input (before anything flies); 130 when interrupted (run it again to
 continue).
 """
@@ -502,8 +514,11 @@ def _add_campaign(sub: argparse._SubParsersAction) -> None:
                           "all cores)")
     run.add_argument("--executor", choices=("threads", "processes"), default="threads",
                      help="local execution (default: %(default)s)")
-    run.add_argument("--scheduler", metavar="ADDR", default=None,
-                     help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_scheduler_flags(run)
+    run.add_argument("--repair", action="store_true",
+                     help="for a folder that does not verify against its manifest: drop what "
+                          "does not verify (edited description, foreign or damaged parts) and "
+                          "fly it again, instead of refusing the folder")
     _add_progress_flags(run)
     run.set_defaults(func=_cmd_campaign_run)
     rep = csub.add_parser("report", help="write report.md and report.html of a campaign folder",
@@ -548,13 +563,14 @@ class _NoClient:
         return None
 
 
-def _dask_client(address: str | None) -> Any:
-    """A context manager: a Dask client for ``--scheduler``, or nothing."""
+def _dask_client(address: str | None, timeout: float) -> Any:
+    """A context manager: a Dask client for ``--scheduler`` (waiting at most ``timeout`` s
+    for the scheduler, then for a worker), or nothing."""
     if address is None:
         return _NoClient()
     from .campaign.dask_runner import client_for
 
-    return client_for(address)
+    return client_for(address, timeout)
 
 
 def _cmd_campaign_preset(args: argparse.Namespace) -> int:
@@ -588,9 +604,12 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     campaign = Campaign.from_toml(args.description)
     t0 = time.perf_counter()
-    with _dask_client(args.scheduler) as client:
+    with _dask_client(args.scheduler, args.scheduler_timeout) as client:
         result = run_campaign(campaign, args.out, workers=args.workers, client=client,
-                              progress=_progress(args), executor=args.executor)
+                              progress=_progress(args), executor=args.executor,
+                              repair=args.repair)
+    for line in result.repaired:
+        _say(f"fuzzysmc campaign run: repaired: dropped {line}")
     dt = time.perf_counter() - t0
     total = result.campaign.n_flights
     rate = f", {result.flown / dt:.1f} flights/s" if result.flown and dt > 0 else ""
@@ -662,9 +681,13 @@ candidate, parameters, objective, terms), best/<label>.toml (the tuned configura
 with `fuzzysmc simulate`, use it in a campaign as [[controllers]] file = "...", or in
 `fuzzysmc reproduce --controllers DIR/best`), with a [test] set test/ (a campaign folder),
 paper/ (metrics and claim verdicts) and evaluation.json, then report.md, report.html,
-report-figures/ and tune-complete.json last. Killed at any moment (Ctrl-C, SIGKILL), the same
-command continues; the result is the same as an uninterrupted run's. Exit status 0 when done, 2
-for bad input (before anything flies), 130 when interrupted (run it again to continue).
+report-figures/ and tune-complete.json last, with manifest.json (SHA-256 and rows of the
+description, checkpoints and results). Killed at any moment (Ctrl-C, SIGKILL), the same
+command continues (also as fuzzysmc tune run DIR/tune.toml --out DIR); the result is the same
+as an uninterrupted run's. A folder that does not verify against its manifest is refused naming
+the file (--repair drops what does not verify and computes it again); a folder another run
+holds is refused. Exit status 0 when done, 2 for bad input (before anything flies), 130 when
+interrupted (run it again to continue).
 """
 
 
@@ -713,8 +736,11 @@ def _add_tune(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--out", metavar="DIR", required=True, help="tuning folder")
     run.add_argument("--workers", type=int, default=None, metavar="N",
                      help="local threads that fly each generation (default: all cores)")
-    run.add_argument("--scheduler", metavar="ADDR", default=None,
-                     help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_scheduler_flags(run)
+    run.add_argument("--repair", action="store_true",
+                     help="for a folder that does not verify against its manifest: drop the "
+                          "files that do not verify (checkpoints, results) and redo them, "
+                          "instead of refusing the folder")
     _add_progress_flags(run)
     run.set_defaults(func=_cmd_tune_run)
     rep = tsub.add_parser("report", help="write report.md and report.html of a tuning folder",
@@ -766,9 +792,11 @@ def _cmd_tune_run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     tuning = Tuning.from_toml(args.description)
     t0 = time.perf_counter()
-    with _dask_client(args.scheduler) as client:
+    with _dask_client(args.scheduler, args.scheduler_timeout) as client:
         result = tune(tuning, args.out, workers=args.workers, client=client,
-                      progress=_progress(args))
+                      progress=_progress(args), repair=args.repair)
+    for line in result.repaired:
+        _say(f"fuzzysmc tune run: repaired: dropped {line}")
     for label, ct in result.controllers.items():
         print(f"  {label:12s} training objective {ct.start.objective:.4g} -> "
               f"{ct.best_objective:.4g} ({len(ct.evaluations)} evaluations, best "

@@ -39,7 +39,8 @@ import numpy.typing as npt
 
 from ..channels import N_SIGNALS
 from ..errors import ConfigError
-from .base import Controller, as_reference
+from ..validation import update_inputs
+from .base import Controller
 from .laws import ControllerKernel, empty_kernel
 
 __all__ = ["CompiledController", "PythonController", "KIND_COMPILED", "KIND_PYTHON"]
@@ -211,16 +212,14 @@ class CompiledController(Controller):
     def reset(self) -> None:
         self._memory = np.zeros(self.memory)
         self._signals[:] = np.nan
-        self._state = None
+        self._last_update = None  # time may start again
 
     def update(self, t: float, x: npt.ArrayLike, ref: npt.ArrayLike) -> np.ndarray:
-        """One sample of the law (see :meth:`fuzzysmc.Controller.update`)."""
-        xs = np.ascontiguousarray(np.asarray(x, dtype=np.float64))
-        if xs.shape != (12,):
-            raise ConfigError(f"x has shape {xs.shape}: expected the 12-state in paper order")
+        """One sample of the law (see :meth:`fuzzysmc.Controller.update`: the same checks of
+        ``t``, ``x`` and ``ref``)."""
+        tt, xs, r = update_inputs(self, t, x, ref)
         u = np.zeros(4)
-        self.law(float(t), xs, as_reference(ref), self._param_array, self._memory, u,
-                 self._signals)
+        self.law(tt, xs, r, self._param_array, self._memory, u, self._signals)
         return u
 
     # --- description ------------------------------------------------------------------------
@@ -344,13 +343,13 @@ class PythonController(Controller):
     def reset(self) -> None:
         self.controller.reset()
         self._signals[:] = np.nan
+        self._last_update = None  # time may start again
 
     def update(self, t: float, x: npt.ArrayLike, ref: npt.ArrayLike) -> np.ndarray:
-        """One sample of the wrapped controller, checked (four finite numbers)."""
-        xs = np.array(x, dtype=np.float64)
-        if xs.shape != (12,):
-            raise ConfigError(f"x has shape {xs.shape}: expected the 12-state in paper order")
-        return self.sample(float(t), xs, as_reference(ref))
+        """One sample of the wrapped controller (the checks of
+        :meth:`fuzzysmc.Controller.update`), its output checked: four finite numbers."""
+        tt, xs, r = update_inputs(self, t, x, ref)
+        return self.sample(tt, xs.copy(), r)
 
     def sample(self, t: float, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
         """``update`` on arrays already checked, its output checked (the simulator's call)."""

@@ -61,8 +61,10 @@ def _afgs(types: Mapping[str, str]) -> list[str]:
 
 
 def test_set(result: TuneResult, *, workers: int | None = None, client: Any = None,
-             progress: bool | None = None) -> dict[str, Any]:
-    """Fly and score the test set (module docstring); the numbers as plain values."""
+             progress: bool | None = None, repair: bool = False) -> dict[str, Any]:
+    """Fly and score the test set (module docstring); the numbers as plain values. ``repair``
+    repairs the test campaign's folder (:func:`fuzzysmc.run_campaign`); what it dropped is
+    added to ``result.repaired``."""
     tuning = result.tuning
     specs = []
     for t in tuning.controllers:
@@ -71,8 +73,10 @@ def test_set(result: TuneResult, *, workers: int | None = None, client: Any = No
         specs.append(t.spec(label=tuned_label(str(t.label)), config=ct.config))
     campaign = tuning.test_campaign(specs)
     out = result.out_dir / TEST if result.out_dir is not None else None
-    cols = dict(run_campaign(campaign, out, workers=workers, client=client,
-                             progress=progress).to_numpy())
+    flown = run_campaign(campaign, out, workers=workers, client=client, progress=progress,
+                         repair=repair)
+    result.repaired.extend(flown.repaired)
+    cols = dict(flown.to_numpy())
     labels = list(campaign.controller_labels)
     obj = np.full(len(cols["controller"]), np.nan)
     per: dict[str, Any] = {}
@@ -159,17 +163,17 @@ def paper_flight(result: TuneResult, *, workers: int | None = None) -> dict[str,
 
 
 def evaluate_tuning(result: TuneResult, *, workers: int | None = None, client: Any = None,
-                    progress: bool | None = None) -> dict[str, Any]:
+                    progress: bool | None = None, repair: bool = False) -> dict[str, Any]:
     """The test set and (``test.paper_flight``) the paper's flight; with a folder, also written
-    to ``DIR/test``, ``DIR/paper`` and ``DIR/evaluation.json``. Returns the plain numbers
-    (what ``evaluation.json`` holds)."""
+    to ``DIR/test`` and ``DIR/paper``. Returns the plain numbers (what ``evaluation.json``
+    holds: :func:`fuzzysmc.tune` writes it through the folder's manifest)."""
     from ..analysis.report import write_claims_csv, write_metrics_csv
-    from .checkpoint import TuneFolder
 
     tuning = result.tuning
     assert tuning.test is not None
     data: dict[str, Any] = {"train": _train(result)}
-    data["test"] = test_set(result, workers=workers, client=client, progress=progress)
+    data["test"] = test_set(result, workers=workers, client=client, progress=progress,
+                            repair=repair)
     if tuning.test.paper_flight:
         pf = paper_flight(result, workers=workers)
         data["paper"] = {"objective": pf["objective"], "status": pf["status"],
@@ -180,10 +184,7 @@ def evaluate_tuning(result: TuneResult, *, workers: int | None = None, client: A
             write_metrics_csv(folder / "metrics.csv", pf["table"])
             for which, found in pf["claims"].items():
                 write_claims_csv(folder / f"claims-{which}.csv", found)
-    data = _plain(data)
-    if result.out_dir is not None:
-        TuneFolder(result.out_dir, tuning).save_evaluation(data)
-    return data
+    return _plain(data)
 
 
 def _train(result: TuneResult) -> dict[str, Any]:

@@ -5,11 +5,11 @@ Every controller sample ``t_k = k Ts`` the loop reads the precomputed reference 
 controller, mixes the command into rotor speeds and applied inputs, records row ``k``, then
 integrates the plant over ``[t_k, t_k + Ts)`` with ``substeps`` classical RK4 steps, holding the
 applied inputs and the residual rotor speed (zero-order hold) and the sampled noise, and checks for
-divergence. A sample is written once, as two inlined halves: :func:`_sense` (the state the
-controller sees, the reference row) and :func:`_actuate` (everything after the controller). The
-built-in loop :func:`_simulate_kernel` inlines both around the built-in laws; the loops of user
-controllers (:mod:`fuzzysmc.sim.user_loops`) call them as the cached kernels
-:func:`_sample_start` and :func:`_sample_finish`. The loops release the GIL, so
+divergence. One loop flies every controller: the built-in laws by their kind, a user's compiled
+law (or the trampoline into a Python controller) as a first-class function argument
+(:mod:`fuzzysmc.sim.user_loops`). The loop body is one function on purpose: numba
+reference-counts every array handed to a helper at every call, even an inlined one, and
+splitting a sample into two helpers cost ~550 ns per sample. The loop releases the GIL, so
 :func:`fuzzysmc.simulate_many` runs flights in parallel threads.
 """
 
@@ -19,7 +19,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from ..channels import N_SIGNALS, N_STATES, OUTPUT_INDEX, REFERENCE_COLUMN
 from ..control.laws import KIND_OPEN_LOOP, KIND_POSITION, open_loop_update
@@ -46,6 +46,12 @@ from ..plants.sensors import SensorModel, measure_state
 from ..plants.wind import gusts_at
 from .disturbances import disturbance_at
 from .loop_metrics import accumulate, count_saturation
+
+#: The signature of a user's compiled law as the loop calls it (fuzzysmc.CompiledController):
+#: law(t, x, ref, params, memory, u_out, signals_out), all arrays float64 and C-contiguous.
+USER_LAW = types.FunctionType(types.void(
+    types.float64, types.float64[::1], types.float64[:, ::1], types.float64[::1],
+    types.float64[::1], types.float64[::1], types.float64[:, ::1]))
 
 # Status codes of the compiled loop.
 STATUS_OK = 0
@@ -198,207 +204,18 @@ def _after_step(plant, s, lag):
     return w + ground_projection(plant.model, s[4:16]) + (0.0,)
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _initial_plant_state(plant, flight):
-    """The 17-value plant state at t = 0 and the continuous yaw it starts from."""
-    x0 = flight.x0
-    if plant.rigid:
-        s = (0.0, 0.0, 0.0, 0.0) + rigid_state(x0)
-    else:
-        s = (0.0, 0.0, 0.0, 0.0, x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7],
-             x0[8], x0[9], x0[10], x0[11], 0.0)
-    return s, x0[4]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _sense(plant, flight, k, s, psi_cont, xa, ref):
-    """The start of sample ``k``: the true state ``x`` in the paper's order (the rigid body's
-    Euler angles and their rates, yaw continuous), what the controller sees of it (``xa``,
-    written) and the reference row (``ref``, written). Returns ``(x, psi_cont)``."""
-    if plant.rigid:
-        x = paper_state(s[4:17], psi_cont)
-        psi_cont = x[4]
-    else:
-        x = s[4:16]
-    if flight.sensors.enabled:
-        measure_state(flight.sensors, k, x, xa)
-    else:
-        for i in range(N_STATES):
-            xa[i] = x[i]
-    refs = flight.refs
-    for a in range(refs.shape[0]):
-        for c in range(4):
-            ref[a, c] = refs[a, k, c]
-    return x, psi_cont
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _actuate(plant, flight, rec, meas, alloc, k, s, x, xa, u_cmd, sig, inner):
-    """The rest of sample ``k`` once the controller has written ``u_cmd`` and ``sig``: the
-    flight computer's allocation, the rotors, the record and the metrics of row ``k``, then the
-    plant integrated over ``[t_k, t_k + Ts)`` (not after the last sample) and the divergence
-    checks. ``inner`` are the references the attitude and altitude laws tracked. Returns
-    ``(status, index, value, s)``: the loop stops at a status other than ``STATUS_OK``, with
-    ``k + 1`` samples run."""
-    ts = flight.ts
-    t = k * ts
-    table = flight.disturbances
-    noise = flight.noise
-    n = flight.refs.shape[1]
-    lag = plant.rotors.time_constant > 0.0
-    has_faults = flight.faults.shape[0] > 0
-    exact = plant.exact_rotors and not has_faults
-    h = ts / flight.substeps
-    half = 0.5 * h
-    h6 = h / 6.0
-    inset = _EDGE_INSET * h
-    decimation = rec.decimation
-    # The flight computer's allocation: rotor speed commands, and what it expects them to
-    # produce (eq. 5).
-    c1, c2, c3, c4, u1, u2, u3, u4, omega_r = mix_rotors(alloc, u_cmd[0], u_cmd[1],
-                                                         u_cmd[2], u_cmd[3])
-    e1 = e2 = e3 = e4 = 1.0
-    k1s = k2s = k3s = k4s = -1.0
-    if has_faults:
-        e1, e2, e3, e4, k1s, k2s, k3s, k4s = rotor_condition(flight.faults, t)
-        # A stuck rotor turns at its stuck speed whatever the allocation commands.
-        c1 = k1s if k1s >= 0.0 else c1
-        c2 = k2s if k2s >= 0.0 else c2
-        c3 = k3s if k3s >= 0.0 else c3
-        c4 = k4s if k4s >= 0.0 else c4
-    if lag:
-        if k == 0:
-            w0 = flight.rotor_speeds0
-            if math.isnan(w0[0]):
-                s = (c1, c2, c3, c4) + s[4:17]
-            else:
-                s = (w0[0], w0[1], w0[2], w0[3]) + s[4:17]
-        if has_faults:
-            # Stuck rotors do not follow the lag either.
-            s = ((c1 if k1s >= 0.0 else s[0]), (c2 if k2s >= 0.0 else s[1]),
-                 (c3 if k3s >= 0.0 else s[2]), (c4 if k4s >= 0.0 else s[3])) + s[4:17]
-    else:
-        rp = plant.rotors
-        s = (clamp_speed(rp, c1), clamp_speed(rp, c2), clamp_speed(rp, c3),
-             clamp_speed(rp, c4)) + s[4:17]
-    if not exact:
-        # What the plant's rotors produce at this sample (with a lag: at its start).
-        u1, u2, u3, u4, omega_r = rotor_inputs(plant.rotors, s[0], s[1], s[2], s[3], e1, e2,
-                                               e3, e4)
-    if rec.enabled and k % decimation == 0:
-        row = k // decimation
-        rec.t[row] = t
-        for i in range(N_STATES):
-            rec.x[row, i] = x[i]
-        if rec.x_measured.shape[0] > 0:
-            for i in range(N_STATES):
-                rec.x_measured[row, i] = xa[i]
-        rec.u[row, 0] = u1
-        rec.u[row, 1] = u2
-        rec.u[row, 2] = u3
-        rec.u[row, 3] = u4
-        rec.w[row, 0] = s[0]
-        rec.w[row, 1] = s[1]
-        rec.w[row, 2] = s[2]
-        rec.w[row, 3] = s[3]
-        rec.w_cmd[row, 0] = c1
-        rec.w_cmd[row, 1] = c2
-        rec.w_cmd[row, 2] = c3
-        rec.w_cmd[row, 3] = c4
-        for i in range(4):
-            rec.u_cmd[row, i] = u_cmd[i]
-            for j in range(N_SIGNALS):
-                rec.signals[i, j, row] = sig[i, j]
-        if rec.ref.shape[1] > 0:
-            for a in range(3):
-                for c in range(4):
-                    rec.ref[a, row, c] = inner[a, c]
-    if meas.enabled:
-        win = meas.windows[0]
-        applied = (u1, u2, u3, u4)
-        for c in range(4):
-            accumulate(win, meas.channels, meas.accumulators, c, k, t, x[OUTPUT_INDEX[c]],
-                       inner[0, REFERENCE_COLUMN[c]], applied[c])
-        count_saturation(win, meas.flight, s[0], s[1], s[2], s[3])
-        meas.flight[0].samples = k + 1
-        meas.flight[0].t_last = t
-    finite = (math.isfinite(u1) and math.isfinite(u2) and math.isfinite(u3)
-              and math.isfinite(u4) and math.isfinite(u_cmd[0]) and math.isfinite(u_cmd[1])
-              and math.isfinite(u_cmd[2]) and math.isfinite(u_cmd[3]))
-    if not finite:
-        return STATUS_NONFINITE_INPUT, -1, np.nan, s
-    if k == n - 1:
-        return STATUS_OK, -1, 0.0, s
-    # Noise held over the sample; the inputs (without a lag) and omega_r held (zero-order
-    # hold), the commands held (with a lag).
-    kn = k if noise.shape[0] > 1 else 0  # a single zero row when there is no noise
-    n0 = noise[kn, 0]
-    n1 = noise[kn, 1]
-    n2 = noise[kn, 2]
-    n3 = noise[kn, 3]
-    # Wind: the mean and the turbulence held over the sample, the gusts at the stage times.
-    has_gusts = flight.gusts.shape[0] > 0
-    wx0 = flight.wind_mean[0]
-    wy0 = flight.wind_mean[1]
-    wz0 = flight.wind_mean[2]
-    if flight.turbulence.shape[0] > 1:
-        wx0 += flight.turbulence[k, 0]
-        wy0 += flight.turbulence[k, 1]
-        wz0 += flight.turbulence[k, 2]
-    wx = wx0
-    wy = wy0
-    wz = wz0
-    for j in range(flight.substeps):
-        ta = t + j * h
-        # Disturbances and gusts at the RK4 stage times (windows tested just inside the
-        # sub-step), turbulence held over the sample.
-        d0, d1, d2, d3 = disturbance_at(table, ta, ta + inset, n0, n1, n2, n3)
-        if has_gusts:
-            gx, gy, gz = gusts_at(flight.gusts, ta)
-            wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
-        k1 = _plant_rates(plant, s, lag, c1, c2, c3, c4, e1, e2, e3, e4, u1, u2, u3, u4,
-                          omega_r, d0, d1, d2, d3, wx, wy, wz)
-        d0, d1, d2, d3 = disturbance_at(table, ta + half, ta + half, n0, n1, n2, n3)
-        if has_gusts:
-            gx, gy, gz = gusts_at(flight.gusts, ta + half)
-            wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
-        k2 = _plant_rates(plant, _axpy(s, half, k1), lag, c1, c2, c3, c4, e1, e2, e3, e4,
-                          u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
-        k3 = _plant_rates(plant, _axpy(s, half, k2), lag, c1, c2, c3, c4, e1, e2, e3, e4,
-                          u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
-        d0, d1, d2, d3 = disturbance_at(table, ta + h, ta + h - inset, n0, n1, n2, n3)
-        if has_gusts:
-            gx, gy, gz = gusts_at(flight.gusts, ta + h)
-            wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
-        k4 = _plant_rates(plant, _axpy(s, h, k3), lag, c1, c2, c3, c4, e1, e2, e3, e4,
-                          u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
-        s = _after_step(plant, _rk4_combine(s, h6, k1, k2, k3, k4), lag)
-    # Divergence check on the new state x(t_{k+1}); rows 0..k stay recorded. The rigid
-    # body is checked on its body rates and earth-frame velocity.
-    for i in range(S_BODY, N_PLANT):
-        if not math.isfinite(s[i]):
-            # The paper-order index for the reduced model; -2 for a rigid-body component.
-            return STATUS_NONFINITE_STATE, -2 if plant.rigid else i - S_BODY, s[i], s
-    if plant.rigid:
-        for i in range(3):
-            if abs(s[S_BODY + 10 + i]) > flight.max_rate:
-                return STATUS_RATE, 2 * i + 1, s[S_BODY + 10 + i], s
-            if abs(s[S_BODY + 3 + i]) > flight.max_speed:
-                return STATUS_SPEED, 7 + 2 * i, s[S_BODY + 3 + i], s
-    else:
-        for i in (1, 3, 5):
-            if abs(s[S_BODY + i]) > flight.max_rate:
-                return STATUS_RATE, i, s[S_BODY + i], s
-        for i in (7, 9, 11):
-            if abs(s[S_BODY + i]) > flight.max_speed:
-                return STATUS_SPEED, i, s[S_BODY + i], s
-    return STATUS_OK, -1, 0.0, s
-
-
 @njit(cache=True, nogil=True)
-def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
-    """Run one flight of a built-in controller, ``flight.refs.shape[1]`` samples; returns
-    (status, samples run, offending state index, its value).
+def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas, law, law_params, law_memory,
+                     progress):
+    """Run one flight of ``flight.refs.shape[1]`` samples; returns (status, samples run,
+    offending state index, its value).
+
+    ``law`` is None for the built-in laws (numba prunes its branch: their specialisation is
+    the loop as it always was), or a user's compiled law as a first-class function of the
+    signature :data:`USER_LAW` with its ``law_params`` and ``law_memory``
+    (:mod:`fuzzysmc.sim.user_loops`): one cached specialisation serves every user law, whose
+    own code numba compiles separately and calls through a pointer. ``progress[0]`` is the
+    sample a user law is at, so that the samples before a law that raises are known.
 
     ``plant`` is a :class:`Plant`, ``ctrl`` and ``ctrl_state`` the controller's
     :class:`fuzzysmc.control.laws.ControllerKernel` and fresh
@@ -406,17 +223,39 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
     series go to ``rec`` (:class:`Recording`) and the metrics to ``meas``
     (:class:`Measurement`) when they are enabled. The plant state and the RK4 stages live in
     tuples, not arrays: numba reference-counts arrays passed into the inlined helpers, which
-    doubled the cost of a step. User controllers fly the same samples through
-    :func:`_sample_start` and :func:`_sample_finish` (fuzzysmc.sim.user_loops).
+    doubled the cost of a step.
     """
     ts = flight.ts
-    n = flight.refs.shape[1]
+    refs = flight.refs
+    table = flight.disturbances
+    noise = flight.noise
+    x0 = flight.x0
+    n = refs.shape[1]
+    lag = plant.rotors.time_constant > 0.0
+    has_faults = flight.faults.shape[0] > 0
+    exact = plant.exact_rotors and not has_faults
     alloc = ctrl.allocation if ctrl.has_allocation else plant.mixer
-    s, psi_cont = _initial_plant_state(plant, flight)
+    has_gusts = flight.gusts.shape[0] > 0
+    has_turbulence = flight.turbulence.shape[0] > 1
+    wm0 = flight.wind_mean[0]
+    wm1 = flight.wind_mean[1]
+    wm2 = flight.wind_mean[2]
+    if plant.rigid:
+        body = rigid_state(x0)
+        s = (0.0, 0.0, 0.0, 0.0) + body
+    else:
+        s = (0.0, 0.0, 0.0, 0.0, x0[0], x0[1], x0[2], x0[3], x0[4], x0[5], x0[6], x0[7],
+             x0[8], x0[9], x0[10], x0[11], 0.0)
+    psi_cont = x0[4]
     xa = np.empty(N_STATES)  # the measured state handed to the controller
     u_cmd = np.zeros(4)
     sig = np.full((4, N_SIGNALS), np.nan)
-    ref = np.zeros((flight.refs.shape[0], 4))
+    ref = np.zeros((refs.shape[0], 4))
+    h = ts / flight.substeps
+    half = 0.5 * h
+    h6 = h / 6.0
+    inset = _EDGE_INSET * h
+    decimation = rec.decimation
     # The controller's fields, taken out of its tuples once. The loop dispatches on the kind
     # itself (the dispatch of fuzzysmc.control.laws.controller_update, which the standalone
     # update() runs): an inlined function pays a reference-count increment and decrement per
@@ -433,8 +272,24 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
     outer_reference = ctrl_state.reference
     for k in range(n):
         t = k * ts
-        x, psi_cont = _sense(plant, flight, k, s, psi_cont, xa, ref)
-        if kind == KIND_OPEN_LOOP:
+        # The true state in the paper's order (the rigid body's Euler angles and their rates).
+        if plant.rigid:
+            x = paper_state(s[4:17], psi_cont)
+            psi_cont = x[4]
+        else:
+            x = s[4:16]
+        if flight.sensors.enabled:
+            measure_state(flight.sensors, k, x, xa)
+        else:
+            for i in range(N_STATES):
+                xa[i] = x[i]
+        for a in range(refs.shape[0]):
+            for c in range(4):
+                ref[a, c] = refs[a, k, c]
+        if law is not None:
+            progress[0] = k
+            law(t, xa, ref, law_params, law_memory, u_cmd, sig)
+        elif kind == KIND_OPEN_LOOP:
             open_loop_update(open_loop, t, u_cmd, sig)
         elif kind == KIND_POSITION:
             position_update(position, position_memory, t, xa, ref, outer_reference)
@@ -448,31 +303,144 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
         # What the attitude and altitude laws tracked: the references, or those the outer loop
         # of a position controller computed from the trajectory sample.
         inner = outer_reference if kind == KIND_POSITION else ref
-        status, index, value, s = _actuate(plant, flight, rec, meas, alloc, k, s, x, xa, u_cmd,
-                                           sig, inner)
-        if status != STATUS_OK:
-            return status, k + 1, index, value
+        # The flight computer's allocation: rotor speed commands, and what it expects them to
+        # produce (eq. 5).
+        c1, c2, c3, c4, u1, u2, u3, u4, omega_r = mix_rotors(alloc, u_cmd[0], u_cmd[1],
+                                                             u_cmd[2], u_cmd[3])
+        e1 = e2 = e3 = e4 = 1.0
+        k1s = k2s = k3s = k4s = -1.0
+        if has_faults:
+            e1, e2, e3, e4, k1s, k2s, k3s, k4s = rotor_condition(flight.faults, t)
+            # A stuck rotor turns at its stuck speed whatever the allocation commands.
+            c1 = k1s if k1s >= 0.0 else c1
+            c2 = k2s if k2s >= 0.0 else c2
+            c3 = k3s if k3s >= 0.0 else c3
+            c4 = k4s if k4s >= 0.0 else c4
+        if lag:
+            if k == 0:
+                w0 = flight.rotor_speeds0
+                if math.isnan(w0[0]):
+                    s = (c1, c2, c3, c4) + s[4:17]
+                else:
+                    s = (w0[0], w0[1], w0[2], w0[3]) + s[4:17]
+            if has_faults:
+                # Stuck rotors do not follow the lag either.
+                s = ((c1 if k1s >= 0.0 else s[0]), (c2 if k2s >= 0.0 else s[1]),
+                     (c3 if k3s >= 0.0 else s[2]), (c4 if k4s >= 0.0 else s[3])) + s[4:17]
+        else:
+            rp = plant.rotors
+            s = (clamp_speed(rp, c1), clamp_speed(rp, c2), clamp_speed(rp, c3),
+                 clamp_speed(rp, c4)) + s[4:17]
+        if not exact:
+            # What the plant's rotors produce at this sample (with a lag: at its start).
+            u1, u2, u3, u4, omega_r = rotor_inputs(plant.rotors, s[0], s[1], s[2], s[3], e1, e2,
+                                                   e3, e4)
+        if rec.enabled and k % decimation == 0:
+            row = k // decimation
+            rec.t[row] = t
+            for i in range(N_STATES):
+                rec.x[row, i] = x[i]
+            if rec.x_measured.shape[0] > 0:
+                for i in range(N_STATES):
+                    rec.x_measured[row, i] = xa[i]
+            rec.u[row, 0] = u1
+            rec.u[row, 1] = u2
+            rec.u[row, 2] = u3
+            rec.u[row, 3] = u4
+            rec.w[row, 0] = s[0]
+            rec.w[row, 1] = s[1]
+            rec.w[row, 2] = s[2]
+            rec.w[row, 3] = s[3]
+            rec.w_cmd[row, 0] = c1
+            rec.w_cmd[row, 1] = c2
+            rec.w_cmd[row, 2] = c3
+            rec.w_cmd[row, 3] = c4
+            for i in range(4):
+                rec.u_cmd[row, i] = u_cmd[i]
+                for j in range(N_SIGNALS):
+                    rec.signals[i, j, row] = sig[i, j]
+            if rec.ref.shape[1] > 0:
+                for a in range(3):
+                    for c in range(4):
+                        rec.ref[a, row, c] = inner[a, c]
+        if meas.enabled:
+            win = meas.windows[0]
+            applied = (u1, u2, u3, u4)
+            for c in range(4):
+                accumulate(win, meas.channels, meas.accumulators, c, k, t, x[OUTPUT_INDEX[c]],
+                           inner[0, REFERENCE_COLUMN[c]], applied[c])
+            count_saturation(win, meas.flight, s[0], s[1], s[2], s[3])
+            meas.flight[0].samples = k + 1
+            meas.flight[0].t_last = t
+        finite = (math.isfinite(u1) and math.isfinite(u2) and math.isfinite(u3)
+                  and math.isfinite(u4) and math.isfinite(u_cmd[0]) and math.isfinite(u_cmd[1])
+                  and math.isfinite(u_cmd[2]) and math.isfinite(u_cmd[3]))
+        if not finite:
+            return STATUS_NONFINITE_INPUT, k + 1, -1, np.nan
+        if k == n - 1:
+            break
+        # Noise held over the sample; the inputs (without a lag) and omega_r held (zero-order
+        # hold), the commands held (with a lag).
+        kn = k if noise.shape[0] > 1 else 0  # a single zero row when there is no noise
+        n0 = noise[kn, 0]
+        n1 = noise[kn, 1]
+        n2 = noise[kn, 2]
+        n3 = noise[kn, 3]
+        # Wind: the mean and the turbulence held over the sample, the gusts at the stage times.
+        wx0 = wm0
+        wy0 = wm1
+        wz0 = wm2
+        if has_turbulence:
+            wx0 += flight.turbulence[k, 0]
+            wy0 += flight.turbulence[k, 1]
+            wz0 += flight.turbulence[k, 2]
+        wx = wx0
+        wy = wy0
+        wz = wz0
+        for j in range(flight.substeps):
+            ta = t + j * h
+            # Disturbances and gusts at the RK4 stage times (windows tested just inside the
+            # sub-step), turbulence held over the sample.
+            d0, d1, d2, d3 = disturbance_at(table, ta, ta + inset, n0, n1, n2, n3)
+            if has_gusts:
+                gx, gy, gz = gusts_at(flight.gusts, ta)
+                wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
+            k1 = _plant_rates(plant, s, lag, c1, c2, c3, c4, e1, e2, e3, e4, u1, u2, u3, u4,
+                              omega_r, d0, d1, d2, d3, wx, wy, wz)
+            d0, d1, d2, d3 = disturbance_at(table, ta + half, ta + half, n0, n1, n2, n3)
+            if has_gusts:
+                gx, gy, gz = gusts_at(flight.gusts, ta + half)
+                wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
+            k2 = _plant_rates(plant, _axpy(s, half, k1), lag, c1, c2, c3, c4, e1, e2, e3, e4,
+                              u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
+            k3 = _plant_rates(plant, _axpy(s, half, k2), lag, c1, c2, c3, c4, e1, e2, e3, e4,
+                              u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
+            d0, d1, d2, d3 = disturbance_at(table, ta + h, ta + h - inset, n0, n1, n2, n3)
+            if has_gusts:
+                gx, gy, gz = gusts_at(flight.gusts, ta + h)
+                wx, wy, wz = wx0 + gx, wy0 + gy, wz0 + gz
+            k4 = _plant_rates(plant, _axpy(s, h, k3), lag, c1, c2, c3, c4, e1, e2, e3, e4,
+                              u1, u2, u3, u4, omega_r, d0, d1, d2, d3, wx, wy, wz)
+            s = _after_step(plant, _rk4_combine(s, h6, k1, k2, k3, k4), lag)
+        # Divergence check on the new state x(t_{k+1}); rows 0..k stay recorded. The rigid
+        # body is checked on its body rates and earth-frame velocity.
+        for i in range(S_BODY, N_PLANT):
+            if not math.isfinite(s[i]):
+                # The paper-order index for the reduced model; -2 for a rigid-body component.
+                return STATUS_NONFINITE_STATE, k + 1, -2 if plant.rigid else i - S_BODY, s[i]
+        if plant.rigid:
+            for i in range(3):
+                if abs(s[S_BODY + 10 + i]) > flight.max_rate:
+                    return STATUS_RATE, k + 1, 2 * i + 1, s[S_BODY + 10 + i]
+                if abs(s[S_BODY + 3 + i]) > flight.max_speed:
+                    return STATUS_SPEED, k + 1, 7 + 2 * i, s[S_BODY + 3 + i]
+        else:
+            for i in (1, 3, 5):
+                if abs(s[S_BODY + i]) > flight.max_rate:
+                    return STATUS_RATE, k + 1, i, s[S_BODY + i]
+            for i in (7, 9, 11):
+                if abs(s[S_BODY + i]) > flight.max_speed:
+                    return STATUS_SPEED, k + 1, i, s[S_BODY + i]
+    if law is not None:
+        progress[0] = n
     return STATUS_OK, n, -1, 0.0
-
-
-# --- one sample in two compiled halves, for the loops of user controllers -----------------
-# A user's law is compiled with the user's code, so the loop that calls it cannot be cached
-# with the package (fuzzysmc.sim.user_loops). These two cached kernels hold everything else of
-# a sample, so that loop stays a few lines and compiles in about a second; the plant state
-# crosses between them as the 17-tuple, the continuous yaw beside it.
-@njit(cache=True, nogil=True)
-def _sample_start(plant, flight, k, s, psi_cont, xa, ref):
-    """:func:`_sense` as a cached kernel: ``(x, psi_cont)``; writes ``xa`` and ``ref``."""
-    return _sense(plant, flight, k, s, psi_cont, xa, ref)
-
-
-@njit(cache=True, nogil=True)
-def _sample_finish(plant, flight, rec, meas, alloc, k, s, x, xa, u_cmd, sig, ref):
-    """:func:`_actuate` as a cached kernel: ``(status, index, value, s)``."""
-    return _actuate(plant, flight, rec, meas, alloc, k, s, x, xa, u_cmd, sig, ref)
-
-
-@njit(cache=True, nogil=True)
-def _initial_state(plant, flight):
-    """:func:`_initial_plant_state` as a cached kernel."""
-    return _initial_plant_state(plant, flight)

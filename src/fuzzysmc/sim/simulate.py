@@ -53,13 +53,19 @@ def _fly(params: QuadrotorParams, controller: Controller, sc: Scenario, flight: 
     """Run one flight in the loop that fits the controller (module docstring)."""
     kernel = controller.kernel()
     plant = _plant(params, kernel, sc)
+    state = controller.new_state()
     if kernel.kind == KIND_COMPILED:
-        return fly_compiled(plant, flight, rec, meas, plant.mixer, controller)
+        return fly_compiled(plant, kernel, state, flight, rec, meas, controller)
     if kernel.kind == KIND_PYTHON:
-        return fly_python(plant, flight, rec, meas, plant.mixer, controller)
-    status, samples, index, value = _simulate_kernel(plant, kernel, controller.new_state(),
-                                                     flight, rec, meas)
+        return fly_python(plant, kernel, state, flight, rec, meas, controller)
+    status, samples, index, value = _simulate_kernel(plant, kernel, state, flight, rec, meas,
+                                                     None, _NO_ARRAY, _NO_ARRAY, _NO_PROGRESS)
     return LoopOutcome(int(status), int(samples), int(index), float(value))
+
+
+# The law arguments of a built-in flight (its law is None: numba prunes that branch).
+_NO_ARRAY = np.zeros(0)
+_NO_PROGRESS = np.zeros(1, dtype=np.int64)
 
 
 def _status_message(status: int, samples: int, index: int, value: float, sc: Scenario,

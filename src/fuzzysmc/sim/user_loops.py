@@ -1,21 +1,25 @@
-"""The flight loops of user controllers: a compiled law called inside the loop, or a Python
-object called once per sample.
+"""User controllers in the one flight loop: a compiled law, or a Python object behind a
+trampoline law.
 
-Both fly the samples of the built-in loop (:mod:`fuzzysmc.sim.kernel`): each sample starts with
-:func:`~fuzzysmc.sim.kernel._sample_start` (what the controller sees), calls the user's
-controller and ends with :func:`~fuzzysmc.sim.kernel._sample_finish` (allocation, rotors,
-record, RK4, divergence), both cached kernels. So a user's controller meets the same plant,
-sensors, disturbances and recording as a built-in, bit for bit.
+The loop (:func:`fuzzysmc.sim.kernel._simulate_kernel`) takes a user's law as a first-class
+function of the fixed signature :data:`fuzzysmc.sim.kernel.USER_LAW`. Its specialisation for
+that argument type is compiled once and cached with the package's kernels; numba compiles the
+law itself separately and the loop calls it through a pointer, so
 
-- :func:`compiled_loop` is compiled for each law (numba specialises it on the law's type); it
-  cannot be cached, since its cache could not see an edit to the law, so it compiles once per
-  process and law, in about a second.
-- :func:`python_loop` is one cached kernel for every Python controller: each sample it enters
-  numba's object mode to call :func:`_python_sample`, which looks the controller up by its slot
-  in :data:`_SLOTS` (numba cannot hand a Python object into compiled code).
+- one cached loop serves every user law (a law's first use costs only the law's own compile,
+  well under a second), and an edit to a law can never run stale cached code;
+- a user's law meets the plant, sensors, disturbances, allocation and records of a built-in
+  bit for bit (it is the same loop).
 
-A controller that raises mid-flight stops the flight: the loop records how many samples it ran
-(``progress``), the driver keeps those rows and reports the error as the flight's status.
+numba's ordinary dispatch would specialise the loop on each law's own type instead (no cache,
+a whole-loop compile per law), so the drivers ask for the first-class specialisation
+explicitly (:func:`_user_entry`) and call its entry point.
+
+A Python controller flies through :func:`_python_law`, a compiled law that enters numba's
+object mode each sample to call the controller (looked up by a slot number in :data:`_SLOTS`:
+numba cannot hand a Python object into compiled code). A controller that raises mid-flight
+stops the flight: the loop's ``progress`` says how many samples ran, the driver keeps those rows
+and reports the error as the flight's status.
 """
 
 from __future__ import annotations
@@ -25,38 +29,32 @@ import threading
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
-from numba import njit, objmode
+from numba import njit, objmode, types
 
-from ..channels import N_SIGNALS, N_STATES
-from .kernel import STATUS_OK, _initial_state, _sample_finish, _sample_start
+from .kernel import USER_LAW, _simulate_kernel
 
 #: Status of a flight stopped by its controller (an exception or a bad command).
 STATUS_CONTROLLER = 5
 
+_ENTRIES: dict[tuple[Any, ...], Any] = {}
+_ENTRIES_LOCK = threading.Lock()
 
-@njit(nogil=True)  # not cached: specialised on the user's law (module docstring)
-def compiled_loop(plant, flight, rec, meas, alloc, law, params, memory, progress):
-    """Fly one flight with the compiled ``law``; returns (status, samples, index, value) as
-    :func:`fuzzysmc.sim.kernel._simulate_kernel` does; ``progress[0]`` is the sample being
-    flown (the samples completed if the law raises)."""
-    ts = flight.ts
-    n = flight.refs.shape[1]
-    s, psi_cont = _initial_state(plant, flight)
-    xa = np.empty(N_STATES)
-    u_cmd = np.zeros(4)
-    sig = np.full((4, N_SIGNALS), np.nan)
-    ref = np.zeros((3, 4))
-    for k in range(n):
-        progress[0] = k
-        x, psi_cont = _sample_start(plant, flight, k, s, psi_cont, xa, ref)
-        law(k * ts, xa, ref, params, memory, u_cmd, sig)
-        status, index, value, s = _sample_finish(plant, flight, rec, meas, alloc, k, s, x, xa,
-                                                 u_cmd, sig, ref)
-        if status != STATUS_OK:
-            return status, k + 1, index, value
-    progress[0] = n
-    return STATUS_OK, n, -1, 0.0
+
+def _user_entry(args: tuple[Any, ...]) -> Any:
+    """The entry point of the loop's specialisation for a user law, for the argument types of
+    ``args`` (plant .. meas); compiled or loaded from the cache once per process."""
+    key = head = tuple(numba.typeof(a) for a in args)
+    with _ENTRIES_LOCK:
+        entry = _ENTRIES.get(key)
+        if entry is None:
+            arr = types.float64[::1]
+            sig = (*head, USER_LAW, arr, arr, types.int64[::1])
+            _simulate_kernel.compile(sig)
+            entry = _simulate_kernel.overloads[sig].entry_point
+            _ENTRIES[key] = entry
+    return entry
 
 
 @dataclass
@@ -86,35 +84,19 @@ def _python_sample(slot: int, t: float, x: np.ndarray, ref: np.ndarray,
         return 1
 
 
-@njit(cache=True)  # holds the GIL: it calls Python every sample
-def python_loop(plant, flight, rec, meas, alloc, slot, progress):
-    """Fly one flight with the Python controller in ``slot``; returns as :func:`compiled_loop`
-    (status :data:`STATUS_CONTROLLER` when the controller failed)."""
-    ts = flight.ts
-    n = flight.refs.shape[1]
-    s, psi_cont = _initial_state(plant, flight)
-    xa = np.empty(N_STATES)
-    u_cmd = np.zeros(4)
-    sig = np.full((4, N_SIGNALS), np.nan)
-    ref = np.zeros((3, 4))
-    for k in range(n):
-        progress[0] = k
-        x, psi_cont = _sample_start(plant, flight, k, s, psi_cont, xa, ref)
-        with objmode(failed="int64"):
-            failed = _python_sample(slot, k * ts, xa, ref, u_cmd)
-        if failed != 0:
-            return STATUS_CONTROLLER, k, -1, np.nan
-        status, index, value, s = _sample_finish(plant, flight, rec, meas, alloc, k, s, x, xa,
-                                                 u_cmd, sig, ref)
-        if status != STATUS_OK:
-            return status, k + 1, index, value
-    progress[0] = n
-    return STATUS_OK, n, -1, 0.0
+@njit(cache=True)
+def _python_law(t, x, ref, params, memory, u_out, signals_out):
+    """The trampoline into a Python controller: ``params[0]`` is its slot."""
+    slot = int(params[0])
+    with objmode(failed="int64"):
+        failed = _python_sample(slot, t, x, ref, u_out)
+    if failed != 0:
+        raise RuntimeError("the Python controller failed")
 
 
 @dataclass
 class LoopOutcome:
-    """What a user loop returned, and the controller's error if it stopped the flight."""
+    """What the loop returned, and the controller's error if it stopped the flight."""
 
     status: int
     samples: int
@@ -123,39 +105,50 @@ class LoopOutcome:
     error: str | None = field(default=None)
 
 
-def fly_compiled(plant: Any, flight: Any, rec: Any, meas: Any, alloc: Any,
+def _fly(entry_args: tuple[Any, ...], law: Any, params: np.ndarray, memory: np.ndarray
+         ) -> tuple[LoopOutcome | None, int, BaseException | None]:
+    progress = np.zeros(1, dtype=np.int64)
+    entry = _user_entry(entry_args)
+    try:
+        status, samples, index, value = entry(*entry_args, law, params, memory, progress)
+    except Exception as exc:  # raised inside the law: keep the samples before it
+        return None, int(progress[0]), exc
+    return LoopOutcome(int(status), int(samples), int(index), float(value)), 0, None
+
+
+def fly_compiled(plant: Any, kernel: Any, state: Any, flight: Any, rec: Any, meas: Any,
                  controller: Any) -> LoopOutcome:
     """Fly a :class:`fuzzysmc.CompiledController`."""
-    progress = np.zeros(1, dtype=np.int64)
-    try:
-        status, samples, index, value = compiled_loop(
-            plant, flight, rec, meas, alloc, controller.law, controller.param_array(),
-            controller.new_memory(), progress)
-    except Exception as exc:  # raised inside the user's law: keep the samples before it
-        k = int(progress[0])
-        return LoopOutcome(STATUS_CONTROLLER, k, -1, float("nan"), _describe(exc))
-    return LoopOutcome(int(status), int(samples), int(index), float(value))
+    out, k, exc = _fly((plant, kernel, state, flight, rec, meas), controller.law,
+                       controller.param_array(), controller.new_memory())
+    if out is not None:
+        return out
+    assert exc is not None
+    return LoopOutcome(STATUS_CONTROLLER, k, -1, float("nan"), _describe(exc))
 
 
-def fly_python(plant: Any, flight: Any, rec: Any, meas: Any, alloc: Any,
+def fly_python(plant: Any, kernel: Any, state: Any, flight: Any, rec: Any, meas: Any,
                controller: Any) -> LoopOutcome:
     """Fly a :class:`fuzzysmc.PythonController` (reset first, as every flight starts)."""
     controller.reset()
     with _SLOTS_LOCK:
         slot = next(_SLOT_IDS)
         _SLOTS[slot] = _Slot(controller)
-    progress = np.zeros(1, dtype=np.int64)
     try:
-        status, samples, index, value = python_loop(plant, flight, rec, meas, alloc, slot,
-                                                    progress)
+        out, k, exc = _fly((plant, kernel, state, flight, rec, meas), _python_law,
+                           np.array([float(slot)]), np.zeros(0))
         error = _SLOTS[slot].error
     finally:
         with _SLOTS_LOCK:
             del _SLOTS[slot]
-    return LoopOutcome(int(status), int(samples), int(index), float(value),
-                       _describe(error) if error is not None else None)
+    if out is not None:
+        return out
+    return LoopOutcome(STATUS_CONTROLLER, k, -1, float("nan"),
+                       _describe(error if error is not None else exc))
 
 
-def _describe(exc: BaseException) -> str:
+def _describe(exc: BaseException | None) -> str:
+    if exc is None:
+        return "unknown error"
     text = str(exc).strip().splitlines()
     return f"{type(exc).__name__}: {text[0][:300]}" if text else type(exc).__name__

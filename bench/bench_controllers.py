@@ -66,6 +66,31 @@ def flight_seconds(p: fs.QuadrotorParams, ctrl: object, scenario: fs.Scenario,
     return statistics.median(runs)
 
 
+@njit  # not cached: specialised on the law it is given
+def _user_law_loop(law, xs, ref, params, memory, u, sig, n):
+    acc = 0.0
+    for k in range(n):
+        law(k * 1e-3, xs[k % xs.shape[0]], ref, params, memory, u, sig)
+        acc += u[0]
+    return acc
+
+
+def user_law_ns(ctrl: fs.CompiledController, result: fs.Result, n: int = 200_000) -> float:
+    """Best ns per call of a compiled user law alone, replaying the states of a flight."""
+    xs = np.ascontiguousarray(result.x)
+    ref = np.zeros((3, 4))
+    ref[0] = (0.9, 0.5, 0.5, 4.0)
+    args = (xs, ref, ctrl.param_array(), ctrl.new_memory(), np.zeros(4),
+            np.full((4, 5), np.nan))
+    _user_law_loop(ctrl.law, *args, 10)
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        _user_law_loop(ctrl.law, *args, n)
+        times.append(time.perf_counter() - t0)
+    return min(times) / n * 1e9
+
+
 def user_controllers(p: fs.QuadrotorParams, scenario: fs.Scenario, repeats: int) -> None:
     """The per-sample cost of user controllers beside the built-in ISMC-sat (issue targets:
     a compiled law doing ISMC-sat's arithmetic <= 1.2x the built-in; a Python PD >= 50 000
@@ -84,8 +109,11 @@ def user_controllers(p: fs.QuadrotorParams, scenario: fs.Scenario, repeats: int)
             ("ISMC-sat (compiled user law)", twin),
             ("PD (compiled user law)", own_controller.compiled_pd),
             ("PD (Python object)", own_controller.PythonPD(p))]
+    builtin_run = fs.simulate(p, fs.ISMC(p, switching="sat"), scenario)
     print(f"\nuser controllers, paper flight ({n} samples), medians of {repeats}; the compiled "
-          f"twin's first use (law and its loop compiled) {first:.2f} s")
+          f"twin's first use (law and its loop compiled) {first:.2f} s; the twin's law alone "
+          f"{user_law_ns(twin, builtin_run):.0f} ns per call, the built-in ISMC-sat law "
+          f"{law_ns_per_sample(fs.ISMC(p, switching='sat'), builtin_run):.0f} ns")
     print(f"{'controller':30s} {'ms/flight':>10s} {'ns/sample':>10s} {'samples/s':>12s} "
           f"{'x built-in':>11s}")
     base = None

@@ -144,8 +144,8 @@ def _controller_from_table(data: Mapping[str, Any], params: QuadrotorParams | No
         _check_derived(where, data, controller)
         return controller
     assert cls is not None
-    signature = inspect.signature(cls.__init__)
-    arguments = [p for p in signature.parameters if p != "self"]
+    signature = inspect.signature(cls)
+    arguments = list(signature.parameters)
     known = set(arguments) | {"type", *DERIVED_CONTROLLER_KEYS}
     if "params" in arguments:
         known.add("vehicle")
@@ -153,7 +153,7 @@ def _controller_from_table(data: Mapping[str, Any], params: QuadrotorParams | No
         if key not in known:
             others = sorted({t.name for t in known_types()
                              if t.source == "built-in" and t.cls is not None
-                             and key in inspect.signature(t.cls.__init__).parameters})
+                             and key in inspect.signature(t.cls).parameters})
             if others:
                 implied = "" if "type" in data else \
                     f" (the type when {where}.type is not given)"

@@ -597,21 +597,11 @@ def _from_reference(text: str, where: str) -> ControllerType:
 def _reference_of(obj: Any) -> str | None:
     """``module:qualname`` of a module-level object that another process can import, or
     None."""
-    from .user import CompiledController
+    from .user import CompiledController, importable_reference
 
     if isinstance(obj, CompiledController):
         return obj.reference
-    module = getattr(obj, "__module__", None)
-    qualname = getattr(obj, "__qualname__", None)
-    if not module or not qualname or module == "__main__" or "<locals>" in qualname:
-        return None
-    try:
-        target: Any = importlib.import_module(module)
-        for part in qualname.split("."):
-            target = getattr(target, part)
-    except (ImportError, AttributeError):
-        return None
-    return f"{module}:{qualname}" if target is obj else None
+    return importable_reference(obj)
 
 
 def _is_protocol_class(obj: Any) -> bool:

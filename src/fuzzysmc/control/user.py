@@ -307,7 +307,7 @@ class PythonController(Controller):
         self.name = getattr(controller, "name", None) or cls.__name__
         if not isinstance(self.name, str):
             self.name = cls.__name__
-        self.type_name = type_name or _class_reference(cls) or f"python:{cls.__qualname__}"
+        self.type_name = type_name or importable_reference(cls) or f"python:{cls.__qualname__}"
         self.user_parameters: dict[str, Any] | None = None
         self.user_nominal: Any = None  # the nominal QuadrotorParams it was built with, if any
 
@@ -353,7 +353,8 @@ class PythonController(Controller):
 
     def sample(self, t: float, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
         """``update`` on arrays already checked, its output checked (the simulator's call)."""
-        u = _finite_u(self.type_name, self.controller.update(t, x, ref), "update()")
+        u = _finite_u(self.type_name or self.name, self.controller.update(t, x, ref),
+                      "update()")
         return u
 
     def parameters(self) -> dict[str, Any]:
@@ -373,10 +374,12 @@ class PythonController(Controller):
         return out
 
 
-def _class_reference(cls: type) -> str | None:
-    """``module:qualname`` of an importable class, or None."""
-    module, qualname = cls.__module__, cls.__qualname__
-    if module == "__main__" or "<locals>" in qualname:
+def importable_reference(obj: Any) -> str | None:
+    """``module:qualname`` of a module-level class or function that another process can
+    import (and that names this very object), or None."""
+    module = getattr(obj, "__module__", None)
+    qualname = getattr(obj, "__qualname__", None)
+    if not module or not qualname or module == "__main__" or "<locals>" in qualname:
         return None
     try:
         target: Any = importlib.import_module(module)
@@ -384,4 +387,4 @@ def _class_reference(cls: type) -> str | None:
             target = getattr(target, part)
     except (ImportError, AttributeError):
         return None
-    return f"{module}:{qualname}" if target is cls else None
+    return f"{module}:{qualname}" if target is obj else None

@@ -52,7 +52,7 @@ def _user_entry(args: tuple[Any, ...]) -> Any:
             arr = types.float64[::1]
             sig = (*head, USER_LAW, arr, arr, types.int64[::1])
             _simulate_kernel.compile(sig)
-            entry = _simulate_kernel.overloads[sig].entry_point
+            entry = getattr(_simulate_kernel.overloads[sig], "entry_point")  # noqa: B009
             _ENTRIES[key] = entry
     return entry
 

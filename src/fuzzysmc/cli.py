@@ -384,6 +384,11 @@ def _add_envelope(sub: argparse._SubParsersAction) -> None:
                                    "settling-time maps, a CSV with one row per flight.",
                        epilog=EPILOG_ENVELOPE,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--vehicle", metavar="NAME", default=None,
+                   help="vehicle preset (paper, crazyflie, hummingbird, iris): its roll/pitch "
+                        "box, pulses scaled to its authority, gains designed for it")
+    p.add_argument("--realistic", action="store_true",
+                   help="fly the realistic plant: rigid body, 30 ms rotor lag, sensor noise")
     p.add_argument("--out", metavar="DIR", default="envelope",
                    help="output folder, created if needed (default: %(default)s)")
     p.add_argument("--cases", type=int, default=200, metavar="N",
@@ -408,10 +413,21 @@ def _cmd_envelope(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     names = tuple(n.strip() for n in args.controllers.split(",") if n.strip())
-    study = EnvelopeStudy(n_cases=args.cases, seed=args.seed, controllers=names)
+    params = None
+    if args.vehicle is not None or args.realistic:
+        from .params import QuadrotorParams
+        from .reproduce.realistic import realistic_params
+
+        params = QuadrotorParams.from_dict(args.vehicle or "paper")
+        study = EnvelopeStudy.for_vehicle(params, n_cases=args.cases, seed=args.seed,
+                                          controllers=names)
+        if args.realistic:
+            params = realistic_params(params, keep_drag=args.vehicle not in (None, "paper"))
+    else:
+        study = EnvelopeStudy(n_cases=args.cases, seed=args.seed, controllers=names)
     with _dask_client(args.scheduler) as client:
-        rep = run_envelope(study, args.out, workers=args.workers, progress=_progress(args),
-                           client=client)
+        rep = run_envelope(study, args.out, params=params, workers=args.workers,
+                           progress=_progress(args), client=client)
     for s in rep.summaries:
         print(f"  {s.controller:16s} settled {s.settled:5d} of {s.flights:5d} "
               f"({100 * s.rate:5.1f} %, 95 % CI {100 * s.rate_low:.1f}-{100 * s.rate_high:.1f} "

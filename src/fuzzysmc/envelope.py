@@ -174,19 +174,40 @@ class EnvelopeStudy:
                              math.floor((k + 1) * share) > math.floor(k * share))
                 for k in range(n)]
 
+    @classmethod
+    def for_vehicle(cls, params: QuadrotorParams, **fields: Any) -> EnvelopeStudy:
+        """The study with the roll and pitch box a vehicle can hold altitude in: ``|phi|,
+        |theta| <= min(0.9, acos(sqrt(1.25 / (T/W))))`` rad, so that at a corner of the box
+        the thrust that holds the altitude is at most 80 % of the rotors' (the paper's vehicle,
+        T/W = 4, keeps the whole +-0.9 rad); other fields as given."""
+        ttw = params.thrust_to_weight
+        a = 0.9 if not math.isfinite(ttw) else min(0.9, math.acos(min(1.0, math.sqrt(
+            1.25 / ttw))))
+        fields.setdefault("phi", (-a, a))
+        fields.setdefault("theta", (-a, a))
+        return cls(**fields)
+
     def campaign(self, params: QuadrotorParams | None = None) -> Any:
         """The study as a :class:`fuzzysmc.Campaign` (the same set-points, from the same draw):
         set-point factors ``phi_ref``, ``theta_ref``, ``psi_ref``, ``z_ref`` and the share
         factor ``pulses`` that keeps or drops the paper's pulses. ``params``: the vehicle
-        (plant and the controllers' nominal model; default Table IV)."""
+        (plant and the controllers' nominal model; default Table IV). On another vehicle the
+        pulses are the paper's scaled by the ratio of its authority to the paper vehicle's,
+        channel by channel (:func:`fuzzysmc.control.design.vehicle_authority`)."""
         from .campaign.presets import envelope_campaign
+        from .control.design import vehicle_authority
 
+        scale = None
+        if params is not None:
+            mine = vehicle_authority(params)
+            paper = vehicle_authority(QuadrotorParams())
+            scale = {c: mine[c] / paper[c] for c in mine}
         return envelope_campaign(
             n_cases=int(self.n_cases), seed=int(self.seed),
             ranges={c: getattr(self, c) for c in SETPOINT_CHANNELS},
             duration=float(self.duration), disturbed_share=float(self.disturbed_share),
             t_disturbance=self.t_disturbance, controllers=self.controllers,
-            vehicle=None if params is None else params.to_dict())
+            vehicle=None if params is None else params.to_dict(), pulse_scale=scale)
 
     def scenario(self, case: EnvelopeCase) -> Scenario:
         """The flight of one case: at rest on the ground, constant references from t = 0
@@ -194,6 +215,13 @@ class EnvelopeStudy:
         values = {f"{c}_ref": v for c, v in zip(SETPOINT_CHANNELS, case.setpoint, strict=True)}
         values["pulses"] = case.disturbed
         return self.campaign().build(values, 0)[2].replace(name=f"envelope-{case.case_id}")
+
+    def vehicle_scenario(self, case: EnvelopeCase, params: QuadrotorParams) -> Scenario:
+        """:meth:`scenario` with the pulses scaled to ``params`` (as :meth:`campaign`)."""
+        values = {f"{c}_ref": v for c, v in zip(SETPOINT_CHANNELS, case.setpoint, strict=True)}
+        values["pulses"] = case.disturbed
+        sc = self.campaign(params).build(values, 0)[2]
+        return sc.replace(name=f"envelope-{case.case_id}")
 
     def to_dict(self) -> dict[str, Any]:
         """The description as plain values."""

@@ -35,6 +35,23 @@ desaturation and of Betaflight's mixer: yaw is given up first):
    the interval in which all four stay in range. That interval always contains 0 after step 1,
    so thrust, roll and pitch are never changed for yaw.
 
+Any rotor layout (X frame, custom rotors; :mod:`fuzzysmc.vehicles`)
+------------------------------------------------------------------
+The same priority on an effectiveness matrix ``B`` (``u = B s``, ``s`` the squared speeds) and
+its allocation matrix ``P = pinv(B)``, in the manner of PX4's
+``ControlAllocationSequentialDesaturation`` (thrust and roll/pitch before yaw), but each step
+solved exactly instead of by PX4's two half-steps. Write ``s = tau z + c r + y v`` with
+``z = P[:, thrust]``, ``r = P[:, roll] u2 + P[:, pitch] u3``, ``v = P[:, yaw]``:
+
+1. the largest ``c`` in ``[0, 1]`` for which some collective ``tau`` puts every rotor within
+   its range (the roll/pitch torque keeps its direction; one pairwise bound per two rotors),
+   then the ``tau`` of that range nearest the commanded ``u1``;
+2. ``y`` is ``u4`` clipped to the interval that keeps every rotor in range (it contains 0).
+
+For the plus frame of identical rotors this is the closed form above, which the kernel keeps
+(tests check that both agree); PX4 also lowers the thrust to make room for yaw at full
+throttle, which this allocation never does (thrust, roll and pitch are never changed for yaw).
+
 ``allocation = "clip"`` clips each squared speed on its own instead (no priority): a saturated
 rotor can then change all four applied inputs; an unrealisable yaw command puts one diagonal
 pair at ``w_max`` and the other at ``w_min``, i.e. twice the hover thrust whatever ``u1`` asks.
@@ -72,13 +89,21 @@ def allocation_matrix(b: float, d: float, l: float) -> np.ndarray:
                      [d, -d, d, -d]])
 
 
+_ZERO16 = (0.0,) * 16
+_ZERO4 = (0.0,) * 4
+
+
 class MixerCoefficients(NamedTuple):
     """The constants of the compiled mixer (computed once per flight).
 
     ``inv_4b = 1/(4b)``, ``inv_2lb = 1/(2lb)``, ``inv_4d = 1/(4d)`` turn thrust and torques into
     squared-speed units (rad^2/s^2); ``b``, ``lb``, ``d`` turn them back (eq. 5); ``s_min``,
     ``s_max`` are ``w_min^2``, ``w_max^2``; ``rotor_limits`` and ``priority`` select the
-    saturation and its allocation (module docstring).
+    saturation and its allocation (module docstring). ``generic``: any other layout than the
+    plus frame of identical rotors, described by ``alloc`` (``P = pinv(B)`` row-major,
+    ``P[i, k] = alloc[4 i + k]``), ``effect`` (``B`` row-major, ``B[k, i] = effect[4 k + i]``),
+    the per-rotor squared-speed limits ``lo``, ``hi`` and the spins (``Omega_r = sum spin_i
+    w_i``); the symmetric fields are then unused.
     """
 
     inv_4b: float
@@ -91,23 +116,149 @@ class MixerCoefficients(NamedTuple):
     s_max: float
     rotor_limits: bool
     priority: bool
+    generic: bool = False
+    alloc: tuple[float, ...] = _ZERO16
+    effect: tuple[float, ...] = _ZERO16
+    lo: tuple[float, ...] = _ZERO4
+    hi: tuple[float, ...] = _ZERO4
+    spin: tuple[float, ...] = _ZERO4
+
+
+def layout_arrays(params: QuadrotorParams) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                     np.ndarray, np.ndarray]:
+    """``(B, P, lo, hi, spin)`` of a vehicle's rotors: effectiveness (4, n), allocation
+    ``pinv(B)`` (n, 4), squared-speed limits and spins (n,)."""
+    from .vehicles.geometry import check_layout, effectiveness_matrix
+
+    rotors = params.layout()
+    B = effectiveness_matrix(rotors)
+    P = check_layout(rotors)
+    lo = np.array([r.w_min ** 2 for r in rotors])
+    hi = np.array([r.w_max ** 2 for r in rotors])
+    spin = np.array([float(r.spin) for r in rotors])
+    return B, P, lo, hi, spin
 
 
 def mixer_coefficients(params: QuadrotorParams) -> MixerCoefficients:
     """The :class:`MixerCoefficients` of a vehicle."""
     b = float(params.b)
     lb = float(params.l) * b
-    return MixerCoefficients(inv_4b=0.25 / b, inv_2lb=0.5 / lb, inv_4d=0.25 / params.d, b=b,
-                             lb=lb, d=float(params.d), s_min=float(params.w_min) ** 2,
-                             s_max=float(params.w_max) ** 2,
-                             rotor_limits=bool(params.rotor_limits),
-                             priority=params.allocation == "priority")
+    mc = MixerCoefficients(inv_4b=0.25 / b, inv_2lb=0.5 / lb, inv_4d=0.25 / params.d, b=b,
+                           lb=lb, d=float(params.d), s_min=float(params.w_min) ** 2,
+                           s_max=float(params.w_max) ** 2,
+                           rotor_limits=bool(params.rotor_limits),
+                           priority=params.allocation == "priority")
+    if params.frame == "plus":
+        return mc
+    B, P, lo, hi, spin = layout_arrays(params)
+    return mc._replace(generic=True, alloc=tuple(float(v) for v in P.ravel()),
+                       effect=tuple(float(v) for v in B.ravel()),
+                       lo=tuple(float(v) for v in lo), hi=tuple(float(v) for v in hi),
+                       spin=tuple(float(v) for v in spin))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _roll_pitch(P, i, u2, u3):
+    """Rotor ``i``'s squared speed per unit of the roll/pitch command (rad^2/s^2)."""
+    return P[4 * i + 1] * u2 + P[4 * i + 2] * u3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def priority_fit(P, lo, hi, u1, u2, u3):
+    """Step 1 of the priority allocation on any layout (module docstring): the collective
+    ``tau`` (N) and roll/pitch scale ``c`` in [0, 1] that put every rotor in ``[lo_i, hi_i]``.
+
+    ``P`` is the allocation matrix row-major (a tuple or a flat array, ``P[4 i + k]``), ``lo``,
+    ``hi`` the squared-speed limits of the ``n = len(lo)`` rotors."""
+    n = len(lo)
+    c = 1.0
+    for i in range(n):
+        zi = P[4 * i]
+        ri = _roll_pitch(P, i, u2, u3) / zi
+        floor_i = lo[i] / zi
+        for j in range(n):
+            zj = P[4 * j]
+            slope = _roll_pitch(P, j, u2, u3) / zj - ri
+            if slope > 0.0:
+                # tau >= (lo_i - c r_i)/z_i and tau <= (hi_j - c r_j)/z_j must meet.
+                bound = (hi[j] / zj - floor_i) / slope
+                if bound < c:
+                    c = bound
+    c = max(c, 0.0)
+    t_lo = -math.inf
+    t_hi = math.inf
+    for i in range(n):
+        zi = P[4 * i]
+        ri = c * _roll_pitch(P, i, u2, u3)
+        t_lo = max(t_lo, (lo[i] - ri) / zi)
+        t_hi = min(t_hi, (hi[i] - ri) / zi)
+    if t_lo <= t_hi:
+        tau = min(max(u1, t_lo), t_hi)
+    else:  # an empty range by rounding only: its middle
+        tau = 0.5 * (t_lo + t_hi)
+    return tau, c
+
+
+@njit(cache=True, nogil=True, inline="always")
+def priority_yaw_range(P, lo, hi, tau, c, u2, u3):
+    """Step 2: the yaw torques (N m) that keep every rotor in range after step 1; contains 0."""
+    y_lo = -math.inf
+    y_hi = math.inf
+    for i in range(len(lo)):
+        base = tau * P[4 * i] + c * _roll_pitch(P, i, u2, u3)
+        v = P[4 * i + 3]
+        if v > 0.0:
+            y_hi = min(y_hi, (hi[i] - base) / v)
+            y_lo = max(y_lo, (lo[i] - base) / v)
+        elif v < 0.0:
+            y_hi = min(y_hi, (lo[i] - base) / v)
+            y_lo = max(y_lo, (hi[i] - base) / v)
+    return min(y_lo, 0.0), max(y_hi, 0.0)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def priority_squared_speed(P, lo, hi, i, tau, c, y, u2, u3):
+    """Rotor ``i``'s squared speed (rad^2/s^2) of the allocation ``(tau, c, y)``, in range."""
+    s = tau * P[4 * i] + c * _roll_pitch(P, i, u2, u3) + y * P[4 * i + 3]
+    return min(max(s, lo[i]), hi[i])
+
+
+@njit(cache=True, nogil=True)
+def priority_allocation(P, lo, hi, u, s):
+    """The priority allocation of the command ``u`` (4,) on ``n`` rotors: squared speeds into
+    ``s`` (n,). ``P`` flat (n*4,) row-major; the array form of the steps the flight's mixer
+    runs (any ``n``: a hexarotor needs no other code)."""
+    tau, c = priority_fit(P, lo, hi, u[0], u[1], u[2])
+    y_lo, y_hi = priority_yaw_range(P, lo, hi, tau, c, u[1], u[2])
+    y = min(max(u[3], y_lo), y_hi)
+    for i in range(len(lo)):
+        s[i] = priority_squared_speed(P, lo, hi, i, tau, c, y, u[1], u[2])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _generic_squared_speeds(mc, u1, u2, u3, u4):
+    P = mc.alloc
+    return (P[0] * u1 + P[1] * u2 + P[2] * u3 + P[3] * u4,
+            P[4] * u1 + P[5] * u2 + P[6] * u3 + P[7] * u4,
+            P[8] * u1 + P[9] * u2 + P[10] * u3 + P[11] * u4,
+            P[12] * u1 + P[13] * u2 + P[14] * u3 + P[15] * u4)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def generic_inputs(B, s1, s2, s3, s4):
+    """``u = B s`` for four rotors, ``B`` row-major (16 values)."""
+    return (B[0] * s1 + B[1] * s2 + B[2] * s3 + B[3] * s4,
+            B[4] * s1 + B[5] * s2 + B[6] * s3 + B[7] * s4,
+            B[8] * s1 + B[9] * s2 + B[10] * s3 + B[11] * s4,
+            B[12] * s1 + B[13] * s2 + B[14] * s3 + B[15] * s4)
 
 
 @njit(cache=True, nogil=True, inline="always")
 def squared_speeds(mc, u1, u2, u3, u4):
     """Inverse of eq. (5) in closed form: squared rotor speeds (rad^2/s^2) that produce the
     inputs ``u1..u4``; may be negative (an unrealisable command)."""
+    if mc.generic:
+        return _generic_squared_speeds(mc, u1, u2, u3, u4)
     thrust = u1 * mc.inv_4b
     roll = u2 * mc.inv_2lb
     pitch = u3 * mc.inv_2lb
@@ -118,6 +269,8 @@ def squared_speeds(mc, u1, u2, u3, u4):
 @njit(cache=True, nogil=True, inline="always")
 def inputs_from_squared_speeds(mc, s1, s2, s3, s4):
     """Eq. (5): thrust N and torques N m produced by squared rotor speeds ``s1..s4``."""
+    if mc.generic:
+        return generic_inputs(mc.effect, s1, s2, s3, s4)
     return (mc.b * (s1 + s2 + s3 + s4), mc.lb * (s4 - s2), mc.lb * (s3 - s1),
             mc.d * (s1 - s2 + s3 - s4))
 
@@ -179,6 +332,9 @@ def yaw_limits(mc, u1, u2, u3):
     that state."""
     if not mc.rotor_limits:
         return -math.inf, math.inf
+    if mc.generic:
+        tau, c = priority_fit(mc.alloc, mc.lo, mc.hi, u1, u2, u3)
+        return priority_yaw_range(mc.alloc, mc.lo, mc.hi, tau, c, u2, u3)
     lo = mc.s_min
     hi = mc.s_max
     t, r, p = _fit_roll_pitch(lo, hi, u1 * mc.inv_4b, u2 * mc.inv_2lb, u3 * mc.inv_2lb)
@@ -203,6 +359,30 @@ def mix_rotors(mc, u1, u2, u3, u4):
     tuple of 9 floats
         Rotor speeds ``w1..w4`` (rad/s), applied inputs ``u1..u4`` and ``Omega_r``.
     """
+    if mc.rotor_limits and mc.generic:
+        if mc.priority:
+            P = mc.alloc
+            tau, c = priority_fit(P, mc.lo, mc.hi, u1, u2, u3)
+            y_lo, y_hi = priority_yaw_range(P, mc.lo, mc.hi, tau, c, u2, u3)
+            y = min(max(u4, y_lo), y_hi)
+            s1 = priority_squared_speed(P, mc.lo, mc.hi, 0, tau, c, y, u2, u3)
+            s2 = priority_squared_speed(P, mc.lo, mc.hi, 1, tau, c, y, u2, u3)
+            s3 = priority_squared_speed(P, mc.lo, mc.hi, 2, tau, c, y, u2, u3)
+            s4 = priority_squared_speed(P, mc.lo, mc.hi, 3, tau, c, y, u2, u3)
+        else:
+            s1, s2, s3, s4 = squared_speeds(mc, u1, u2, u3, u4)
+            s1 = min(max(s1, mc.lo[0]), mc.hi[0])
+            s2 = min(max(s2, mc.lo[1]), mc.hi[1])
+            s3 = min(max(s3, mc.lo[2]), mc.hi[2])
+            s4 = min(max(s4, mc.lo[3]), mc.hi[3])
+        w1 = math.sqrt(s1)
+        w2 = math.sqrt(s2)
+        w3 = math.sqrt(s3)
+        w4 = math.sqrt(s4)
+        a1, a2, a3, a4 = inputs_from_squared_speeds(mc, s1, s2, s3, s4)
+        sp = mc.spin
+        return (w1, w2, w3, w4, a1, a2, a3, a4,
+                sp[0] * w1 + sp[1] * w2 + sp[2] * w3 + sp[3] * w4)
     if mc.rotor_limits:
         lo = mc.s_min
         hi = mc.s_max
@@ -239,6 +419,10 @@ def mix_rotors(mc, u1, u2, u3, u4):
         a2 = u2
         a3 = u3
         a4 = u4
+        if mc.generic:
+            sp = mc.spin
+            return (w1, w2, w3, w4, a1, a2, a3, a4,
+                    sp[0] * w1 + sp[1] * w2 + sp[2] * w3 + sp[3] * w4)
     return w1, w2, w3, w4, a1, a2, a3, a4, w1 - w2 + w3 - w4
 
 

@@ -18,6 +18,14 @@ import numpy as np
 
 from .errors import ConfigError, require
 from .validation import real, vector
+from .vehicles.geometry import (
+    FRAMES,
+    Rotor,
+    check_layout,
+    effectiveness_matrix,
+    rotors_from_value,
+    symmetric_rotors,
+)
 
 GYRO_PITCH_CHOICES = ("physical", "paper")
 FRICTION_CHOICES = ("physical", "paper")
@@ -54,7 +62,7 @@ class QuadrotorParams:
     m : float
         Total mass, kg.
     l : float
-        Arm length, rotor centre to centre of gravity, m.
+        Arm length, rotor centre to centre of gravity, m (plus and X frames).
     Jr : float
         Rotor inertia about its spin axis, kg m^2 (Table IV prints the unit as N m s^-2/rad).
     Ix, Iy, Iz : float
@@ -68,6 +76,14 @@ class QuadrotorParams:
         Aerodynamic friction coefficients of roll, pitch and yaw, N m s^2/rad^2 (same source).
     w_min, w_max : float
         Rotor speed limits, rad/s. The default ``w_max`` gives a thrust-to-weight ratio of 4.
+    frame : {"plus", "x", "custom"}
+        The rotor layout (:mod:`fuzzysmc.vehicles.geometry`). ``"plus"`` (default, the paper's
+        eq. 5) and ``"x"``: four identical rotors ``b``, ``d``, ``w_min``, ``w_max`` at arm
+        length ``l``; ``"custom"``: the rotors are ``rotors``.
+    rotors : tuple of fuzzysmc.vehicles.Rotor
+        With ``frame = "custom"``: each rotor's position, spin, thrust and drag coefficients and
+        speed limits (then ``b``, ``d``, ``l``, ``w_min``, ``w_max`` are not used by the
+        rotors). Empty (default) for the plus and X frames. The flight loop carries four rotors.
     rotor_limits : bool
         ``True`` (default): rotor speeds are clipped to ``[w_min, w_max]`` and the plant receives
         the inputs the clipped rotors really produce. ``False``: an ideal, unlimited actuator that
@@ -135,6 +151,8 @@ class QuadrotorParams:
     w_min: float = 0.0
     # Thrust-to-weight ratio 4: 4 b w_max^2 = 4 m g.
     w_max: float = math.sqrt(1.1 * 9.81 / 2.984e-5)
+    frame: str = "plus"
+    rotors: tuple[Rotor, ...] = ()
     rotor_limits: bool = True
     gyro_pitch: str = "physical"
     friction: str = "physical"
@@ -202,8 +220,19 @@ class QuadrotorParams:
                 and 0 <= delay <= 10_000, owner, "sensor_delay", delay,
                 "must be an integer number of samples in [0, 10000]")
         object.__setattr__(self, "sensor_delay", int(delay))
+        require(self.frame in FRAMES, owner, "frame", self.frame, f"must be one of {FRAMES}")
+        object.__setattr__(self, "rotors", rotors_from_value(self.rotors, owner))
+        if self.frame == "custom":
+            require(len(self.rotors) == 4, owner, "rotors", f"{len(self.rotors)} rotors",
+                    "the flight loop carries 4 rotors (frame = 'custom' needs exactly 4; "
+                    "larger layouts: fuzzysmc.vehicles.allocate)")
+            check_layout(self.rotors, owner)
+        else:
+            require(not self.rotors, owner, "rotors", f"{len(self.rotors)} rotors",
+                    f"rotors are given with frame = 'custom' (frame = {self.frame!r} derives "
+                    "them from l, b, d, w_min, w_max)")
         if self.rotor_limits:
-            max_thrust = 4.0 * self.b * self.w_max * self.w_max  # inf, not OverflowError
+            max_thrust = self.max_thrust  # inf, not OverflowError
             require(max_thrust > self.m * self.g, owner, "w_max", self.w_max,
                     f"the four rotors at w_max give {max_thrust:.4g} N, which cannot carry the "
                     f"weight m g = {self.m * self.g:.4g} N")
@@ -215,11 +244,34 @@ class QuadrotorParams:
         return hover_rotor_speed_for(self.m, self.g, self.b)
 
     @property
+    def max_thrust(self) -> float:
+        """Total thrust of every rotor at its ``w_max``, N (``4 b w_max^2`` for plus and X)."""
+        if self.frame == "custom":
+            return float(sum(r.b * r.w_max * r.w_max for r in self.rotors))
+        return 4.0 * self.b * self.w_max * self.w_max
+
+    @property
     def thrust_to_weight(self) -> float:
         """Maximum total thrust over weight, ``4 b w_max^2 / (m g)`` (inf when unlimited)."""
         if not self.rotor_limits:
             return math.inf
-        return 4.0 * self.b * self.w_max * self.w_max / (self.m * self.g)
+        return self.max_thrust / (self.m * self.g)
+
+    def layout(self) -> tuple[Rotor, ...]:
+        """The rotors (:class:`fuzzysmc.vehicles.Rotor`), derived for the plus and X frames;
+        without rotor limits their speed range is ``[0, inf)``."""
+        if self.frame == "custom":
+            rotors = self.rotors
+        else:
+            rotors = symmetric_rotors(self.frame, self.l, self.b, self.d, self.w_min, self.w_max)
+        if not self.rotor_limits:
+            rotors = tuple(dataclasses.replace(r, w_min=0.0, w_max=math.inf) for r in rotors)
+        return rotors
+
+    @property
+    def effectiveness(self) -> np.ndarray:
+        """The (4, 4) effectiveness matrix ``B`` of ``u = B w^2`` (eq. 5 for the plus frame)."""
+        return effectiveness_matrix(self.layout())
 
     # ------------------------------------------------------------------ construction helpers
     def replace(self, **changes: Any) -> QuadrotorParams:
@@ -241,20 +293,34 @@ class QuadrotorParams:
         out: dict[str, Any] = {}
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, tuple):
+            if f.name == "rotors":
+                value = [r.to_dict() for r in value]
+            elif isinstance(value, tuple):
                 value = list(value)
             out[f.name] = "inf" if isinstance(value, float) and math.isinf(value) else value
         return out
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> QuadrotorParams:
-        """Build from a mapping such as a TOML table; unknown keys are rejected by name."""
+    def from_dict(cls, data: Mapping[str, Any] | str) -> QuadrotorParams:
+        """Build from a mapping such as a TOML table; unknown keys are rejected by name.
+
+        ``preset`` (or the whole value as a string) names a vehicle preset of
+        :mod:`fuzzysmc.vehicles` (``"paper"``, ``"crazyflie"``, ...) whose fields the others
+        override: ``{"preset": "crazyflie", "m": 0.032}``.
+        """
+        from .vehicles.presets import preset
+
+        if isinstance(data, str):
+            data = {"preset": data}
         if not isinstance(data, Mapping):
             raise ConfigError(f"QuadrotorParams: expected a table of fields, got {data!r}")
         known = {f.name for f in dataclasses.fields(cls)}
         for key in data:
-            if key not in known:
-                raise ConfigError(f"QuadrotorParams.{key}: unknown field (known: {sorted(known)})")
+            if key not in known and key != "preset":
+                raise ConfigError(f"QuadrotorParams.{key}: unknown field (known: "
+                                  f"{sorted(known | {'preset'})})")
         values: dict[str, Any] = {k: (math.inf if isinstance(v, str) and v == "inf" else v)
-                                  for k, v in data.items()}
+                                  for k, v in data.items() if k != "preset"}
+        if "preset" in data:
+            return preset(data["preset"]).replace(**values)
         return cls(**values)

@@ -161,8 +161,15 @@ def controller_from_dict(data: Mapping[str, Any], params: QuadrotorParams | None
             kwargs["params"] = (QuadrotorParams.from_dict(_table(f"{where}.{key}", table))
                                 if table is not None else (params or QuadrotorParams()))
         elif arg == "config":
-            kwargs["config"] = ControllerConfig.from_dict(
-                dict(_table(f"{where}.config", data.get("config", {}))))
+            # A table overrides the gains designed for the nominal vehicle; no table: the
+            # controller designs them itself (fs.design_gains).
+            if data.get("config") is not None:
+                from .control.design import design_gains
+
+                nominal = kwargs.get("params") or params or QuadrotorParams()
+                kwargs["config"] = ControllerConfig.from_dict(
+                    dict(_table(f"{where}.config", data["config"])),
+                    base=design_gains(nominal).config)
         elif arg in data:
             kwargs[arg] = data[arg]
         elif signature.parameters[arg].default is inspect.Parameter.empty:
@@ -271,6 +278,8 @@ def run_config_from_dict(data: Mapping[str, Any], where: str = "flight"
         if key not in _TOP_LEVEL:
             raise ConfigError(f"unknown table [{key}] (known: {sorted(_TOP_LEVEL)})")
     for key in _TOP_LEVEL:
+        if key == "vehicle" and isinstance(data.get(key), str):
+            continue  # vehicle = "crazyflie": a preset (fuzzysmc.vehicles)
         if key in data and not isinstance(data[key], Mapping):
             raise ConfigError(f"{key} = {_short(data[key])}: expected a table [{key}] with "
                               "key = value lines")

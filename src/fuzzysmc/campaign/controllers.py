@@ -101,7 +101,10 @@ def build_controller(name: str, nominal: QuadrotorParams,
             raise ConfigError(f"controllers.{key}: unknown option for {name!r} (known: "
                               f"{sorted(kind.options)})")
     if kind.takes_config and config is None:
-        config = ControllerConfig()
+        # The gains designed for the nominal vehicle (fuzzysmc.design_gains).
+        from ..control.design import design_gains
+
+        config = design_gains(nominal).config
     return kind.builder(nominal, config if kind.takes_config else None, options)
 
 

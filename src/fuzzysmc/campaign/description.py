@@ -314,12 +314,17 @@ class ControllerSpec:
         object.__setattr__(self, "config", copy.deepcopy(dict(self.config)))
         object.__setattr__(self, "options", dict(self.options))
 
-    def base_config(self) -> ControllerConfig | None:
-        """Its :class:`fuzzysmc.ControllerConfig` (defaults with the overrides), or None."""
+    def base_config(self, nominal: QuadrotorParams | None = None) -> ControllerConfig | None:
+        """Its :class:`fuzzysmc.ControllerConfig` (the gains designed for the ``nominal``
+        vehicle, :func:`fuzzysmc.design_gains`, or ``ControllerConfig()`` without one, with the
+        overrides), or None."""
         if not controller_type(self.type).takes_config:
             return None
+        from ..control.design import design_gains
+
+        base = None if nominal is None else design_gains(nominal).config
         try:
-            return ControllerConfig.from_dict(copy.deepcopy(dict(self.config)))
+            return ControllerConfig.from_dict(copy.deepcopy(dict(self.config)), base=base)
         except ConfigError as exc:
             raise ConfigError(f"controllers[{self.label}].config: {exc}") from None
 
@@ -749,7 +754,7 @@ class Campaign:
 
         m = _check_keys("metrics", self.metrics, ("band", "steady_window"))
         settings = MetricsSettings(**m)
-        configs = tuple(s.base_config() for s in specs)
+        configs = tuple(s.base_config(nominal) for s in specs)
         object.__setattr__(self, "vehicle", params.to_dict())
         object.__setattr__(self, "nominal", None if self.nominal is None else nominal.to_dict())
         object.__setattr__(self, "scenario", scenario.to_dict())

@@ -82,12 +82,16 @@ def preset(name: str, *, cases: int | None = None, seed: int | None = None) -> C
 
 def envelope_campaign(*, n_cases: int, seed: int, ranges: dict[str, tuple[float, float]],
                       duration: float, disturbed_share: float, t_disturbance: float,
-                      controllers: Sequence[str], vehicle: Any = None) -> Campaign:
+                      controllers: Sequence[str], vehicle: Any = None,
+                      pulse_scale: dict[str, float] | None = None) -> Campaign:
     """The operating-envelope study as a campaign: uniform set-points (``<c>_ref``, drawn by
     numpy's generator in the order phi, theta, psi, z, exactly as issue 8's study drew them)
     and the factor ``pulses``, ``True`` for an evenly spread ``disturbed_share`` of the cases,
-    which keeps or drops the paper's pulses at ``t_disturbance``."""
-    pulses = [{"channel": c, "kind": "pulse", "magnitude": v, "start": t_disturbance,
+    which keeps or drops the paper's pulses at ``t_disturbance`` (each multiplied by
+    ``pulse_scale[channel]`` when given: the vehicle's authority over the paper vehicle's)."""
+    scale = pulse_scale or {}
+    pulses = [{"channel": c, "kind": "pulse", "magnitude": v * scale.get(c, 1.0),
+               "start": t_disturbance,
                "duration": PAPER_DISTURBANCE_DURATION} for c, v in PAPER_DISTURBANCES.items()]
     factors = [*setpoint_factors(ranges),
                Factor("scenario.disturbances.active", distribution="share",

@@ -20,6 +20,7 @@ from ..errors import ConfigError, require
 from ..validation import check_keys, real
 
 INTEGRAL_INITS = ("zero", "no-reaching")
+AUTHORITY_CHECKS = ("warn", "error", "off")
 FLS1_ERRORS = ("x - x_d", "x_d - x")
 SWITCHINGS = ("sgn", "sat")
 SURFACE_FORMS = ("integral", "printed")
@@ -133,10 +134,10 @@ class ControllerConfig:
         Time constant of the low-pass filter on the sample-to-sample difference of s, s.
     fls1_time_constant : float
         Time constant of a first-order low-pass filter on the e and de that FLS1 reads, s
-        (AFGS-ISMC only). 0 (default, the paper): FLS1 reads them as they are. With sensor
-        noise, gains scheduled on the noisy e and de multiply that same noise inside the
-        surface's integral, and its mean settles off zero: a steady-state bias
-        (docs/controllers.md, "Sensor noise").
+        (AFGS-ISMC only). 0.02 (default): with sensor noise, gains scheduled on the noisy e and
+        de multiply that same noise inside the surface's integral, and its mean settles off
+        zero, a steady-state bias the filter removes (docs/controllers.md, "Sensor noise").
+        0: FLS1 reads them as they are, the paper's form (:meth:`paper`).
     surface_form : {"integral", "printed"}
         How AFGS-ISMC's scheduled lambda enters the sliding surface. ``"integral"`` (default):
         inside the integral, ``s = de + integral(lambda de + beta e)``, for which eq. (8) is
@@ -158,6 +159,20 @@ class ControllerConfig:
     fls1_error : {"x - x_d", "x_d - x"}
         The error FLS1 sees. Tables I and II are not symmetric in e, so the sign matters; the
         default is the convention the control laws use (eq. 16), the other one is eq. (7)'s.
+    wrap_yaw : bool
+        ``True`` (default): the yaw error ``psi - psi_d`` is wrapped to (-pi, pi], so that the
+        vehicle turns the short way (at psi = -3.1 rad and psi_d = 3.1 rad the error is 0.083
+        rad, not -6.2 rad). ``False``: the unwrapped difference, as eq. (16) writes it (the
+        paper's flights never come near pi: the same numbers).
+    authority_check : {"warn", "error", "off"}
+        What a controller does when a switching gain exceeds the vehicle's authority
+        (:func:`fuzzysmc.control.design.check_authority`): warn (default, a
+        :class:`fuzzysmc.control.design.GainWarning` naming the gain), refuse with a
+        ConfigError, or nothing.
+
+    The channel values of ``ControllerConfig()`` are the paper vehicle's (absolute N and N m);
+    a controller built without a configuration uses :func:`fuzzysmc.design_gains` of its
+    vehicle instead. :meth:`paper` pins the paper's literal settings.
     """
 
     z: ChannelConfig = dataclasses.field(default_factory=lambda: _default_channels()["z"])
@@ -166,12 +181,21 @@ class ControllerConfig:
         default_factory=lambda: _default_channels()["theta"])
     psi: ChannelConfig = dataclasses.field(default_factory=lambda: _default_channels()["psi"])
     ds_time_constant: float = 0.01
-    fls1_time_constant: float = 0.0
+    fls1_time_constant: float = 0.02
     surface_form: str = "integral"
     cos_floor: float = 0.25
     anti_windup: bool = True
     integral_init: str = "no-reaching"
     fls1_error: str = "x - x_d"
+    wrap_yaw: bool = True
+    authority_check: str = "warn"
+
+    @classmethod
+    def paper(cls, **changes: Any) -> ControllerConfig:
+        """The configuration the paper's reproduction flies: the paper vehicle's gains and the
+        paper's literal forms (FLS1 on the raw e and de, ``fls1_time_constant = 0``; the yaw
+        error unwrapped); ``changes`` override fields."""
+        return cls(fls1_time_constant=0.0, wrap_yaw=False).replace(**changes)
 
     def __post_init__(self) -> None:
         owner = "ControllerConfig"
@@ -194,6 +218,10 @@ class ControllerConfig:
                 self.integral_init, f"must be one of {INTEGRAL_INITS}")
         require(self.fls1_error in FLS1_ERRORS, owner, "fls1_error", self.fls1_error,
                 f"must be one of {FLS1_ERRORS}")
+        require(isinstance(self.wrap_yaw, bool), owner, "wrap_yaw", self.wrap_yaw,
+                "must be true or false")
+        require(self.authority_check in AUTHORITY_CHECKS, owner, "authority_check",
+                self.authority_check, f"must be one of {AUTHORITY_CHECKS}")
 
     def channel(self, name: str) -> ChannelConfig:
         """The :class:`ChannelConfig` of channel ``name`` (z, phi, theta, psi)."""
@@ -223,9 +251,12 @@ class ControllerConfig:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ControllerConfig:
-        """Defaults overridden by ``data`` (e.g. a TOML table); unknown keys are rejected."""
-        return cls().replace(**_checked_keys("ControllerConfig", data,
+    def from_dict(cls, data: dict[str, Any], base: ControllerConfig | None = None
+                  ) -> ControllerConfig:
+        """``base`` (default ``ControllerConfig()``; e.g. ``fs.design_gains(vehicle).config``)
+        overridden by ``data`` (e.g. a TOML table); unknown keys are rejected."""
+        start = cls() if base is None else base
+        return start.replace(**_checked_keys("ControllerConfig", data,
                                              {f.name for f in dataclasses.fields(cls)}))
 
 

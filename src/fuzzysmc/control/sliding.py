@@ -116,6 +116,16 @@ class SlidingConfig(NamedTuple):
     model: ModelCoefficients        # nominal model, ground contact off (pure drift f(x))
     mixer: MixerCoefficients        # nominal rotor allocation
     channels: np.ndarray            # CHANNEL_CONFIG records in channel order (z, phi, theta, psi)
+    wrap_yaw: bool = True           # yaw error wrapped to (-pi, pi]; False: psi - psi_d as is
+
+
+@njit(cache=True, nogil=True, inline="always")
+def wrap_angle(a):
+    """``a`` wrapped to (-pi, pi] (returned unchanged, bit for bit, when already inside)."""
+    if -math.pi < a <= math.pi:
+        return a
+    w = a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+    return math.pi if w <= -math.pi else w
 
 
 @njit(cache=True, inline="always")
@@ -168,6 +178,8 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, memory, chann
         st = channel_state[c]
         j = REFERENCE_COLUMN[c]
         e = x[OUTPUT_INDEX[c]] - ref[0, j]              # eq. (16)
+        if c == 3 and cfg.wrap_yaw:
+            e = wrap_angle(e)                           # the short way round
         de = x[RATE_INDEX[c]] - ref[1, j]
 
         if kind == KIND_AFGS:
@@ -196,7 +208,10 @@ def sliding_mode_update(kind, cfg, fis1_i, fis1_f, fis2_i, fis2_f, memory, chann
         # The lambda term of the surface: lambda e (eq. 7), or for a scheduled lambda inside the
         # integral L = integral(lambda de), summed over the error increments (module docstring).
         if lambda_inside and started:
-            lambda_term = st.lambda_term + lambda_ * (e - st.e_prev)
+            increment = e - st.e_prev
+            if c == 3 and cfg.wrap_yaw:
+                increment = wrap_angle(increment)       # across +-pi: the short step
+            lambda_term = st.lambda_term + lambda_ * increment
         else:
             lambda_term = lambda_ * e
         st.lambda_term = lambda_term

@@ -40,7 +40,9 @@ class SlidingModeController(Controller):
     params : QuadrotorParams
         The controller's *nominal* model of the vehicle (the simulated plant may differ).
     config : ControllerConfig, optional
-        Gains and scaling; defaults fly the paper's scenario.
+        Gains and scaling; default ``fs.design_gains(params).config``, derived from the vehicle
+        (:mod:`fuzzysmc.control.design`; ``ControllerConfig.paper()`` is the paper's). A
+        switching gain beyond the vehicle's authority warns (``config.authority_check``).
     switching : {"sgn", "sat"}
         Switching function: sgn (eq. 11) or saturation with each channel's boundary layer.
     """
@@ -56,10 +58,16 @@ class SlidingModeController(Controller):
         if switching not in SWITCHINGS:
             raise ConfigError(f"{type(self).__name__}.switching = {switching!r}: must be one "
                               f"of {SWITCHINGS}")
-        config = ControllerConfig() if config is None else config
+        if config is None:
+            from .design import design_gains
+
+            config = design_gains(params).config
         if not isinstance(config, ControllerConfig):
             raise ConfigError(f"{type(self).__name__}.config = {config!r}: must be a "
                               "ControllerConfig")
+        from .design import check_authority
+
+        check_authority(params, config, type(self).__name__)
         self.params = params
         self.config = config
         self.switching = switching
@@ -112,7 +120,7 @@ class SlidingModeController(Controller):
             fls1_fast=False, fls2_fast=False,
             # The law needs the pure drift f(x): no ground reaction in the nominal model.
             model=model_coefficients(self.params, ground=False),
-            mixer=mixer_coefficients(self.params), channels=channels)
+            mixer=mixer_coefficients(self.params), channels=channels, wrap_yaw=c.wrap_yaw)
 
     def kernel(self) -> ControllerKernel:
         f1i, f1f, f2i, f2f = self._supervisors()

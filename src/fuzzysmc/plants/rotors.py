@@ -39,15 +39,26 @@ class RotorPhysics(NamedTuple):
     limits: bool            # the limits apply
     time_constant: float    # motor lag, s (0: the speed follows its command instantly)
     rate_limit: float       # |dw/dt| bound, rad/s^2 (inf: none)
+    generic: bool = False   # any layout but the plus frame: u = B s with B = effect
+    effect: tuple[float, ...] = (0.0,) * 16  # effectiveness matrix, row-major B[k, i]
+    spin: tuple[float, ...] = (0.0,) * 4     # Omega_r = sum spin_i w_i
 
 
 def rotor_physics(params: QuadrotorParams) -> RotorPhysics:
     """The :class:`RotorPhysics` of a vehicle."""
-    return RotorPhysics(b=float(params.b), lb=float(params.l) * float(params.b),
-                        d=float(params.d), w_min=float(params.w_min), w_max=float(params.w_max),
-                        limits=bool(params.rotor_limits),
-                        time_constant=float(params.motor_time_constant),
-                        rate_limit=float(params.motor_rate_limit))
+    rp = RotorPhysics(b=float(params.b), lb=float(params.l) * float(params.b),
+                      d=float(params.d), w_min=float(params.w_min), w_max=float(params.w_max),
+                      limits=bool(params.rotor_limits),
+                      time_constant=float(params.motor_time_constant),
+                      rate_limit=float(params.motor_rate_limit))
+    if params.frame == "plus":
+        return rp
+    rotors = params.layout()
+    B = params.effectiveness
+    # The motor lag's speed clamp is vehicle-wide (each rotor's command is within its own).
+    return rp._replace(generic=True, effect=tuple(float(v) for v in B.ravel()),
+                       spin=tuple(float(r.spin) for r in rotors),
+                       w_min=min(r.w_min for r in rotors), w_max=max(r.w_max for r in rotors))
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -59,6 +70,14 @@ def rotor_inputs(rp, w1, w2, w3, w4, e1, e2, e3, e4):
     s2 = e2 * w2 * abs(w2)
     s3 = e3 * w3 * abs(w3)
     s4 = e4 * w4 * abs(w4)
+    if rp.generic:
+        B = rp.effect
+        sp = rp.spin
+        return (B[0] * s1 + B[1] * s2 + B[2] * s3 + B[3] * s4,
+                B[4] * s1 + B[5] * s2 + B[6] * s3 + B[7] * s4,
+                B[8] * s1 + B[9] * s2 + B[10] * s3 + B[11] * s4,
+                B[12] * s1 + B[13] * s2 + B[14] * s3 + B[15] * s4,
+                sp[0] * w1 + sp[1] * w2 + sp[2] * w3 + sp[3] * w4)
     return (rp.b * (s1 + s2 + s3 + s4), rp.lb * (s4 - s2), rp.lb * (s3 - s1),
             rp.d * (s1 - s2 + s3 - s4), w1 - w2 + w3 - w4)
 

@@ -47,13 +47,16 @@ CONDITIONS = (("paper", "the paper's plant"), ("realistic", "realistic condition
               ("realistic-fault", "realistic, rotor 1 at 70 % from 12 s"))
 
 
-def realistic_params(base: QuadrotorParams | None = None) -> QuadrotorParams:
-    """The plant of the realistic flights: the rigid body with rotor lag, sensors and drag."""
+def realistic_params(base: QuadrotorParams | None = None, keep_drag: bool = False
+                     ) -> QuadrotorParams:
+    """The plant of the realistic flights: the rigid body with rotor lag, sensors and drag
+    (``keep_drag``: the vehicle's own translational drag, e.g. a preset's, instead of
+    :data:`TRANSLATIONAL_DRAG`)."""
     base = base or QuadrotorParams()
+    drag = {} if keep_drag else {"kappa1": TRANSLATIONAL_DRAG, "kappa2": TRANSLATIONAL_DRAG,
+                                 "kappa3": TRANSLATIONAL_DRAG}
     return base.replace(model="rigid-body", motor_time_constant=MOTOR_TIME_CONSTANT,
-                        sensor_noise=SENSOR_NOISE, sensor_delay=SENSOR_DELAY,
-                        kappa1=TRANSLATIONAL_DRAG, kappa2=TRANSLATIONAL_DRAG,
-                        kappa3=TRANSLATIONAL_DRAG)
+                        sensor_noise=SENSOR_NOISE, sensor_delay=SENSOR_DELAY, **drag)
 
 
 def realistic_scenario(fault: bool, base: Scenario | None = None) -> Scenario:

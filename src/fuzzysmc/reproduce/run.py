@@ -46,17 +46,21 @@ def paper_controllers(params: QuadrotorParams) -> list[tuple[str, Controller]]:
     """The five controllers of the paper's comparison, with their run labels.
 
     SMC, ISMC with sgn switching, ISMC with a saturation boundary layer, and AFGS-ISMC with
-    Table III in the "text" and in the "paper" orientation, each with its default configuration.
+    Table III in the "text" and in the "paper" orientation, each with the paper's literal
+    configuration pinned (:meth:`fuzzysmc.ControllerConfig.paper`), not the vehicle-derived
+    defaults (docs/paper-notes.md C19).
     """
     from ..control.afgs import AFGSISMC
+    from ..control.config import ControllerConfig
     from ..control.smc import ISMC, SMC
 
+    cfg = ControllerConfig.paper()
     return [
-        (PAPER_LABELS["SMC"], SMC(params)),
-        (PAPER_LABELS["ISMC-sgn"], ISMC(params, switching="sgn")),
-        (PAPER_LABELS["ISMC-sat"], ISMC(params, switching="sat")),
-        (PAPER_LABELS["AFGS-text"], AFGSISMC(params, orientation="text")),
-        (PAPER_LABELS["AFGS-paper"], AFGSISMC(params, orientation="paper")),
+        (PAPER_LABELS["SMC"], SMC(params, cfg)),
+        (PAPER_LABELS["ISMC-sgn"], ISMC(params, switching="sgn", config=cfg)),
+        (PAPER_LABELS["ISMC-sat"], ISMC(params, switching="sat", config=cfg)),
+        (PAPER_LABELS["AFGS-text"], AFGSISMC(params, orientation="text", config=cfg)),
+        (PAPER_LABELS["AFGS-paper"], AFGSISMC(params, orientation="paper", config=cfg)),
     ]
 
 

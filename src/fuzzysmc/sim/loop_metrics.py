@@ -84,6 +84,17 @@ def new_accumulators() -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, nogil=True, inline="always")
+def yaw_near(y, r):
+    """The yaw ``y`` (rad) shifted by whole turns to within pi of the reference ``r``: the
+    controllers' wrapped yaw error (ControllerConfig.wrap_yaw); unchanged, bit for bit, when it
+    is already within pi."""
+    d = y - r
+    if -math.pi < d <= math.pi:
+        return y
+    return y - 2.0 * math.pi * math.floor((d + math.pi) / (2.0 * math.pi))
+
+
+@njit(cache=True, nogil=True, inline="always")
 def accumulate(win, cw, acc, c, k, t, y, r, u):
     """Take sample ``k`` (time ``t``, s) of channel ``c`` into its accumulator: output ``y``,
     reference ``r`` (m or rad) and the applied input ``u`` of the channel (N or N m)."""

@@ -63,6 +63,7 @@ from .loop_metrics import (
     accumulate,
     count_saturation,
     new_accumulators,
+    yaw_near,
 )
 from .result import Result
 from .scenario import REFERENCE_CHANNELS, Scenario
@@ -370,7 +371,10 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas):
             win = meas.windows[0]
             applied = (u1, u2, u3, u4)
             for c in range(4):
-                accumulate(win, meas.channels, meas.accumulators, c, k, t, x[OUTPUT_INDEX[c]],
+                y = x[OUTPUT_INDEX[c]]
+                if c == 3:  # the yaw error the short way, as the controllers see it
+                    y = yaw_near(y, inner[0, REFERENCE_COLUMN[c]])
+                accumulate(win, meas.channels, meas.accumulators, c, k, t, y,
                            inner[0, REFERENCE_COLUMN[c]], applied[c])
             count_saturation(win, meas.flight, s[0], s[1], s[2], s[3])
             meas.flight[0].samples = k + 1
@@ -603,8 +607,10 @@ def _plant(params: QuadrotorParams, kernel: ControllerKernel, sc: Scenario) -> P
     # The rotors produce exactly what the allocation computes when nothing lies between them:
     # no motor lag, no faults and the same rotor constants and limits (bit for bit).
     exact = (rotors.time_constant == 0.0 and not sc.faults
-             and (alloc.b, alloc.lb, alloc.d, alloc.s_min, alloc.s_max, alloc.rotor_limits)
-             == (own.b, own.lb, own.d, own.s_min, own.s_max, own.rotor_limits))
+             and (alloc.b, alloc.lb, alloc.d, alloc.s_min, alloc.s_max, alloc.rotor_limits,
+                  alloc.generic, alloc.effect, alloc.lo, alloc.hi, alloc.spin)
+             == (own.b, own.lb, own.d, own.s_min, own.s_max, own.rotor_limits, own.generic,
+                 own.effect, own.lo, own.hi, own.spin))
     return Plant(rigid=params.model == "rigid-body", model=model_coefficients(params),
                  body=rigid_body_coefficients(params), rotors=rotors, mixer=own,
                  exact_rotors=bool(exact))

@@ -12,6 +12,7 @@ from .campaign import Campaign, CampaignResult, ControllerSpec, Factor, run_camp
 from .control.afgs import AFGSISMC
 from .control.base import Controller
 from .control.config import ChannelConfig, ControllerConfig
+from .control.design import GainDesign, design_gains
 from .control.openloop import OpenLoop
 from .control.position import PositionController
 from .control.smc import ISMC, SMC
@@ -32,6 +33,7 @@ from .fuzzy import (
     write_fis,
     write_fll,
 )
+from .conventions import quaternion_from_state, state_from_quaternion
 from .params import QuadrotorParams
 from .reproduce import paper_controllers, reproduce_paper
 from .sim import (
@@ -49,6 +51,7 @@ from .tuning import Objective, Parameter, SearchSpace, TunedController, TuneResu
 
 # isort: off
 from . import trajectories  # after _jit, which sets up numba's cache first
+from . import vehicles
 # isort: on
 
 # Every cached kernel is now imported: tie its cache to the package sources (see _jit.py).
@@ -63,6 +66,12 @@ __all__ = [
     "OutputError",
     "QuadrotorParams",
     "__version__",
+    # vehicles (issue 21)
+    "GainDesign",
+    "design_gains",
+    "quaternion_from_state",
+    "state_from_quaternion",
+    "vehicles",
     # foundation (issue 2)
     "Case",
     "Disturbance",

@@ -93,7 +93,22 @@ class Controller:
             Time, s. Samples must come in increasing time.
         x : array_like, shape (12,)
             State in the paper's order (phi, dphi, theta, dtheta, psi, dpsi, x, dx, y, dy, z,
-            dz), rad, rad/s, m, m/s.
+            dz), rad, rad/s, m, m/s; conventions (docs/simulation.md, "State conventions"):
+
+            ========================  ==================================================
+            frames                    earth: x, y horizontal, z up (altitude); body: x
+                                      forward, y left, z up (the thrust axis)
+            position, velocity        earth frame, m and m/s (x[6], x[8], x[10]; x[7],
+                                      x[9], x[11])
+            attitude                  Z-Y-X Euler angles: yaw psi about earth z, then
+                                      pitch theta, then roll phi; rad
+            dphi, dtheta, dpsi        Euler-angle RATES (d/dt of the angles), rad/s, not
+                                      the gyro's body rates (p, q, r): convert with
+                                      ``fs.state_from_quaternion(..., body_rates)``
+            quaternion (helpers)      scalar-last ``(qx, qy, qz, qw)`` by default, as
+                                      scipy's Rotation; body to earth
+            yaw error                 wrapped to (-pi, pi] (``ControllerConfig.wrap_yaw``)
+            ========================  ==================================================
         ref : array_like, shape (4,) or (3, 4)
             ``(phi_d, theta_d, psi_d, z_d)`` in rad and m, optionally with their first and second
             derivatives as rows 1 and 2 (zeros when omitted). A

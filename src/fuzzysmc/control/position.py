@@ -103,6 +103,11 @@ class PositionController(Controller):
         if not isinstance(inner, SlidingModeController):
             raise ConfigError(f"PositionController.inner = {inner!r}: must be fs.SMC, fs.ISMC "
                               "or fs.AFGSISMC (the attitude and altitude law)")
+        changed = _vehicle_differences(params, inner.params)
+        if changed:
+            raise ConfigError(f"PositionController.inner: built for another vehicle ("
+                              f"{', '.join(changed[:4])} differ from the position "
+                              "controller's params): build both from the same QuadrotorParams")
         w = DEFAULT_OUTER_BANDWIDTH
         self.params = params
         self.inner = inner
@@ -217,6 +222,20 @@ class PositionController(Controller):
         return ctrl
 
 
+#: Fields of QuadrotorParams that describe the plant's realism, not the vehicle: an inner law
+#: whose nominal model differs only in these is the same vehicle.
+_PLANT_ONLY = ("model", "ground", "motor_time_constant", "motor_rate_limit", "sensor_noise",
+               "sensor_bias", "sensor_quantisation", "sensor_delay")
+
+
+def _vehicle_differences(a: QuadrotorParams, b: QuadrotorParams) -> list[str]:
+    import dataclasses
+
+    return [f"{f.name} ({getattr(a, f.name)!r} vs {getattr(b, f.name)!r})"
+            for f in dataclasses.fields(a)
+            if f.name not in _PLANT_ONLY and getattr(a, f.name) != getattr(b, f.name)]
+
+
 def _default_inner(params: QuadrotorParams) -> SlidingModeController:
     from .afgs import AFGSISMC
 
@@ -283,7 +302,7 @@ def check_reachable(ctrl: PositionController, rows: npt.ArrayLike, t: npt.ArrayL
     p = ctrl.params
     if p.rotor_limits:
         thrust = p.m * np.linalg.norm(f, axis=1)
-        capacity = 4.0 * p.b * p.w_max**2
+        capacity = p.max_thrust
         i = int(np.argmax(thrust))
         if thrust[i] > capacity:
             raise ConfigError(f"Scenario.trajectory: unreachable: at t = {tt[i]:.4g} s it needs "

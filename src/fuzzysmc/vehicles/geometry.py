@@ -160,7 +160,9 @@ def check_layout(rotors: Sequence[Rotor], owner: str = "QuadrotorParams") -> np.
                               f"{'force' if k == 0 else 'torque'} (every rotor's "
                               f"{axis} coefficient is 0)")
     Bn = B / scale
-    for k, axis in enumerate(AXES):
+    # Torques first: a yaw row parallel to the thrust row (every rotor spinning the same way)
+    # is reported as the missing yaw torque.
+    for k, axis in ((1, "roll"), (2, "pitch"), (3, "yaw"), (0, "thrust")):
         # Can the rotors make this axis alone? Least squares B s = e_k and its residual.
         target = np.zeros(4)
         target[k] = 1.0

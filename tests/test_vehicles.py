@@ -23,7 +23,7 @@ from fuzzysmc.mixer import (
     mixer_coefficients,
     priority_allocation,
 )
-from fuzzysmc.vehicles import Rotor, effectiveness_matrix, symmetric_rotors
+from fuzzysmc.vehicles import Rotor, effectiveness_matrix
 
 P = fs.QuadrotorParams()
 X = P.replace(frame="x")
@@ -372,3 +372,19 @@ def test_envelope_on_every_preset(name, realistic):
         mine = [o for o in outcomes if o.controller == c]
         rate = sum(o.settled for o in mine) / len(mine)
         assert rate >= 0.99, (name, realistic, c, rate)
+
+
+def test_vehicle_presets_as_a_campaign_factor():
+    f = fs.Factor(["vehicle.preset", "nominal.preset"], distribution="choice",
+                  values=["paper", "crazyflie"], name="vehicle")
+    camp = fs.Campaign(controllers=("ISMC-sat",), factors=(f, fs.Factor("vehicle.m", scale=True,
+                                                                         low=1.0, high=1.1)),
+                       cases=2, seed=0, scenario={"preset": "empty", "duration": 1.0})
+    plant, ctrl, _ = camp.build({"vehicle": "crazyflie", "vehicle_m": 1.1}, 0)
+    cf = fs.vehicles.crazyflie()
+    assert plant.frame == "x" and math.isclose(plant.m, 1.1 * cf.m)   # preset, then scaled
+    assert ctrl.params == cf and ctrl.config == fs.design_gains(cf).config
+    plant, ctrl, _ = camp.build({"vehicle": "paper", "vehicle_m": 1.0}, 0)
+    assert plant == P and ctrl.config == fs.design_gains(P).config
+    with pytest.raises(ConfigError, match="crazyfly"):
+        camp.build({"vehicle": "crazyfly", "vehicle_m": 1.0}, 0)

@@ -16,6 +16,7 @@ from .control.design import GainDesign, design_gains
 from .control.openloop import OpenLoop
 from .control.position import PositionController
 from .control.smc import ISMC, SMC
+from .conventions import quaternion_from_state, state_from_quaternion
 from .errors import ConfigError, FileFormatError, FuzzysmcError, OutputError
 from .fuzzy import (
     FuzzySystem,
@@ -33,7 +34,6 @@ from .fuzzy import (
     write_fis,
     write_fll,
 )
-from .conventions import quaternion_from_state, state_from_quaternion
 from .params import QuadrotorParams
 from .reproduce import paper_controllers, reproduce_paper
 from .sim import (

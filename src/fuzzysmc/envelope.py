@@ -192,16 +192,15 @@ class EnvelopeStudy:
         set-point factors ``phi_ref``, ``theta_ref``, ``psi_ref``, ``z_ref`` and the share
         factor ``pulses`` that keeps or drops the paper's pulses. ``params``: the vehicle
         (plant and the controllers' nominal model; default Table IV). On another vehicle the
-        pulses are the paper's scaled by the ratio of its authority to the paper vehicle's,
-        channel by channel (:func:`fuzzysmc.control.design.vehicle_authority`)."""
+        pulses give the accelerations the paper's give its vehicle: each is scaled by the ratio
+        of the mass (z) or the inertia (roll, pitch, yaw) to the paper vehicle's (1 on it)."""
         from .campaign.presets import envelope_campaign
-        from .control.design import vehicle_authority
 
         scale = None
         if params is not None:
-            mine = vehicle_authority(params)
-            paper = vehicle_authority(QuadrotorParams())
-            scale = {c: mine[c] / paper[c] for c in mine}
+            paper = QuadrotorParams()
+            scale = {"z": params.m / paper.m, "phi": params.Ix / paper.Ix,
+                     "theta": params.Iy / paper.Iy, "psi": params.Iz / paper.Iz}
         return envelope_campaign(
             n_cases=int(self.n_cases), seed=int(self.seed),
             ranges={c: getattr(self, c) for c in SETPOINT_CHANNELS},

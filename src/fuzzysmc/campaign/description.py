@@ -445,8 +445,12 @@ def _parse_target(text: str, params: QuadrotorParams, scenario: Scenario,
     head = tok[0]
     if head in ("vehicle", "nominal"):
         names = [f.name for f in dataclasses.fields(QuadrotorParams)]
+        if len(tok) == 2 and tok[1] == "preset":
+            # A vehicle preset (fuzzysmc.vehicles) replaces every field; applied before the
+            # other factors of the case, which then change the preset's fields.
+            return _Target(text, head, "preset", value_type="str")
         if len(tok) != 2 or tok[1] not in names:
-            raise _unknown(text, "QuadrotorParams field", names)
+            raise _unknown(text, "QuadrotorParams field", [*names, "preset"])
         return _Target(text, head, tok[1], value_type=_type_of(getattr(params, str(tok[1]))))
     if head == "scenario":
         if len(tok) == 2 and tok[1] in _SCENARIO_FIELDS:
@@ -616,7 +620,13 @@ def _apply(t: _Target, draft: _Draft, value: Any, scale: bool) -> None:
     else:
         new = _convert(value, t.value_type, where)
     sc = draft.scenario
-    if t.kind in ("vehicle", "nominal"):
+    if t.kind in ("vehicle", "nominal") and t.key == "preset":
+        from ..vehicles.presets import preset
+
+        table = getattr(draft, t.kind)
+        table.clear()
+        table.update(preset(new).to_dict())
+    elif t.kind in ("vehicle", "nominal"):
         getattr(draft, t.kind)[t.key] = new
     elif t.kind == "scenario":
         sc[t.key] = new
@@ -917,7 +927,10 @@ class Campaign:
         draft = _Draft(vehicle=dict(vehicle), nominal={}, scenario=_copy_scenario(self.scenario),
                        config={})
         touches: list[tuple[Factor, _Target, Any]] = []
-        for f, parsed in zip(self.factors, self._targets, strict=True):  # type: ignore[attr-defined]
+        pairs = list(zip(self.factors, self._targets, strict=True))  # type: ignore[attr-defined]
+        # Vehicle presets first: they replace the whole table the other factors then change.
+        pairs.sort(key=lambda fp: not any(t.key == "preset" for t in fp[1]))
+        for f, parsed in pairs:
             if f.name not in values:
                 raise ConfigError(f"factor {f.name}: no value given")
             for t in parsed:
@@ -934,9 +947,17 @@ class Campaign:
         if ctrl is None:
             draft.nominal = dict(nominal_base)
             draft.config = copy.deepcopy(config_base)
-            for f, t, v in touches:
-                _apply(t, draft, v, f.scale)
             spec = self.controllers[j]
+            for f, t, v in touches:
+                if t.kind == "nominal":
+                    _apply(t, draft, v, f.scale)
+            if any(t.kind == "nominal" and t.key == "preset" for _, t, _ in touches):
+                # Another vehicle: the gains designed for it, with the spec's overrides.
+                designed = spec.base_config(QuadrotorParams.from_dict(draft.nominal))
+                draft.config = designed.to_dict() if designed is not None else {}
+            for f, t, v in touches:
+                if t.kind != "nominal":
+                    _apply(t, draft, v, f.scale)
             nominal = QuadrotorParams.from_dict(draft.nominal)
             cfg = ControllerConfig.from_dict(draft.config) if controller_type(
                 spec.type).takes_config else None

@@ -88,7 +88,8 @@ def envelope_campaign(*, n_cases: int, seed: int, ranges: dict[str, tuple[float,
     numpy's generator in the order phi, theta, psi, z, exactly as issue 8's study drew them)
     and the factor ``pulses``, ``True`` for an evenly spread ``disturbed_share`` of the cases,
     which keeps or drops the paper's pulses at ``t_disturbance`` (each multiplied by
-    ``pulse_scale[channel]`` when given: the vehicle's authority over the paper vehicle's)."""
+    ``pulse_scale[channel]`` when given: the vehicle's mass or inertia over the paper
+    vehicle's)."""
     scale = pulse_scale or {}
     pulses = [{"channel": c, "kind": "pulse", "magnitude": v * scale.get(c, 1.0),
                "start": t_disturbance,

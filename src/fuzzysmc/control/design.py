@@ -232,7 +232,8 @@ def design_gains(vehicle: QuadrotorParams, bandwidth: float | Mapping[str, float
         f"{config.get('fls1_time_constant', base.fls1_time_constant):g} s: FLS1 reads low-passed "
         "e, de (gains scheduled on sensor noise bias the mean error; paper-notes C18)")
     try:
-        cfg = ControllerConfig(**channels, cos_floor=floor, **config)
+        cfg = ControllerConfig(z=channels["z"], phi=channels["phi"], theta=channels["theta"],
+                               psi=channels["psi"], cos_floor=floor, **config)
     except TypeError as exc:
         raise ConfigError(f"design_gains: {exc}") from None
     return GainDesign(cfg, reasons, auth)

@@ -106,7 +106,7 @@ class Rotor:
         missing = [k for k in ("x", "y", "spin", "b", "d") if k not in data]
         if missing:
             raise ConfigError(f"{where}: missing field(s) {missing}")
-        values = {k: (math.inf if v == "inf" else v) for k, v in data.items()}
+        values: dict[str, Any] = {k: (math.inf if v == "inf" else v) for k, v in data.items()}
         try:
             return cls(**values)
         except ConfigError as exc:

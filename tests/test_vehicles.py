@@ -267,7 +267,8 @@ def test_default_controllers_use_the_designed_gains():
         warnings.simplefilter("error")
         ctrl = fs.AFGSISMC(cf)
     assert ctrl.config == fs.design_gains(cf).config
-    assert ctrl.gains()["z"]["K"] < 0.2 * cf.m * cf.g
+    assert ctrl.gains()["z"]["K"] < 0.5 * cf.m * cf.g
+    assert fs.design_gains(P).config == fs.ControllerConfig()    # the paper's vehicle: its gains
 
 
 def test_gains_beyond_the_authority_warn_naming_the_gain_or_are_refused():

@@ -4,24 +4,25 @@ The sliding mode laws' default configuration is derived from the nominal vehicle
 mass and inertia), so that the same controllers fly a 30 g Crazyflie and the paper's 1.1 kg
 vehicle; docs/controllers.md ("Gains from the vehicle") derives each rule:
 
-* **Surface gains from a bandwidth.** On the surface the error obeys
-  ``e'' + lambda e' + beta e = 0``; a critically damped double pole at the channel's bandwidth
-  ``w`` (rad/s) is ``lambda = 2 w``, ``beta = w^2``. These are the operating point (FLS1's
-  output at zero error, the middle of the ranges, and SMC/ISMC's fixed gains); the ranges span
-  ``lambda (1/3 .. 5/3)`` and ``beta (1/5 .. 9/5)`` of it, the spread of the paper's ranges.
-* **Switching gains from the disturbance bound and the authority.** The reaching condition
-  ``s ds/dt <= -eta |s|`` holds against a matched disturbance ``|d| <= D`` (N or N m) when
-  ``K > D``; with the margin ``K = margin D`` (default 2). ``K`` is the operating point, the
-  range ``(1/6 .. 11/6) K`` (the paper's ratio of about 11 between its ends). The default
-  ``D`` is 5 % of the channel's authority, what the rotors can add around hover
-  (:func:`fuzzysmc.vehicles.authority`), but at most the mass or inertia times
-  :data:`DEFAULT_DISTURBANCE_ACCELERATION` (a Crazyflie's yaw authority is 30 rad/s^2 of
-  angular acceleration, the paper vehicle's 12: 5 % of it as a switching gain makes sgn
-  switching chatter into a limit cycle with a 30 ms rotor lag).
-* **Boundary layers from the gains.** Inside ``|s| < phi`` the saturated law is linear and
-  ``s`` decays at ``K / (J phi)`` (``J`` the mass or inertia); ``phi`` is chosen so that this rate
-  is ten times the bandwidth: ``phi = K / (10 w J)``, the same behaviour on every vehicle.
-  FLS2 reads ``|s|`` on the same scale (``s_scale = phi``).
+Every rule is anchored on the paper's vehicle, so that ``design_gains(fs.vehicles.paper())`` is
+``ControllerConfig()`` exactly (the paper's gains, with this library's defaults for the FLS1
+filter and the yaw wrap):
+
+* **Surface gains.** On the surface ``e'' + lambda e' + beta e = 0``. Default: the paper's
+  operating point (z: lambda = beta = 4, a critically damped pole pair at 2 rad/s; attitude:
+  lambda 6, beta 11, 3.3 rad/s): state units, the same closed loop on every vehicle. With a
+  ``bandwidth`` w: ``lambda = 2 w``, ``beta = w^2``. Ranges spread about the operating point
+  as the paper's do.
+* **Switching gains: the reaching condition.** ``s ds/dt <= -eta |s|`` holds against a matched
+  disturbance ``|d| <= D`` (N or N m) when ``K > D``; ``K = margin D`` (margin 2). Default ``D``:
+  the paper vehicle's (half its K) as the same acceleration on this vehicle's mass or inertia,
+  capped so that the largest K stays within half the channel's authority (what the rotors can
+  add around hover, :func:`fuzzysmc.vehicles.authority`). Scaling by the inertia, not by the
+  authority, matters: a Crazyflie's yaw authority is 330 rad/s^2 of angular acceleration
+  against the paper vehicle's 12, and a sgn gain that large chatters into a limit cycle with a
+  30 ms rotor lag.
+* **Boundary layers** stay the paper's (units of s): with K scaled to the mass or inertia, ``s``
+  decays inside the layer at the paper's rate ``K / (J phi)`` on every vehicle.
 * **Tilt floor from the thrust-to-weight ratio**: ``cos_floor = m g / T_max``; below it no
   thrust the rotors make holds the altitude.
 
@@ -45,21 +46,10 @@ from ..params import QuadrotorParams
 from ..validation import real
 from .config import ChannelConfig, ControllerConfig
 
-#: Default closed-loop bandwidth of each channel's sliding surface, rad/s (the paper's
-#: operating point: z 2 rad/s, attitude about 3.5 rad/s).
-DEFAULT_BANDWIDTH = {"z": 2.0, "phi": 3.5, "theta": 3.5, "psi": 3.5}
-#: Default disturbance bound as a fraction of the channel's authority ...
-DEFAULT_DISTURBANCE_FRACTION = 0.05
-#: ... and at most this acceleration (m/s^2 for z, rad/s^2 for the angles) times the mass or
-#: inertia: a switching acceleration beyond what the disturbance needs only feeds the chattering
-#: limit cycle of the rotor lag.
-DEFAULT_DISTURBANCE_ACCELERATION = {"z": 1.5, "phi": 10.0, "theta": 10.0, "psi": 2.0}
-#: Default reaching margin: K = margin * D.
-DEFAULT_MARGIN = 2.0
-#: Boundary-layer decay rate over the bandwidth.
-BOUNDARY_RATE = 10.0
 #: A switching gain above this many times the channel's authority is reported.
 AUTHORITY_FACTOR = 1.0
+#: Default switching gains stay within this share of the authority (the paper's: 0.11-0.42).
+AUTHORITY_SHARE = 0.5
 
 _UNITS = {"z": "N", "phi": "N m", "theta": "N m", "psi": "N m"}
 _AXIS = {"z": "thrust change", "phi": "roll torque", "theta": "pitch torque",
@@ -142,10 +132,10 @@ def design_gains(vehicle: QuadrotorParams, bandwidth: float | Mapping[str, float
         The nominal vehicle.
     bandwidth : float or mapping, optional
         Closed-loop bandwidth of the sliding surfaces, rad/s: one value for every channel or
-        ``{"z": ..., "phi": ...}`` (others keep :data:`DEFAULT_BANDWIDTH`).
+        ``{"z": ..., "phi": ...}``; a channel without one keeps the paper's operating point.
     disturbance : float or mapping, optional
-        Bound of the matched disturbance per channel, N (z) and N m (angles); default 5 % of
-        the channel's authority.
+        Bound of the matched disturbance per channel, N (z) and N m (angles); default the paper
+        vehicle's as the same acceleration, capped at half the authority over the margin.
     margin : float
         Reaching margin, ``K = margin * disturbance`` (> 1).
     **config
@@ -158,11 +148,13 @@ def design_gains(vehicle: QuadrotorParams, bandwidth: float | Mapping[str, float
     Examples
     --------
     >>> import fuzzysmc as fs
-    >>> d = fs.design_gains(fs.vehicles.crazyflie(), bandwidth={"z": 2.0})
+    >>> d = fs.design_gains(fs.vehicles.crazyflie(), bandwidth={"z": 2.5})
     >>> round(d.config.z.K_range[1], 4), round(d.config.cos_floor, 3)
-    (0.054, 0.512)
+    (0.1472, 0.512)
     >>> print(d.reasons["z.lambda_range"])  # doctest: +ELLIPSIS
-    lambda = 2 w = 4 1/s: critically damped double pole at w = 2 rad/s; ...
+    lambda = 2 w = 5 1/s, beta = w^2 = 6.25 1/s^2: critically damped double pole at w = 2.5 ...
+    >>> fs.design_gains(fs.vehicles.paper()).config == fs.ControllerConfig()
+    True
     """
     if not isinstance(vehicle, QuadrotorParams):
         raise ConfigError(f"design_gains.vehicle = {vehicle!r}: must be a QuadrotorParams")
@@ -170,61 +162,77 @@ def design_gains(vehicle: QuadrotorParams, bandwidth: float | Mapping[str, float
     if not margin > 1.0:
         raise ConfigError(f"design_gains.margin = {margin!r}: must be > 1 (the reaching "
                           "condition needs K > the disturbance bound)")
-    bw = _per_channel("bandwidth", bandwidth, DEFAULT_BANDWIDTH)
+    bw = _per_channel("bandwidth", bandwidth, None)
     dist = _per_channel("disturbance", disturbance, None)
     auth = vehicle_authority(vehicle)
+    paper_vehicle = QuadrotorParams()
     inertia = {"z": vehicle.m, "phi": vehicle.Ix, "theta": vehicle.Iy, "psi": vehicle.Iz}
+    paper_inertia = {"z": paper_vehicle.m, "phi": paper_vehicle.Ix, "theta": paper_vehicle.Iy,
+                     "psi": paper_vehicle.Iz}
     reasons: dict[str, str] = {}
     channels: dict[str, ChannelConfig] = {}
-    base = ControllerConfig()
+    base = ControllerConfig()   # the paper vehicle's values: the anchor of every rule
     for c in CHANNELS:
-        w = bw[c]
-        assert w is not None
-        if not (math.isfinite(w) and w > 0):
-            raise ConfigError(f"design_gains.bandwidth.{c} = {w!r}: must be finite and > 0 "
-                              "rad/s")
+        old = base.channel(c)
         unit = _UNITS[c]
+        lam_p = 0.5 * (old.lambda_range[0] + old.lambda_range[1])   # FLS1 at zero: the middle
+        beta_p = 0.5 * (old.beta_range[0] + old.beta_range[1])
+        w = bw[c]
+        if w is None:
+            lam, beta = lam_p, beta_p
+            reasons[f"{c}.lambda_range"] = (
+                f"lambda = {lam:.4g} 1/s, beta = {beta:.4g} 1/s^2 at the operating point: the "
+                f"paper's (natural frequency {math.sqrt(beta):.3g} rad/s, damping "
+                f"{lam / (2 * math.sqrt(beta)):.3g}; state units, the same on every vehicle)")
+        else:
+            if not (math.isfinite(w) and w > 0):
+                raise ConfigError(f"design_gains.bandwidth.{c} = {w!r}: must be finite and > 0 "
+                                  "rad/s")
+            lam, beta = 2.0 * w, w * w
+            reasons[f"{c}.lambda_range"] = (
+                f"lambda = 2 w = {lam:.4g} 1/s, beta = w^2 = {beta:.4g} 1/s^2: critically "
+                f"damped double pole at w = {w:g} rad/s")
+        reasons[f"{c}.lambda_range"] += "; ranges spread about it as the paper's"
+        reasons[f"{c}.beta_range"] = reasons[f"{c}.lambda_range"]
+        k_p = 0.5 * (old.K_range[0] + old.K_range[1])
         d = dist[c]
         if d is None:
-            by_authority = DEFAULT_DISTURBANCE_FRACTION * auth[c]
-            by_acceleration = DEFAULT_DISTURBANCE_ACCELERATION[c] * inertia[c]
-            d = min(by_authority, by_acceleration)
-            if by_authority <= by_acceleration:
-                d_why = (f"{100 * DEFAULT_DISTURBANCE_FRACTION:g} % of the {_AXIS[c]} "
-                         f"authority {auth[c]:.4g} {unit}")
-            else:
-                d_why = (f"an acceleration of {DEFAULT_DISTURBANCE_ACCELERATION[c]:g} "
-                         f"{'m/s^2' if c == 'z' else 'rad/s^2'} (below 5 % of the authority "
-                         f"{auth[c]:.4g} {unit})")
+            # The paper's gain as an acceleration (K / J), kept below half the authority.
+            ratio = min(inertia[c] / paper_inertia[c],
+                        AUTHORITY_SHARE * auth[c] / old.K_range[1])
+            d = k_p / DEFAULT_MARGIN * ratio
+            why = (f"D = {d:.4g} {unit}, the paper vehicle's bound ({k_p / DEFAULT_MARGIN:g} "
+                   f"{unit}) as the same acceleration on this vehicle's "
+                   f"{'mass' if c == 'z' else 'inertia'}")
+            if ratio < inertia[c] / paper_inertia[c]:
+                why += f", capped so that K stays within {AUTHORITY_SHARE:g} x the authority"
         else:
             if not (math.isfinite(d) and d > 0):
                 raise ConfigError(f"design_gains.disturbance.{c} = {d!r}: must be finite and "
                                   f"> 0 {unit}")
-            d_why = "declared"
-        lam = 2.0 * w
-        beta = w * w
+            why = f"D = {d:.4g} {unit} declared"
         k = margin * d
-        phi = k / (BOUNDARY_RATE * w * inertia[c])
-        old = base.channel(c)
+        r = k / k_p
+        lr = lam / lam_p
+        br = beta / beta_p
         channels[c] = ChannelConfig(
-            lambda_range=(lam / 3.0, 5.0 * lam / 3.0), beta_range=(beta / 5.0, 9.0 * beta / 5.0),
-            K_range=(k / 6.0, 11.0 * k / 6.0), boundary_layer=phi, e_scale=old.e_scale,
-            de_scale=old.de_scale, s_scale=phi, ds_scale=old.ds_scale)
-        reasons[f"{c}.lambda_range"] = (
-            f"lambda = 2 w = {lam:.4g} 1/s: critically damped double pole at w = {w:g} rad/s; "
-            "range (1/3 .. 5/3) lambda, its middle FLS1's output at zero")
-        reasons[f"{c}.beta_range"] = (f"beta = w^2 = {beta:.4g} 1/s^2; range (1/5 .. 9/5) beta")
+            lambda_range=(old.lambda_range[0] * lr, old.lambda_range[1] * lr),
+            beta_range=(old.beta_range[0] * br, old.beta_range[1] * br),
+            K_range=(old.K_range[0] * r, old.K_range[1] * r), boundary_layer=old.boundary_layer,
+            e_scale=old.e_scale, de_scale=old.de_scale, s_scale=old.s_scale,
+            ds_scale=old.ds_scale)
         reasons[f"{c}.K_range"] = (
-            f"K = margin D = {margin:g} x {d:.4g} = {k:.4g} {unit} (reaching condition K > D, "
-            f"D {d_why}); range (1/6 .. 11/6) K, its middle the fixed K of SMC/ISMC")
+            f"K = margin D = {margin:g} x {d:.4g} = {k:.4g} {unit} (reaching condition K > D; "
+            f"{why}); range spread about it as the paper's, {channels[c].K_range[0]:.4g} .. "
+            f"{channels[c].K_range[1]:.4g} {unit}, within the {_AXIS[c]} authority "
+            f"{auth[c]:.4g} {unit}")
         reasons[f"{c}.boundary_layer"] = (
-            f"phi = K / ({BOUNDARY_RATE:g} w J) = {phi:.4g}: s decays at {BOUNDARY_RATE:g} w "
-            f"inside the layer (J = {inertia[c]:.4g} {'kg' if c == 'z' else 'kg m^2'}); FLS2's "
-            "s_scale the same")
-        if k * 11.0 / 6.0 > AUTHORITY_FACTOR * auth[c]:
-            reasons[f"{c}.K_range"] += (f"; WARNING: above the authority {auth[c]:.4g} {unit}")
+            f"{old.boundary_layer:g} (units of s): with K scaled to the mass or inertia, s decays "
+            "inside the layer at the paper's rate K / (J phi) on every vehicle")
     ttw = vehicle.thrust_to_weight
-    floor = min(1.0, 1.0 / ttw) if math.isfinite(ttw) else base.cos_floor
+    paper_ttw = paper_vehicle.thrust_to_weight
+    floor = min(1.0, base.cos_floor * (paper_ttw / ttw)) if math.isfinite(ttw) else \
+        base.cos_floor
     reasons["cos_floor"] = (f"m g / T_max = 1 / {ttw:.4g} = {floor:.4g}: below it no thrust "
                             "holds the altitude" if math.isfinite(ttw) else
                             f"{floor:g}: no rotor limits (unbounded thrust), the library's floor")

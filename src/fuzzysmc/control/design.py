@@ -46,6 +46,8 @@ from ..params import QuadrotorParams
 from ..validation import real
 from .config import ChannelConfig, ControllerConfig
 
+#: Default reaching margin: K = margin * D.
+DEFAULT_MARGIN = 2.0
 #: A switching gain above this many times the channel's authority is reported.
 AUTHORITY_FACTOR = 1.0
 #: Default switching gains stay within this share of the authority (the paper's: 0.11-0.42).

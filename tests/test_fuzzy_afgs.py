@@ -141,16 +141,17 @@ def test_gains_scheduled_on_noise_bias_the_error_and_the_fls1_filter_removes_it(
         assert r.ok
         return r.x[r.t > 6.0][:, cols].mean(axis=0) - ref
 
-    config = fs.AFGSISMC(P).config
-    raw = mean_error(fs.AFGSISMC(P))
-    filtered = mean_error(fs.AFGSISMC(P, config=config.replace(fls1_time_constant=0.02)))
+    config = fs.ControllerConfig.paper()           # the paper's form: FLS1 on the raw e, de
+    raw = mean_error(fs.AFGSISMC(P, config=config))
+    filtered = mean_error(fs.AFGSISMC(P))          # the default: the 20 ms filter
+    assert fs.AFGSISMC(P).config == config.replace(fls1_time_constant=0.02, wrap_yaw=True)
     fixed = mean_error(fs.ISMC(P))
     assert np.all(raw[:2] < -0.01)                 # roll and pitch settle > 0.01 rad low
     assert np.all(np.abs(filtered) < 2e-3)
     assert np.all(np.abs(fixed) < 1e-3)
     # Without noise the filter only delays the scheduling a little: same settling to 3 %.
     clean = [fs.result_metrics(fs.simulate(P, c, fs.Scenario.paper()), fs.Scenario.paper())
-             for c in (fs.AFGSISMC(P), fs.AFGSISMC(P, config=config.replace(
+             for c in (fs.AFGSISMC(P, config=config), fs.AFGSISMC(P, config=config.replace(
                  fls1_time_constant=0.02)))]
     for a, b in zip(*clean, strict=True):
         assert b.settling_time == pytest.approx(a.settling_time, rel=0.03)

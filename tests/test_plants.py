@@ -461,16 +461,21 @@ def test_realistic_flight_is_reproducible_and_stays_close():
 
 def test_rigid_body_flight_turns_past_pi_without_a_jump():
     # The quaternion's yaw is reported on the branch nearest the previous sample's, so a turn
-    # to 4 rad (past pi) is flown and recorded as one continuous angle, as on the reduced model.
+    # to 4 rad (past pi) is flown and recorded as one continuous angle, as on the reduced model
+    # (with the yaw error unwrapped: wrapped, the controller turns the short way, to 4 - 2 pi).
     rigid = P.replace(model="rigid-body")
     sc = fs.Scenario(duration=10.0, references=dict(psi=4.0, z=2.0), x0=(0.0,) * 10 + (2.0, 0.0))
-    r = fs.simulate(rigid, fs.ISMC(P, switching="sat"), sc)
+    cfg = fs.ControllerConfig(wrap_yaw=False)
+    r = fs.simulate(rigid, fs.ISMC(P, switching="sat", config=cfg), sc)
     assert r.status == "ok"
     psi = r.output("psi")
     assert np.max(np.abs(np.diff(psi))) < 0.01  # rad per 1 ms sample
     assert psi[-1] == pytest.approx(4.0, abs=0.01)
-    reduced = fs.simulate(P, fs.ISMC(P, switching="sat"), sc)
+    reduced = fs.simulate(P, fs.ISMC(P, switching="sat", config=cfg), sc)
     assert reduced.output("psi")[-1] == pytest.approx(psi[-1], abs=0.01)
+    wrapped = fs.simulate(rigid, fs.ISMC(P, switching="sat"), sc)   # the default: short way
+    assert wrapped.output("psi")[-1] == pytest.approx(4.0 - 2 * np.pi, abs=0.01)
+    assert np.max(np.abs(np.diff(wrapped.output("psi")))) < 0.01
 
 
 def test_a_partial_rotor_loss_is_held_exactly_when_K_exceeds_its_torque():

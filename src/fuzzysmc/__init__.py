@@ -15,7 +15,15 @@ from .control.config import ChannelConfig, ControllerConfig
 from .control.design import GainDesign, design_gains
 from .control.openloop import OpenLoop
 from .control.position import PositionController
+from .control.registry import (
+    Tunable,
+    controller_factory,
+    controller_types,
+    register_controller,
+    set_reference_policy,
+)
 from .control.smc import ISMC, SMC
+from .control.user import CompiledController, PythonController
 from .conventions import quaternion_from_state, state_from_quaternion
 from .errors import ConfigError, FileFormatError, FuzzysmcError, OutputError
 from .fuzzy import (
@@ -82,8 +90,15 @@ __all__ = [
     "FlightMetrics",
     "measure",
     "measure_many",
-    # controllers (issue 4)
+    # controllers
     "AFGSISMC",
+    "CompiledController",
+    "PythonController",
+    "Tunable",
+    "controller_factory",
+    "controller_types",
+    "register_controller",
+    "set_reference_policy",
     "ChannelConfig",
     "ControllerConfig",
     "ISMC",

@@ -118,7 +118,7 @@ fuzzysmc-incomplete.jsonl; a rerun after Ctrl-C replaces what fuzzysmc wrote, no
 def _add_reproduce(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "reproduce", help="reproduce the paper's figures, metrics and claims in one command",
-        description="Fly the paper's scenario with SMC, ISMC (sgn), ISMC (sat) and AFGS-ISMC "
+        description="Fly the paper's scenario with SMC, ISMC-sgn, ISMC-sat and AFGS-ISMC "
                     "(both Table III orientations), compute the metrics, check the paper's "
                     "claims and write figures, tables and a report.",
         epilog=EPILOG_REPRODUCE, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -139,7 +139,9 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--controllers", nargs="+", default=None, metavar="PATH",
                    help="flight descriptions (or folders of them, e.g. the best/ folder of "
                         "`fuzzysmc tune run`) whose controllers replace the defaults of their "
-                        "role (SMC, ISMC sgn/sat, AFGS-ISMC text/paper); labelled '... tuned'")
+                        "role (SMC, ISMC-sgn, ISMC-sat, AFGS-ISMC, AFGS-ISMC-paper; labelled "
+                        "'... tuned'); any other controller (your own) joins the comparison "
+                        "under its name")
     p.set_defaults(func=_cmd_reproduce)
 
 
@@ -369,13 +371,32 @@ def _add_progress_flags(p: argparse.ArgumentParser) -> None:
                    help="draw the progress bar even when stderr is not a terminal")
 
 
+def _add_scheduler_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", metavar="ADDR", default=None,
+                   help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    p.add_argument("--scheduler-timeout", metavar="SECONDS", type=float, default=60.0,
+                   help="with --scheduler: how long to wait for the scheduler to answer, and "
+                        "then for a worker, before giving up (default: %(default)g)")
+
+
 def _progress(args: argparse.Namespace) -> bool | None:
     return False if args.no_progress else (True if args.progress else None)
 
 
-def _add_envelope(sub: argparse._SubParsersAction) -> None:
-    from .envelope import CONTROLLER_CHOICES
+def _listed_types() -> list[str]:
+    """The controller types --help lists: the paper's, the registered ones and those of
+    installed packages' entry points (not open-loop and position, which fly no set-points)."""
+    from .control.registry import controller_types
 
+    try:
+        return [n for n in controller_types() if n not in ("open-loop", "position")]
+    except ConfigError:  # a broken entry point: named when it is used, not in --help
+        from .control.registry import PAPER_TYPES
+
+        return list(PAPER_TYPES)
+
+
+def _add_envelope(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("envelope", help="fly every controller to random set-points across the "
                                         "operating envelope",
                        description="The operating-envelope study: random set-points over the "
@@ -396,12 +417,12 @@ def _add_envelope(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="seed of the set-point draw (default: %(default)s)")
     p.add_argument("--controllers", default="SMC,ISMC-sgn,ISMC-sat,AFGS-ISMC",
-                   metavar="NAMES", help="comma-separated, from "
-                                         f"{', '.join(CONTROLLER_CHOICES)} (default: %(default)s)")
+                   metavar="NAMES", help="comma-separated controller types: "
+                                         f"{', '.join(_listed_types())}, or a reference "
+                                         "package.module:Class (default: %(default)s)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="threads for the flights (default: all cores)")
-    p.add_argument("--scheduler", metavar="ADDR", default=None,
-                   help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_scheduler_flags(p)
     _add_progress_flags(p)
     p.set_defaults(func=_cmd_envelope)
 
@@ -425,7 +446,7 @@ def _cmd_envelope(args: argparse.Namespace) -> int:
             params = realistic_params(params, keep_drag=args.vehicle not in (None, "paper"))
     else:
         study = EnvelopeStudy(n_cases=args.cases, seed=args.seed, controllers=names)
-    with _dask_client(args.scheduler) as client:
+    with _dask_client(args.scheduler, args.scheduler_timeout) as client:
         rep = run_envelope(study, args.out, params=params, workers=args.workers,
                            progress=_progress(args), client=client)
     for s in rep.summaries:
@@ -464,7 +485,12 @@ writes into DIR: campaign.toml (the resolved description, fuzzysmc version, iden
 parts/part-NNNNNN.parquet while running, flights.parquet at the end (one row per flight:
 flight_id, case_id, controller, each factor, status, settled, disturbed, settling_time,
 recovery_time, samples, t_diverged, saturation_fraction, <channel>_<metric>) and
-campaign-complete.json last. Exit status 0 when every flight has flown, whatever the flights'
+campaign-complete.json, with manifest.json (SHA-256 and rows of every file, written before
+each file appears). A folder that does not verify against its manifest (an edited
+campaign.toml, a foreign, duplicated, misplaced or damaged part) is refused naming the file;
+--repair drops what does not verify and flies it again. A folder another run holds is refused
+(DIR/fuzzysmc.lock). The stored DIR/campaign.toml continues its folder: fuzzysmc campaign run
+DIR/campaign.toml --out DIR. Exit status 0 when every flight has flown, whatever the flights'
 status; 2 for bad input (before anything flies); 130 when interrupted (run it again to
 continue).
 """
@@ -504,8 +530,11 @@ def _add_campaign(sub: argparse._SubParsersAction) -> None:
                           "all cores)")
     run.add_argument("--executor", choices=("threads", "processes"), default="threads",
                      help="local execution (default: %(default)s)")
-    run.add_argument("--scheduler", metavar="ADDR", default=None,
-                     help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_scheduler_flags(run)
+    run.add_argument("--repair", action="store_true",
+                     help="for a folder that does not verify against its manifest: drop what "
+                          "does not verify (edited description, foreign or damaged parts) and "
+                          "fly it again, instead of refusing the folder")
     _add_progress_flags(run)
     run.set_defaults(func=_cmd_campaign_run)
     rep = csub.add_parser("report", help="write report.md and report.html of a campaign folder",
@@ -550,13 +579,14 @@ class _NoClient:
         return None
 
 
-def _dask_client(address: str | None) -> Any:
-    """A context manager: a Dask client for ``--scheduler``, or nothing."""
+def _dask_client(address: str | None, timeout: float) -> Any:
+    """A context manager: a Dask client for ``--scheduler`` (waiting at most ``timeout`` s
+    for the scheduler, then for a worker), or nothing."""
     if address is None:
         return _NoClient()
     from .campaign.dask_runner import client_for
 
-    return client_for(address)
+    return client_for(address, timeout)
 
 
 def _cmd_campaign_preset(args: argparse.Namespace) -> int:
@@ -590,9 +620,12 @@ def _cmd_campaign_run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     campaign = Campaign.from_toml(args.description)
     t0 = time.perf_counter()
-    with _dask_client(args.scheduler) as client:
+    with _dask_client(args.scheduler, args.scheduler_timeout) as client:
         result = run_campaign(campaign, args.out, workers=args.workers, client=client,
-                              progress=_progress(args), executor=args.executor)
+                              progress=_progress(args), executor=args.executor,
+                              repair=args.repair)
+    for line in result.repaired:
+        _say(f"fuzzysmc campaign run: repaired: dropped {line}")
     dt = time.perf_counter() - t0
     total = result.campaign.n_flights
     rate = f", {result.flown / dt:.1f} flights/s" if result.flown and dt > 0 else ""
@@ -664,9 +697,13 @@ candidate, parameters, objective, terms), best/<label>.toml (the tuned configura
 with `fuzzysmc simulate`, use it in a campaign as [[controllers]] file = "...", or in
 `fuzzysmc reproduce --controllers DIR/best`), with a [test] set test/ (a campaign folder),
 paper/ (metrics and claim verdicts) and evaluation.json, then report.md, report.html,
-report-figures/ and tune-complete.json last. Killed at any moment (Ctrl-C, SIGKILL), the same
-command continues; the result is the same as an uninterrupted run's. Exit status 0 when done, 2
-for bad input (before anything flies), 130 when interrupted (run it again to continue).
+report-figures/ and tune-complete.json last, with manifest.json (SHA-256 and rows of the
+description, checkpoints and results). Killed at any moment (Ctrl-C, SIGKILL), the same
+command continues (also as fuzzysmc tune run DIR/tune.toml --out DIR); the result is the same
+as an uninterrupted run's. A folder that does not verify against its manifest is refused naming
+the file (--repair drops what does not verify and computes it again); a folder another run
+holds is refused. Exit status 0 when done, 2 for bad input (before anything flies), 130 when
+interrupted (run it again to continue).
 """
 
 
@@ -715,8 +752,11 @@ def _add_tune(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--out", metavar="DIR", required=True, help="tuning folder")
     run.add_argument("--workers", type=int, default=None, metavar="N",
                      help="local threads that fly each generation (default: all cores)")
-    run.add_argument("--scheduler", metavar="ADDR", default=None,
-                     help="fly on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    _add_scheduler_flags(run)
+    run.add_argument("--repair", action="store_true",
+                     help="for a folder that does not verify against its manifest: drop the "
+                          "files that do not verify (checkpoints, results) and redo them, "
+                          "instead of refusing the folder")
     _add_progress_flags(run)
     run.set_defaults(func=_cmd_tune_run)
     rep = tsub.add_parser("report", help="write report.md and report.html of a tuning folder",
@@ -768,9 +808,11 @@ def _cmd_tune_run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers {args.workers}: expected an integer >= 1")
     tuning = Tuning.from_toml(args.description)
     t0 = time.perf_counter()
-    with _dask_client(args.scheduler) as client:
+    with _dask_client(args.scheduler, args.scheduler_timeout) as client:
         result = tune(tuning, args.out, workers=args.workers, client=client,
-                      progress=_progress(args))
+                      progress=_progress(args), repair=args.repair)
+    for line in result.repaired:
+        _say(f"fuzzysmc tune run: repaired: dropped {line}")
     for label, ct in result.controllers.items():
         print(f"  {label:12s} training objective {ct.start.objective:.4g} -> "
               f"{ct.best_objective:.4g} ({len(ct.evaluations)} evaluations, best "
@@ -838,8 +880,12 @@ EPILOG_FUZZY = """examples:
   fuzzysmc fuzzy export paper-fls2 --orientation paper --format fll --out fls2.fll
   fuzzysmc fuzzy export my.fis --format fll --out my.fll       convert a MATLAB file
   fuzzysmc fuzzy eval fls1.fis --inputs in.csv --out out.csv
+  fuzzysmc fuzzy eval tipper.fis --inputs in.csv --matlab     MATLAB's evalfis numbers
+  fuzzysmc fuzzy explain fls1.fis --inputs e=0.3,de=-0.1 --out why   which rules fired
 
-FILE.fis may be any MATLAB Mamdani or Sugeno system (every built-in membership function).
+FILE.fis may be any MATLAB Mamdani or Sugeno system (every built-in membership function) or
+a .fis file fuzzylite wrote (its terms, operators, Tsukamoto and hybrid systems); FILE.fll a
+fuzzylite system (docs/fuzzy.md lists what is read and what is refused).
 in.csv has a header row with one column per input variable, by name (other columns are
 ignored; a UTF-8 byte-order mark is accepted, a duplicated column is an error); out.csv has the
 input columns and one column per output variable, written atomically (--out - or no --out:
@@ -860,7 +906,8 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
                          description="Write FLS1, FLS2 or a system read from a .fis file as "
                                      "a MATLAB .fis or a fuzzylite .fll file.",
                          epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ex.add_argument("source", metavar="SOURCE", help="paper-fls1, paper-fls2 or FILE.fis")
+    ex.add_argument("source", metavar="SOURCE",
+                    help="paper-fls1, paper-fls2, FILE.fis or FILE.fll")
     ex.add_argument("--format", choices=("fis", "fll"), required=True, help="file format")
     ex.add_argument("--out", metavar="FILE", required=True, help="file to write")
     ex.add_argument("--orientation", choices=("text", "paper"), default="text",
@@ -871,25 +918,56 @@ def _add_fuzzy(sub: argparse._SubParsersAction) -> None:
     ev = fsub.add_parser("eval", help="evaluate a .fis file on a CSV of inputs",
                          description="Evaluate a MATLAB .fis system on every row of a CSV file.",
                          epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ev.add_argument("file", metavar="FILE.fis", help="the system")
+    ev.add_argument("file", metavar="FILE.fis", help="the system (.fis, or .fll: fuzzylite)")
     ev.add_argument("--inputs", metavar="IN.csv", required=True, help="inputs, by column name")
     ev.add_argument("--out", metavar="OUT.csv", default="-",
                     help="where to write the results (default: standard output)")
+    ev.add_argument("--matlab", action="store_true",
+                    help="MATLAB's evalfis arithmetic (output universe sampled on --samples "
+                         "points, mid-range when no rule fires) instead of the exact centroid")
+    ev.add_argument("--samples", type=int, default=101, metavar="N",
+                    help="MATLAB's NumSamplePoints with --matlab (default: %(default)s)")
     ev.set_defaults(func=_cmd_fuzzy_eval)
+    xp = fsub.add_parser("explain", help="which rules fired at one input point (table, figure)",
+                         description="Evaluate a .fis system at one point and write which "
+                                     "rules fired: explain.csv (each rule's firing strength, "
+                                     "its conclusions' implied heights or Sugeno levels, the "
+                                     "crisp outputs), sets.csv (the implied and aggregated "
+                                     "output sets sampled on the output range) and a figure "
+                                     "(inputs with their memberships, implied sets, aggregate, "
+                                     "the crisp value marked).",
+                         epilog=EPILOG_FUZZY, formatter_class=argparse.RawDescriptionHelpFormatter)
+    xp.add_argument("file", metavar="FILE.fis", help="the system (.fis, or .fll: fuzzylite)")
+    xp.add_argument("--inputs", metavar="NAME=VALUE,...", required=True,
+                    help="the input point, e.g. e=0.3,de=-0.1")
+    xp.add_argument("--out", metavar="DIR", required=True, help="folder to write into")
+    xp.add_argument("--format", choices=("png", "svg", "pdf"), default="png",
+                    help="figure format (default: %(default)s)")
+    xp.add_argument("--matlab", action="store_true",
+                    help="MATLAB's evalfis arithmetic, as for fuzzy eval")
+    xp.set_defaults(func=_cmd_fuzzy_explain)
+
+
+def _read_system(path: str) -> FuzzySystem:
+    """A .fll file (fuzzylite) by its suffix, anything else as a .fis file."""
+    from .fuzzy.fis import read_fis
+    from .fuzzy.fll import read_fll
+
+    return read_fll(path) if path.lower().endswith(".fll") else read_fis(path)
 
 
 def _fuzzy_source(source: str, orientation: str) -> FuzzySystem:
     from .fuzzy import fls1, fls2
-    from .fuzzy.fis import read_fis
 
     if source == "paper-fls1":
         return fls1()
     if source == "paper-fls2":
         return fls2(orientation)
-    if source.lower().endswith(".fis"):
-        return read_fis(source)
+    if source.lower().endswith((".fis", ".fll")):
+        return _read_system(source)
     from .errors import ConfigError
-    raise ConfigError(f"SOURCE = {source!r}: expected paper-fls1, paper-fls2 or a .fis file")
+    raise ConfigError(f"SOURCE = {source!r}: expected paper-fls1, paper-fls2, a .fis or a .fll "
+                      "file")
 
 
 def _cmd_fuzzy_export(args: argparse.Namespace) -> int:
@@ -913,11 +991,13 @@ def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
 
     from .fuzzy._io import check_writable
     from .fuzzy.csvio import read_inputs_csv, write_results_csv
-    from .fuzzy.fis import read_fis
 
     if args.out != "-":
         check_writable(args.out)
-    system = read_fis(args.file)
+    system = _read_system(args.file)
+    if args.matlab or args.samples != 101:
+        system = system.with_options(evaluation="matlab" if args.matlab else "exact",
+                                     samples=args.samples)
     x = read_inputs_csv(args.inputs, system.input_names)
     y = system.evaluate(x) if x.shape[0] else np.empty((0, len(system.outputs)))
     if args.out != "-":
@@ -927,6 +1007,47 @@ def _cmd_fuzzy_eval(args: argparse.Namespace) -> int:
     # A reader that goes away (`| head`) is a BrokenPipeError, which main() ends quietly.
     write_results_csv(sys.stdout, system.input_names, system.output_names, x, y)
     sys.stdout.flush()
+    return 0
+
+
+def _point(text: str) -> dict[str, float]:
+    from .errors import ConfigError
+
+    point: dict[str, float] = {}
+    for part in text.split(","):
+        name, eq, value = part.partition("=")
+        name = name.strip()
+        if name in point:
+            raise ConfigError(f"--inputs {text!r}: {name!r} appears twice")
+        try:
+            if not eq or not name:
+                raise ValueError
+            point[name] = float(value)
+        except ValueError:
+            raise ConfigError(f"--inputs {text!r}: expected NAME=VALUE pairs separated by "
+                              f"commas, e.g. e=0.3,de=-0.1 (cannot read {part.strip()!r})"
+                              ) from None
+    return point
+
+
+def _cmd_fuzzy_explain(args: argparse.Namespace) -> int:
+    from .files import OutputFolder
+    from .fuzzy.explain import write_explanation
+
+    OutputFolder(args.out, label="--out")  # validates the folder before any work
+    point = _point(args.inputs)
+    system = _read_system(args.file)
+    if args.matlab:
+        system = system.with_options(evaluation="matlab")
+    ex = system.explain(**point)
+    files = write_explanation(ex, args.out, fmt=args.format,
+                              command=f"fuzzysmc fuzzy explain {args.file}")
+    for o in ex.outputs:
+        print(f"{o.name} = {o.value!r}")
+    print(f"{len(ex.fired)} of {len(ex.rules)} rules fired: "
+          + ", ".join(f"{r.index} ({r.strength:.4g})" for r in ex.fired))
+    for f in files:
+        print(f"wrote {f}", file=sys.stderr)
     return 0
 
 

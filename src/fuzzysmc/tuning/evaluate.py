@@ -25,10 +25,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..campaign.controllers import build_controller
 from ..campaign.runner import run_campaign
 from ..campaign.stats import paired_comparison, success_rates
-from ..control.config import ControllerConfig
+from ..control.registry import PAPER_TYPES, build_controller
 from .checkpoint import PAPER, TEST
 
 if TYPE_CHECKING:
@@ -37,8 +36,7 @@ if TYPE_CHECKING:
 __all__ = ["ROLES", "default_label", "evaluate_tuning", "tuned_label"]
 
 #: The claim role of each controller type (fuzzysmc.reproduce.PAPER_LABELS).
-ROLES = {"SMC": "SMC", "ISMC-sgn": "ISMC-sgn", "ISMC-sat": "ISMC-sat", "AFGS-ISMC": "AFGS-text",
-         "AFGS-ISMC-paper": "AFGS-paper"}
+ROLES = {name: name for name in PAPER_TYPES}
 #: Metrics compared besides the objective (lower is better).
 COMPARED = ("objective", "settling_time", "recovery_time")
 
@@ -63,8 +61,10 @@ def _afgs(types: Mapping[str, str]) -> list[str]:
 
 
 def test_set(result: TuneResult, *, workers: int | None = None, client: Any = None,
-             progress: bool | None = None) -> dict[str, Any]:
-    """Fly and score the test set (module docstring); the numbers as plain values."""
+             progress: bool | None = None, repair: bool = False) -> dict[str, Any]:
+    """Fly and score the test set (module docstring); the numbers as plain values. ``repair``
+    repairs the test campaign's folder (:func:`fuzzysmc.run_campaign`); what it dropped is
+    added to ``result.repaired``."""
     tuning = result.tuning
     specs = []
     for t in tuning.controllers:
@@ -73,8 +73,10 @@ def test_set(result: TuneResult, *, workers: int | None = None, client: Any = No
         specs.append(t.spec(label=tuned_label(str(t.label)), config=ct.config))
     campaign = tuning.test_campaign(specs)
     out = result.out_dir / TEST if result.out_dir is not None else None
-    cols = dict(run_campaign(campaign, out, workers=workers, client=client,
-                             progress=progress).to_numpy())
+    flown = run_campaign(campaign, out, workers=workers, client=client, progress=progress,
+                         repair=repair)
+    result.repaired.extend(flown.repaired)
+    cols = dict(flown.to_numpy())
     labels = list(campaign.controller_labels)
     obj = np.full(len(cols["controller"]), np.nan)
     per: dict[str, Any] = {}
@@ -137,7 +139,7 @@ def paper_flight(result: TuneResult, *, workers: int | None = None) -> dict[str,
         label = str(t.label)
         for name, cfg in ((default_label, t.base_dict),
                           (tuned_label, result.controllers[label].config)):
-            ctrl = build_controller(t.type, nominal, ControllerConfig.from_dict(dict(cfg)),
+            ctrl = build_controller(t.type, nominal, dict(cfg),
                                     t.options)
             runs.append((name(label), ctrl))
     results = fs.simulate_many([(plant, c, scenario, lbl) for lbl, c in runs], workers=workers)
@@ -161,17 +163,17 @@ def paper_flight(result: TuneResult, *, workers: int | None = None) -> dict[str,
 
 
 def evaluate_tuning(result: TuneResult, *, workers: int | None = None, client: Any = None,
-                    progress: bool | None = None) -> dict[str, Any]:
+                    progress: bool | None = None, repair: bool = False) -> dict[str, Any]:
     """The test set and (``test.paper_flight``) the paper's flight; with a folder, also written
-    to ``DIR/test``, ``DIR/paper`` and ``DIR/evaluation.json``. Returns the plain numbers
-    (what ``evaluation.json`` holds)."""
+    to ``DIR/test`` and ``DIR/paper``. Returns the plain numbers (what ``evaluation.json``
+    holds: :func:`fuzzysmc.tune` writes it through the folder's manifest)."""
     from ..analysis.report import write_claims_csv, write_metrics_csv
-    from .checkpoint import TuneFolder
 
     tuning = result.tuning
     assert tuning.test is not None
     data: dict[str, Any] = {"train": _train(result)}
-    data["test"] = test_set(result, workers=workers, client=client, progress=progress)
+    data["test"] = test_set(result, workers=workers, client=client, progress=progress,
+                            repair=repair)
     if tuning.test.paper_flight:
         pf = paper_flight(result, workers=workers)
         data["paper"] = {"objective": pf["objective"], "status": pf["status"],
@@ -182,10 +184,7 @@ def evaluate_tuning(result: TuneResult, *, workers: int | None = None, client: A
             write_metrics_csv(folder / "metrics.csv", pf["table"])
             for which, found in pf["claims"].items():
                 write_claims_csv(folder / f"claims-{which}.csv", found)
-    data = _plain(data)
-    if result.out_dir is not None:
-        TuneFolder(result.out_dir, tuning).save_evaluation(data)
-    return data
+    return _plain(data)
 
 
 def _train(result: TuneResult) -> dict[str, Any]:

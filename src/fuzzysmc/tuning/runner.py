@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -31,10 +32,9 @@ from typing import Any
 
 import numpy as np
 
-from ..campaign.controllers import build_controller
 from ..campaign.description import ControllerSpec
 from ..campaign.runner import run_campaign
-from ..control.config import ControllerConfig
+from ..control.registry import build_controller
 from ..errors import ConfigError
 from ..params import QuadrotorParams
 from .checkpoint import TuneFolder, history_csv
@@ -127,6 +127,8 @@ class TuneResult:
     scales: dict[str, float]
     evaluation: dict[str, Any] | None = None
     files: list[Path] = field(default_factory=list)
+    #: With ``repair=True``: the files that did not verify and were dropped, one line each.
+    repaired: list[str] = field(default_factory=list)
 
     def _only(self) -> ControllerTuning:
         if len(self.controllers) != 1:
@@ -262,7 +264,7 @@ class _Run:
                 try:
                     cfg = t.space.apply(t.base_dict, values, gains)
                     build_controller(t.type, self.nominal,
-                                     ControllerConfig.from_dict(copy.deepcopy(cfg)), t.options)
+                                     copy.deepcopy(cfg), t.options)
                 except ConfigError as exc:
                     out[k] = Evaluation(number, generation, k, np.array(u, dtype=float),
                                         values, tuning.objective.aggregate_of(
@@ -310,7 +312,7 @@ class _Run:
 
 def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None = None, *,
          workers: int | None = None, client: Any = None, progress: bool | None = None,
-         evaluate: bool = True, report: bool = True) -> TuneResult:
+         evaluate: bool = True, report: bool = True, repair: bool = False) -> TuneResult:
     """Tune the controllers of a tuning description (docs/tuning.md).
 
     Parameters
@@ -333,6 +335,9 @@ def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None
         Run the ``[test]`` evaluation, if the tuning has one.
     report : bool
         Write ``report.md`` and ``report.html`` (with ``out``).
+    repair : bool
+        For a folder that does not verify against its manifest (docs/tuning.md): drop the
+        files that do not verify and compute them again, instead of refusing the folder.
 
     Returns
     -------
@@ -354,7 +359,27 @@ def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise ConfigError(f"workers = {workers!r}: must be an integer >= 1")
-    folder = TuneFolder.open(out, tuning) if out is not None else None
+    if out is not None and not isinstance(out, (str, os.PathLike)):
+        raise ConfigError(f"out = {out!r}: expected a folder name (str or Path) or None")
+    for name, flag in (("progress", progress), ("evaluate", evaluate), ("report", report),
+                       ("repair", repair)):
+        if not (isinstance(flag, bool) or (flag is None and name == "progress")):
+            raise ConfigError(f"{name} = {flag!r}: expected True or False")
+    if client is not None:
+        from ..campaign.dask_runner import check_client
+
+        check_client(client)
+    folder = TuneFolder.open(os.fspath(out), tuning, repair=repair) if out is not None \
+        else None
+    try:
+        return _tune(tuning, folder, workers, client, progress, evaluate, report, repair)
+    finally:
+        if folder is not None:
+            folder.close()
+
+
+def _tune(tuning: Tuning, folder: TuneFolder | None, workers: int | None, client: Any,
+          progress: bool | None, evaluate: bool, report: bool, repair: bool) -> TuneResult:
     if folder is not None:
         tuning = folder.tuning
     run = _Run(tuning, folder, workers, client)
@@ -369,7 +394,8 @@ def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None
     finally:
         bar.close()
     scales = {k: float.fromhex(v) for k, v in reference["scales"].items()}
-    res = TuneResult(tuning, folder.folder if folder else None, results, scales)
+    res = TuneResult(tuning, folder.folder if folder else None, results, scales,
+                     repaired=list(folder.repaired) if folder else [])
     if folder is not None:
         from .best import best_toml
 
@@ -380,7 +406,9 @@ def tune(tuning: Tuning | str | Path | Mapping[str, Any], out: str | Path | None
         from .evaluate import evaluate_tuning
 
         res.evaluation = evaluate_tuning(res, workers=workers, client=client,
-                                         progress=progress)
+                                         progress=progress, repair=repair)
+        if folder is not None:
+            folder.save_evaluation(res.evaluation)
     if folder is not None and report:
         from .report import write_report
 

@@ -332,11 +332,21 @@ class ControllerSpec:
         object.__setattr__(self, "config", copy.deepcopy(dict(self.config)))
         object.__setattr__(self, "options", dict(self.options))
 
-    def base_config(self) -> Any:
+    def base_config(self, nominal: QuadrotorParams | None = None) -> Any:
         """Its configuration (a :class:`fuzzysmc.ControllerConfig` or a user controller's
-        parameters: defaults with the overrides), or None."""
-        return controller_type(self.type).make_config(copy.deepcopy(dict(self.config)),
-                                                      f"controllers[{self.label}]")
+        parameters: defaults with the overrides), or None. A ControllerConfig starts from the
+        gains designed for the ``nominal`` vehicle (:func:`fuzzysmc.design_gains`) when given."""
+        cfg = controller_type(self.type).make_config(copy.deepcopy(dict(self.config)),
+                                                     f"controllers[{self.label}]")
+        if nominal is not None and type(cfg) is ControllerConfig:
+            from ..control.design import design_gains
+
+            try:
+                cfg = ControllerConfig.from_dict(copy.deepcopy(dict(self.config)),
+                                                 base=design_gains(nominal).config)
+            except ConfigError as exc:
+                raise ConfigError(f"controllers[{self.label}].config: {exc}") from None
+        return cfg
 
     @classmethod
     def from_any(cls, item: Any, i: int) -> ControllerSpec:
@@ -455,8 +465,12 @@ def _parse_target(text: str, params: QuadrotorParams, scenario: Scenario,
     head = tok[0]
     if head in ("vehicle", "nominal"):
         names = [f.name for f in dataclasses.fields(QuadrotorParams)]
+        if len(tok) == 2 and tok[1] == "preset":
+            # A vehicle preset (fuzzysmc.vehicles) replaces every field; applied before the
+            # other factors of the case, which then change the preset's fields.
+            return _Target(text, head, "preset", value_type="str")
         if len(tok) != 2 or tok[1] not in names:
-            raise _unknown(text, "QuadrotorParams field", names)
+            raise _unknown(text, "QuadrotorParams field", [*names, "preset"])
         return _Target(text, head, tok[1], value_type=_type_of(getattr(params, str(tok[1]))))
     if head == "scenario":
         if len(tok) == 2 and tok[1] in _SCENARIO_FIELDS:
@@ -676,7 +690,13 @@ def _apply(t: _Target, draft: _Draft, value: Any, scale: bool) -> None:
     else:
         new = _convert(value, t.value_type, where)
     sc = draft.scenario
-    if t.kind in ("vehicle", "nominal"):
+    if t.kind in ("vehicle", "nominal") and t.key == "preset":
+        from ..vehicles.presets import preset
+
+        table = getattr(draft, t.kind)
+        table.clear()
+        table.update(preset(new).to_dict())
+    elif t.kind in ("vehicle", "nominal"):
         getattr(draft, t.kind)[t.key] = new
     elif t.kind == "scenario":
         sc[t.key] = new
@@ -814,7 +834,7 @@ class Campaign:
 
         m = _check_keys("metrics", self.metrics, ("band", "steady_window"))
         settings = MetricsSettings(**m)
-        configs = tuple(s.base_config() for s in specs)
+        configs = tuple(s.base_config(nominal) for s in specs)
         object.__setattr__(self, "vehicle", params.to_dict())
         object.__setattr__(self, "nominal", None if self.nominal is None else nominal.to_dict())
         object.__setattr__(self, "scenario", scenario.to_dict())
@@ -981,7 +1001,10 @@ class Campaign:
         draft = _Draft(vehicle=dict(vehicle), nominal={}, scenario=_copy_scenario(self.scenario),
                        config={})
         touches: list[tuple[Factor, _Target, Any]] = []
-        for f, parsed in zip(self.factors, self._targets, strict=True):  # type: ignore[attr-defined]
+        pairs = list(zip(self.factors, self._targets, strict=True))  # type: ignore[attr-defined]
+        # Vehicle presets first: they replace the whole table the other factors then change.
+        pairs.sort(key=lambda fp: not any(t.key == "preset" for t in fp[1]))
+        for f, parsed in pairs:
             if f.name not in values:
                 raise ConfigError(f"factor {f.name}: no value given")
             for t in parsed:
@@ -998,9 +1021,17 @@ class Campaign:
         if ctrl is None:
             draft.nominal = dict(nominal_base)
             draft.config = copy.deepcopy(config_base)
-            for f, t, v in touches:
-                _apply(t, draft, v, f.scale)
             spec = self.controllers[j]
+            for f, t, v in touches:
+                if t.kind == "nominal":
+                    _apply(t, draft, v, f.scale)
+            if any(t.kind == "nominal" and t.key == "preset" for _, t, _ in touches):
+                # Another vehicle: the gains designed for it, with the spec's overrides.
+                designed = spec.base_config(QuadrotorParams.from_dict(draft.nominal))
+                draft.config = designed.to_dict() if designed is not None else {}
+            for f, t, v in touches:
+                if t.kind != "nominal":
+                    _apply(t, draft, v, f.scale)
             nominal = QuadrotorParams.from_dict(draft.nominal)
             kind = controller_type(spec.type)
             ctrl = kind.build(nominal, kind.make_config(draft.config), spec.options)

@@ -300,6 +300,11 @@ class ControllerType:
                                   f"(known: {sorted(self.options)})")
         if self.takes_config and config is None:
             config = self.make_config({})
+            from .config import ControllerConfig
+            from .design import design_gains
+
+            if type(config) is ControllerConfig:   # the gains designed for the nominal vehicle
+                config = design_gains(nominal).config
         if self.builder is not None:
             ctrl = self.builder(nominal, config, options)
         else:

@@ -45,7 +45,7 @@ from ..plants.rotors import (
 from ..plants.sensors import SensorModel, measure_state
 from ..plants.wind import gusts_at
 from .disturbances import disturbance_at
-from .loop_metrics import accumulate, count_saturation
+from .loop_metrics import accumulate, count_saturation, yaw_near
 
 #: The signature of a user's compiled law as the loop calls it (fuzzysmc.CompiledController):
 #: law(t, x, ref, params, memory, u_out, signals_out), all arrays float64 and C-contiguous.
@@ -367,7 +367,10 @@ def _simulate_kernel(plant, ctrl, ctrl_state, flight, rec, meas, law, law_params
             win = meas.windows[0]
             applied = (u1, u2, u3, u4)
             for c in range(4):
-                accumulate(win, meas.channels, meas.accumulators, c, k, t, x[OUTPUT_INDEX[c]],
+                y = x[OUTPUT_INDEX[c]]
+                if c == 3:  # the yaw error the short way, as the controllers see it
+                    y = yaw_near(y, inner[0, REFERENCE_COLUMN[c]])
+                accumulate(win, meas.channels, meas.accumulators, c, k, t, y,
                            inner[0, REFERENCE_COLUMN[c]], applied[c])
             count_saturation(win, meas.flight, s[0], s[1], s[2], s[3])
             meas.flight[0].samples = k + 1

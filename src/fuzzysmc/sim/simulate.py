@@ -239,8 +239,10 @@ def _plant(params: QuadrotorParams, kernel: ControllerKernel, sc: Scenario) -> P
     # The rotors produce exactly what the allocation computes when nothing lies between them:
     # no motor lag, no faults and the same rotor constants and limits (bit for bit).
     exact = (rotors.time_constant == 0.0 and not sc.faults
-             and (alloc.b, alloc.lb, alloc.d, alloc.s_min, alloc.s_max, alloc.rotor_limits)
-             == (own.b, own.lb, own.d, own.s_min, own.s_max, own.rotor_limits))
+             and (alloc.b, alloc.lb, alloc.d, alloc.s_min, alloc.s_max, alloc.rotor_limits,
+                  alloc.generic, alloc.effect, alloc.lo, alloc.hi, alloc.spin)
+             == (own.b, own.lb, own.d, own.s_min, own.s_max, own.rotor_limits, own.generic,
+                 own.effect, own.lo, own.hi, own.spin))
     return Plant(rigid=params.model == "rigid-body", model=model_coefficients(params),
                  body=rigid_body_coefficients(params), rotors=rotors, mixer=own,
                  exact_rotors=bool(exact))

@@ -14,8 +14,8 @@ Parameters (``params``, in this order): per channel c in (z, phi, theta, psi) ``
 (1/s), ``c_beta`` (1/s^2), ``c_K`` (N or N m), ``c_boundary_layer`` (units of s); then
 ``ds_time_constant`` (s), ``cos_floor``, and the switches ``smc`` (no integral term),
 ``sat`` (saturation instead of sgn), ``anti_windup``, ``no_reaching`` (I(0) so that s(0) = 0),
-as 0.0 or 1.0. Memory: per channel (integral, s_prev, ds, saturated, spare), then started,
-t_prev, omega_r.
+``wrap_yaw`` (the yaw error the short way round), as 0.0 or 1.0. Memory: per channel
+(integral, s_prev, ds, saturated, spare), then started, t_prev, omega_r.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from numba import njit
 
 import fuzzysmc as fs
 from fuzzysmc.channels import OUTPUT_INDEX, RATE_INDEX, REFERENCE_COLUMN
+from fuzzysmc.control.sliding import wrap_angle
 from fuzzysmc.mixer import mix_rotors, mixer_coefficients, yaw_limits
 from fuzzysmc.model import model_coefficients, rates
 
@@ -53,6 +54,8 @@ def ismc_law(model: Any, mixer: Any) -> Any:
         for c in range(4):
             j = REFERENCE_COLUMN[c]
             e = x[OUTPUT_INDEX[c]] - ref[0, j]                       # eq. (16)
+            if c == 3 and params[22] != 0.0:
+                e = wrap_angle(e)                                    # yaw the short way
             de = x[RATE_INDEX[c]] - ref[1, j]
             lambda_ = params[4 * c]
             beta = params[4 * c + 1] if not smc else 0.0
@@ -118,7 +121,8 @@ def ismc_parameters(builtin: fs.ISMC | fs.SMC) -> dict[str, float]:
     out.update(ds_time_constant=cfg.ds_time_constant, cos_floor=cfg.cos_floor,
                smc=float(isinstance(builtin, fs.SMC)), sat=float(builtin.switching == "sat"),
                anti_windup=float(cfg.anti_windup),
-               no_reaching=float(cfg.integral_init == "no-reaching"))
+               no_reaching=float(cfg.integral_init == "no-reaching"),
+               wrap_yaw=float(cfg.wrap_yaw))
     return out
 
 

@@ -20,6 +20,7 @@ from numba import njit
 
 import fuzzysmc as fs
 from fuzzysmc.channels import OUTPUT_INDEX, RATE_INDEX, REFERENCE_COLUMN
+from fuzzysmc.control.sliding import wrap_angle
 from fuzzysmc.mixer import mix_rotors, mixer_coefficients, yaw_limits
 from fuzzysmc.model import model_coefficients, rates
 
@@ -71,6 +72,8 @@ class PythonISMC:
         for c, name in enumerate(("z", "phi", "theta", "psi")):
             j = REFERENCE_COLUMN[c]
             e = float(x[OUTPUT_INDEX[c]] - ref[0, j])
+            if c == 3 and cfg.wrap_yaw:
+                e = float(wrap_angle(e))
             de = float(x[RATE_INDEX[c]] - ref[1, j])
             g = self.gains[name]
             lambda_, beta, K = g["lambda"], g["beta"], g["K"]
